@@ -1,0 +1,1 @@
+"""gaitbench's Hydra config groups (shipped in the wheel as ``gaitbench_conf``)."""

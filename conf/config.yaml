@@ -1,0 +1,15 @@
+# gaitbench: one option per plugin group. Override any of them on the command line,
+# e.g. `python -m gaitbench optimizer=ga4 sim=drake seed=3`.
+defaults:
+  - gaitbench_schema
+  - sim: drake
+  - gait: poly_tfs
+  - fitness: salehi2018_forward
+  - optimizer: ga4
+  - evaluator: process
+  - tracker: mlflow
+  # A preset that pins a whole experiment (conf/experiment/*.yaml), or none.
+  - optional experiment: null
+  - _self_
+
+seed: 0

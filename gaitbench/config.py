@@ -1,0 +1,56 @@
+"""Hydra composition: the top-level schema, and composing the app's config in code.
+
+Each plugin group's options are YAML files in ``conf/<group>/`` that extend a
+schema dataclass the plugin registers (``gaitbench_register_configs``), so Hydra
+checks types (``optimizer.pop_size=abc`` fails) and unknown options fail with the
+list of the valid ones (``optimizer=ga9``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Optional
+
+from omegaconf import MISSING, DictConfig
+
+CONFIG_MODULE = "gaitbench_conf"
+CONFIG_NAME = "config"
+
+
+@dataclass
+class GaitbenchConfig:
+    """The top level: one option from every plugin group, a seed, and an optional resume."""
+
+    seed: int = 0
+    sim: Any = MISSING
+    gait: Any = MISSING
+    fitness: Any = MISSING
+    optimizer: Any = MISSING
+    evaluator: Any = MISSING
+    tracker: Any = MISSING
+    #: MLflow run id or checkpoint path to continue from.
+    resume: Optional[str] = None
+    #: Where checkpoints and per-run files go; ``null`` means Hydra's output directory.
+    output_dir: Optional[str] = None
+
+
+def register_schemas() -> None:
+    """Store the top-level schema and every plugin's options in Hydra's ConfigStore."""
+    from hydra.core.config_store import ConfigStore
+
+    from gaitbench.plugins import plugin_manager, register_configs
+
+    ConfigStore.instance().store(name="gaitbench_schema", node=GaitbenchConfig, provider="gaitbench")
+    register_configs(plugin_manager())
+
+
+def compose(overrides: list[str] | None = None) -> DictConfig:
+    """Compose the app's config as ``python -m gaitbench`` would, for tests and scripts."""
+    from hydra import compose as hydra_compose
+    from hydra import initialize_config_module
+    from hydra.core.global_hydra import GlobalHydra
+
+    register_schemas()
+    GlobalHydra.instance().clear()
+    with initialize_config_module(config_module=CONFIG_MODULE, version_base="1.3"):
+        return hydra_compose(config_name=CONFIG_NAME, overrides=list(overrides or []))

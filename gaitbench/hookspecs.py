@@ -1,0 +1,130 @@
+"""Every hook a gaitbench plugin can implement.
+
+Two kinds of hook, as in pytest and Simon Willison's ``llm``:
+
+* **Registration hooks** (``gaitbench_register_*``) receive a ``register`` callback
+  built by gaitbench. A plugin calls it once per thing it provides. The host owns
+  names and rejects duplicates loudly.
+* **Lifecycle hooks** (``gaitbench_run_start`` ... ``gaitbench_run_end``) are called
+  on objects registered for one run, such as the MLflow tracker or the progress
+  bar, so that trackers and reporters are plugins too.
+
+Plugins are found through the ``gaitbench`` entry-point group. Keep module-level
+imports light: import pydrake, mlflow or ray inside the factories you register.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any, Callable
+
+import pluggy
+
+if TYPE_CHECKING:
+    from gaitbench.run import Evaluation, GenerationSummary, RunInfo
+
+hookspec = pluggy.HookspecMarker("gaitbench")
+hookimpl = pluggy.HookimplMarker("gaitbench")
+
+# --- registration ------------------------------------------------------------
+
+
+@hookspec
+def gaitbench_register_simulators(register: Callable[..., None]) -> None:
+    """Register simulators.
+
+    :param register: call ``register(name, factory)``; ``factory(sim_cfg)`` returns an
+        object with ``run_episode(trajectory: JointTrajectory) -> Episode``.
+
+    Called once when the plugin manager loads. The factory runs once per worker
+    process, so it may build expensive state (a Drake diagram) and reuse it.
+    """
+
+
+@hookspec
+def gaitbench_register_gait_models(register: Callable[..., None]) -> None:
+    """Register gait models.
+
+    :param register: call ``register(name, factory)``; ``factory(gait_cfg)`` returns an
+        object with ``layout`` (a :class:`gaitbench.genome.GeneLayout`),
+        ``reference()``, ``initial_population(n, rng)`` and
+        ``trajectory(chromosome, seconds) -> JointTrajectory``.
+    """
+
+
+@hookspec
+def gaitbench_register_fitness_functions(register: Callable[..., None]) -> None:
+    """Register fitness functions.
+
+    :param register: call ``register(name, function)``; ``function(episode, fitness_cfg)``
+        returns a float to maximise.
+    """
+
+
+@hookspec
+def gaitbench_register_optimizers(register: Callable[..., None]) -> None:
+    """Register optimisers.
+
+    :param register: call ``register(name, factory)``;
+        ``factory(optimizer_cfg, layout, initial_population, seed)`` returns a pymoo
+        ``Algorithm`` that gaitbench drives by ask and tell on a minimisation
+        problem whose objective is the negated fitness.
+    """
+
+
+@hookspec
+def gaitbench_register_evaluators(register: Callable[..., None]) -> None:
+    """Register evaluators (how a population's episodes are spread over cores).
+
+    :param register: call ``register(name, factory)``; ``factory(cfg)`` receives the
+        whole run config and returns an object with
+        ``evaluate(chromosomes) -> list[Evaluation]`` and ``close()``.
+    """
+
+
+@hookspec
+def gaitbench_register_trackers(register: Callable[..., None]) -> None:
+    """Register trackers (where a run's params, metrics and artifacts go).
+
+    :param register: call ``register(name, factory)``; ``factory(tracker_cfg)`` returns
+        an object implementing the lifecycle hooks below with ``@hookimpl``.
+    """
+
+
+@hookspec
+def gaitbench_register_configs(register: Callable[..., None]) -> None:
+    """Contribute Hydra config options.
+
+    :param register: call ``register(group, name, node)`` with a dataclass (or dict)
+        ``node``; it is stored in Hydra's ConfigStore with the plugin as provider, so
+        ``sim=<name>`` works with no edit to gaitbench. Called before Hydra composes.
+    """
+
+
+# --- lifecycle (called on the objects registered for one run) -----------------
+
+
+@hookspec
+def gaitbench_run_start(run: RunInfo) -> None:
+    """A run begins: ``run`` holds the resolved config, gene layout and seed.
+
+    Raise to refuse the run (e.g. an unreachable tracking server) before any
+    episode is simulated.
+    """
+
+
+@hookspec
+def gaitbench_evaluation_end(run: RunInfo, evaluation: Evaluation) -> None:
+    """One individual was evaluated (simulated, or reused from the cache)."""
+
+
+@hookspec
+def gaitbench_generation_end(run: RunInfo, generation: GenerationSummary) -> None:
+    """A generation's fitness values are known and the optimiser has been told."""
+
+
+@hookspec
+def gaitbench_run_end(run: RunInfo, status: str, result: Any) -> None:
+    """A run ended. ``status`` is ``FINISHED``, ``FAILED`` or ``KILLED``.
+
+    ``result`` is the :class:`gaitbench.run.RunResult`, or ``None`` if the run failed.
+    """

@@ -1,0 +1,42 @@
+"""Joint targets over an episode: the gait model's output, the simulator's input.
+
+Plain numpy knots, so that any simulator (Drake, MuJoCo, ...) can consume them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+#: The 12 driven leg joints, in the order every trajectory and simulator uses.
+LEG_JOINTS: tuple[str, ...] = tuple(
+    f"{side}_{joint}"
+    for side in ("l", "r")
+    for joint in ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
+)
+
+
+@dataclass(frozen=True)
+class JointTrajectory:
+    """Commanded positions and velocities of the leg joints at knot times.
+
+    ``positions`` and ``velocities`` have shape (len(times), len(joints)); between
+    knots a simulator interpolates linearly (first-order hold).
+    """
+
+    times: np.ndarray
+    positions: np.ndarray
+    velocities: np.ndarray
+    joints: tuple[str, ...] = LEG_JOINTS
+
+    def __post_init__(self) -> None:
+        shape = (self.times.size, len(self.joints))
+        if self.positions.shape != shape or self.velocities.shape != shape:
+            raise ValueError(f"trajectory arrays must have shape {shape}")
+
+    def at(self, t: float) -> np.ndarray:
+        """Positions at time ``t`` by linear interpolation (for tests and plots)."""
+        return np.array(
+            [np.interp(t, self.times, self.positions[:, j]) for j in range(len(self.joints))]
+        )

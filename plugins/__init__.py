@@ -1,0 +1,1 @@
+"""gaitbench's built-in plugins, loaded through entry points like any third-party plugin."""
