@@ -22,12 +22,15 @@ class JointTrajectory:
     """Commanded positions and velocities of the leg joints at knot times.
 
     ``positions`` and ``velocities`` have shape (len(times), len(joints)); between
-    knots a simulator interpolates linearly (first-order hold).
+    knots a simulator interpolates linearly (first-order hold). ``cycle_seconds``
+    is one gait cycle (two steps): the simulator samples the base position at
+    this interval, which is what the paper's Eq. 3 sums over.
     """
 
     times: np.ndarray
     positions: np.ndarray
     velocities: np.ndarray
+    cycle_seconds: float
     joints: tuple[str, ...] = LEG_JOINTS
 
     def __post_init__(self) -> None:
