@@ -13,3 +13,9 @@ defaults:
   - _self_
 
 seed: 0
+
+hydra:
+  callbacks:
+    # One parent MLflow run per multirun; every job becomes its nested child.
+    mlflow_sweep:
+      _target_: gaitbench_plugins.mlflow_tracker.MlflowSweepCallback

@@ -28,11 +28,20 @@ class Episode:
     goal_time: float | None = None
     tracking_rms: float = float("nan")
     failure: str | None = None
+    #: One gait cycle (two steps): the spacing of complete rows in ``interval_xy``.
+    cycle_seconds: float = 0.96
     extra: dict = field(default_factory=dict)
 
     @property
     def fell(self) -> bool:
         return self.termination == "fell"
+
+    def complete_intervals(self) -> int:
+        """How many rows after the first in ``interval_xy`` end a whole gait cycle."""
+        if self.interval_times.size < 2:
+            return 0
+        boundaries = np.round(self.interval_times[1:] / self.cycle_seconds, 6)
+        return int(np.sum(boundaries == np.round(boundaries)))
 
     @property
     def distance(self) -> float:

@@ -67,7 +67,9 @@ class EvaluationPipeline:
         try:
             x = self.gait.layout.check(chromosome)
             trajectory = self.gait.trajectory(x, self.episode_seconds)
-            return self.simulator.run_episode(trajectory)
+            episode = self.simulator.run_episode(trajectory)
+            episode.cycle_seconds = trajectory.cycle_seconds
+            return episode
         except Exception as error:  # noqa: BLE001 - one bad individual must never kill a run
             reason = f"{type(error).__name__}: {error}".splitlines()[0]
             episode = Episode.failed(reason, time.perf_counter() - start)

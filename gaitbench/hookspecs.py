@@ -100,6 +100,26 @@ def gaitbench_register_configs(register: Callable[..., None]) -> None:
     """
 
 
+@hookspec
+def gaitbench_check_config(cfg: Any) -> None:
+    """Validate the part of the composed run config this plugin owns.
+
+    :param cfg: the whole composed config (a DictConfig).
+    :raises ValueError: naming the key, the bad value and what is allowed.
+
+    Called before anything is simulated or tracked, so a bad value costs nothing.
+    """
+
+
+@hookspec
+def gaitbench_find_checkpoint(run_id: str) -> str | None:
+    """Return the checkpoint path a tracked run recorded, for ``resume=<run id>``.
+
+    :param run_id: what the user passed as ``resume=``; a tracker that does not
+        know it returns ``None``.
+    """
+
+
 # --- lifecycle (called on the objects registered for one run) -----------------
 
 

@@ -1,0 +1,6 @@
+defaults:
+  - evaluator_schema
+  - _self_
+
+plugin: serial
+workers: 1

@@ -1,0 +1,6 @@
+defaults:
+  - fitness_schema
+  - _self_
+
+plugin: speed
+normaliser: 1.70

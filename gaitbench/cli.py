@@ -1,0 +1,69 @@
+"""Command line: ``python -m gaitbench [overrides]``, ``... plugins``, ``... report <run>``.
+
+The Hydra entry point is thin: it hands the composed config to
+:func:`gaitbench.run.run`. Heavy modules (pydrake, mlflow, pymoo) are imported
+only once a command needs them, so ``--help`` stays fast.
+"""
+
+from __future__ import annotations
+
+import signal
+import sys
+
+import hydra
+from omegaconf import DictConfig
+
+from gaitbench.config import CONFIG_NAME, CONFIG_MODULE, register_schemas
+
+
+def _user_error(message: str) -> None:
+    print(f"gaitbench: error: {message}", file=sys.stderr)
+    sys.exit(2)
+
+
+@hydra.main(config_path=f"pkg://{CONFIG_MODULE}", config_name=CONFIG_NAME, version_base="1.3")
+def _hydra_main(cfg: DictConfig) -> float:
+    from gaitbench.progress import ProgressReporter
+    from gaitbench.run import ConfigError, run
+
+    try:
+        result = run(cfg, extra_plugins=[ProgressReporter()])
+    except ConfigError as error:
+        _user_error(str(error))
+    return result.best_fitness
+
+
+def _raise_interrupt(signum, frame) -> None:
+    raise KeyboardInterrupt(f"signal {signum}")
+
+
+def plugins_command() -> None:
+    """List every discovered plugin and what it provides."""
+    from rich.console import Console
+    from rich.table import Table
+
+    from gaitbench.plugins import KINDS, registry
+
+    table = Table(title="gaitbench plugins")
+    for column in ("kind", "name", "provided by"):
+        table.add_column(column)
+    entries = registry().entries
+    for kind in KINDS:
+        for name in sorted(entries[kind]):
+            table.add_row(kind, name, entries[kind][name].provider)
+    Console().print(table)
+
+
+def main() -> None:
+    """Dispatch the sub-commands; everything else is a Hydra run or multirun."""
+    if len(sys.argv) > 1 and sys.argv[1] == "plugins":
+        plugins_command()
+        return
+    if len(sys.argv) > 1 and sys.argv[1] == "report":
+        from gaitbench.report import main as report_main
+
+        report_main(sys.argv[2:])
+        return
+    signal.signal(signal.SIGTERM, _raise_interrupt)
+    register_schemas()
+    _hydra_main()

@@ -1,0 +1,72 @@
+"""The terminal view of a run: a progress bar over evaluations and a summary at the end."""
+
+from __future__ import annotations
+
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+from gaitbench.hookspecs import hookimpl
+
+
+class ProgressReporter:
+    """Lifecycle hooks that draw progress on stderr; registered for one run by the CLI."""
+
+    def __init__(self, console: Console | None = None) -> None:
+        self.console = console or Console(stderr=True)
+        self.progress: Progress | None = None
+
+    @hookimpl
+    def gaitbench_run_start(self, run) -> None:
+        budget = int(run.cfg.optimizer.pop_size) * int(run.cfg.optimizer.generations)
+        self.progress = Progress(
+            TextColumn("[bold]{task.description}"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TextColumn("best {task.fields[best]:.3f}"),
+            TimeElapsedColumn(),
+            console=self.console,
+            transient=False,
+        )
+        self.progress.start()
+        self.task = self.progress.add_task("evaluations", total=budget, best=float("nan"))
+
+    @hookimpl
+    def gaitbench_evaluation_end(self, run, evaluation) -> None:
+        if self.progress is not None:
+            self.progress.advance(self.task)
+
+    @hookimpl
+    def gaitbench_generation_end(self, run, generation) -> None:
+        if self.progress is not None:
+            self.progress.update(
+                self.task,
+                completed=generation.evaluations_requested,
+                best=generation.best_fitness,
+                description=f"generation {generation.generation}",
+            )
+
+    @hookimpl
+    def gaitbench_run_end(self, run, status, result) -> None:
+        if self.progress is not None:
+            self.progress.stop()
+        if result is None:
+            self.console.print(f"[red]run {status}[/red]; output in {run.output_dir}")
+            return
+        best = result.best_evaluation
+        table = Table(title=f"gaitbench run {status}")
+        table.add_column("")
+        table.add_column("")
+        for label, value in (
+            ("best fitness", f"{result.best_fitness:.4f}"),
+            ("distance / speed", f"{best.distance:.3f} m / {best.speed:.3f} m/s"),
+            ("lateral drift", f"{best.lateral_drift:+.3f} m"),
+            ("ended by", best.termination),
+            ("evaluations (episodes simulated)", f"{result.evaluations_requested} ({result.episodes_simulated})"),
+            ("wall time", f"{result.wall_seconds:.1f} s"),
+            ("artifacts", str(run.output_dir)),
+        ):
+            table.add_row(label, value)
+        if "mlflow_run_id" in run.state:
+            table.add_row("MLflow run", run.state["mlflow_run_id"])
+        self.console.print(table)

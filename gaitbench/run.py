@@ -1,0 +1,344 @@
+"""The run: config -> gait model -> evaluator -> optimiser, generation by generation.
+
+``run(cfg)`` is the whole job, importable and testable; the Hydra entry point in
+:mod:`gaitbench.cli` is a thin wrapper over it. The optimiser is driven by pymoo's
+ask-and-tell interface so that gaitbench owns evaluation (parallel workers, the
+duplicate cache, honest counting), tracking hooks and checkpoints.
+"""
+
+from __future__ import annotations
+
+import os
+import pickle
+import time
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from omegaconf import DictConfig, OmegaConf
+from pymoo.core.problem import Problem
+
+from gaitbench import plugins
+from gaitbench.evaluation import Evaluation
+from gaitbench.genome import GeneLayout
+
+CHECKPOINT_NAME = "checkpoint.pkl"
+
+
+class ConfigError(ValueError):
+    """A user error in the config: reported without a traceback, exit status 2."""
+
+
+@dataclass
+class RunInfo:
+    """What lifecycle hooks see of a run. ``state`` is for trackers to keep their handles."""
+
+    cfg: DictConfig
+    layout: GeneLayout
+    seed: int
+    output_dir: Path
+    gait: Any
+    resumed: bool = False
+    state: dict = field(default_factory=dict)
+
+
+@dataclass
+class GenerationSummary:
+    """One generation: its population's fitness and the run's counters after it."""
+
+    generation: int
+    fitness: np.ndarray
+    best_fitness: float
+    best_chromosome: np.ndarray
+    best_evaluation: Evaluation
+    evaluations_requested: int
+    episodes_simulated: int
+    wall_seconds: float
+    episode_wall_seconds: float
+    distinct_share: float
+    failures: int
+
+    @property
+    def stats(self) -> dict[str, float]:
+        """The per-generation metrics trackers log (Fig. 5's four curves and counters)."""
+        return {
+            "best_fitness": self.best_fitness,
+            "max_fitness": float(self.fitness.max()),
+            "mean_fitness": float(self.fitness.mean()),
+            "min_fitness": float(self.fitness.min()),
+            "evaluations": float(self.evaluations_requested),
+            "episodes_simulated": float(self.episodes_simulated),
+            "wall_seconds": self.wall_seconds,
+            "distinct_share": self.distinct_share,
+            "failures": float(self.failures),
+        }
+
+
+@dataclass
+class RunResult:
+    """What a finished run found."""
+
+    best_fitness: float
+    best_chromosome: np.ndarray
+    best_evaluation: Evaluation
+    generations: list[GenerationSummary]
+    evaluations: list[Evaluation]
+    evaluations_requested: int
+    episodes_simulated: int
+    wall_seconds: float
+    episode_wall_seconds: float
+    output_dir: Path
+
+
+class GaitProblem(Problem):
+    """Maximise fitness = minimise its negation, within the gene bounds.
+
+    Populations are evaluated by gaitbench's evaluator (ask and tell), never by pymoo.
+    """
+
+    def __init__(self, layout: GeneLayout) -> None:
+        super().__init__(n_var=layout.size, n_obj=1, xl=layout.lower, xu=layout.upper)
+
+    def _evaluate(self, x, out, *args, **kwargs):
+        raise RuntimeError("gaitbench evaluates populations itself (ask and tell)")
+
+
+def distinct_share(chromosomes: np.ndarray) -> float:
+    """Share of distinct genomes in a population (clones count once)."""
+    return len(np.unique(chromosomes, axis=0)) / len(chromosomes)
+
+
+def check_config(cfg: DictConfig) -> None:
+    """Every plugin validates its part of the config; the first problem is a ConfigError."""
+    registry = plugins.registry()
+    for kind, key in (
+        ("simulator", "sim"),
+        ("gait_model", "gait"),
+        ("fitness", "fitness"),
+        ("optimizer", "optimizer"),
+        ("evaluator", "evaluator"),
+        ("tracker", "tracker"),
+    ):
+        try:
+            registry.get(kind, cfg[key].plugin)
+        except plugins.PluginError as error:
+            raise ConfigError(f"{key}.plugin: {error}") from None
+    try:
+        plugins.plugin_manager().hook.gaitbench_check_config(cfg=cfg)
+    except ValueError as error:
+        raise ConfigError(str(error)) from None
+
+
+@dataclass
+class _Progress:
+    """The run's mutable state; pickled whole into the checkpoint after every generation."""
+
+    algorithm: Any
+    cache: dict[bytes, Evaluation] = field(default_factory=dict)
+    generations: list[GenerationSummary] = field(default_factory=list)
+    evaluations: list[Evaluation] = field(default_factory=list)
+    evaluations_requested: int = 0
+    episodes_simulated: int = 0
+    episode_wall_seconds: float = 0.0
+    wall_seconds: float = 0.0
+    best: tuple[float, np.ndarray, Evaluation] | None = None
+    tracker_state: dict = field(default_factory=dict)
+
+
+def _write_checkpoint(path: Path, cfg: DictConfig, progress: _Progress) -> None:
+    """Atomically: write beside, then rename over, so a kill never leaves half a file."""
+    tmp = path.with_suffix(".tmp")
+    with open(tmp, "wb") as handle:
+        pickle.dump({"cfg": OmegaConf.to_container(cfg), "progress": progress}, handle)
+        handle.flush()
+        os.fsync(handle.fileno())
+    os.replace(tmp, path)
+
+
+def load_checkpoint(path: Path) -> tuple[DictConfig, _Progress]:
+    with open(path, "rb") as handle:
+        saved = pickle.load(handle)
+    return OmegaConf.create(saved["cfg"]), saved["progress"]
+
+
+def resolve_resume(target: str) -> Path:
+    """A checkpoint path, or an MLflow run id whose run recorded where its checkpoint is."""
+    path = Path(target)
+    if path.is_dir():
+        path = path / CHECKPOINT_NAME
+    if path.is_file():
+        return path
+    for found in plugins.plugin_manager().hook.gaitbench_find_checkpoint(run_id=target):
+        if found and Path(found).is_file():
+            return Path(found)
+    raise ConfigError(f"resume={target!r}: no checkpoint file, and no tracked run with that id")
+
+
+def output_dir_of(cfg: DictConfig) -> Path:
+    if cfg.get("output_dir"):
+        return Path(cfg.output_dir).expanduser().resolve()
+    try:
+        from hydra.core.hydra_config import HydraConfig
+
+        return Path(HydraConfig.get().runtime.output_dir)
+    except ValueError:  # not inside a Hydra app (tests, scripts)
+        return Path.cwd() / "outputs" / time.strftime("%Y-%m-%d/%H-%M-%S")
+
+
+def _prepare_output_dir(path: Path) -> None:
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        probe = path / ".write-test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as error:
+        raise ConfigError(f"output_dir={str(path)!r} is not writable: {error.strerror}") from None
+
+
+def run(cfg: DictConfig, extra_plugins: list[object] = ()) -> RunResult:
+    """Optimise a gait as ``cfg`` says; return the best individual and every generation.
+
+    ``extra_plugins`` are objects with lifecycle hookimpls (e.g. a progress bar)
+    registered for this run only, beside the configured tracker.
+    """
+    resumed = cfg.get("resume")
+    progress: _Progress | None = None
+    if resumed:
+        checkpoint = resolve_resume(str(resumed))
+        cfg, progress = load_checkpoint(checkpoint)
+        output_dir = checkpoint.parent
+    else:
+        check_config(cfg)
+        output_dir = output_dir_of(cfg)
+    _prepare_output_dir(output_dir)
+
+    seed = int(cfg.seed)
+    gait = plugins.get("gait_model", cfg.gait.plugin)(cfg.gait)
+    layout = gait.layout
+    info = RunInfo(cfg, layout, seed, output_dir, gait, resumed=bool(resumed))
+    if progress is None:
+        initial = gait.initial_population(int(cfg.optimizer.pop_size), np.random.default_rng(seed))
+        algorithm = plugins.get("optimizer", cfg.optimizer.plugin)(
+            cfg.optimizer, layout, initial, seed
+        )
+        algorithm.setup(GaitProblem(layout), seed=seed, verbose=False)
+        progress = _Progress(algorithm=algorithm)
+    else:
+        info.state.update(progress.tracker_state)
+
+    pm = plugins.plugin_manager()
+    tracker = plugins.get("tracker", cfg.tracker.plugin)(cfg.tracker)
+    run_objects = [tracker, *extra_plugins]
+    for obj in run_objects:
+        pm.register(obj)
+    status, result = "FAILED", None
+    evaluator = None
+    try:
+        pm.hook.gaitbench_run_start(run=info)
+        progress.tracker_state = dict(info.state)
+        evaluator = plugins.get("evaluator", cfg.evaluator.plugin)(cfg)
+        result = _optimise(info, progress, evaluator, pm, output_dir / CHECKPOINT_NAME)
+        status = "FINISHED"
+        return result
+    except KeyboardInterrupt:
+        status = "KILLED"
+        raise
+    finally:
+        if evaluator is not None:
+            evaluator.close()
+        try:
+            pm.hook.gaitbench_run_end(run=info, status=status, result=result)
+        finally:
+            for obj in run_objects:
+                pm.unregister(obj)
+
+
+def _evaluate_population(
+    chromosomes: np.ndarray, generation: int, progress: _Progress, evaluator: Any
+) -> list[Evaluation]:
+    """Evaluate a population, simulating only genomes never seen before in this run."""
+    keys = [x.tobytes() for x in chromosomes]
+    new = {}
+    for key, x in zip(keys, chromosomes):
+        if key not in progress.cache and key not in new:
+            new[key] = x
+    if new:
+        for key, evaluation in zip(new, evaluator.evaluate(np.array(list(new.values())))):
+            progress.cache[key] = evaluation
+            progress.episode_wall_seconds += evaluation.wall_seconds
+    progress.episodes_simulated += len(new)
+    evaluations = []
+    for key in keys:
+        first_time = key in new
+        new.pop(key, None)
+        evaluation = replace(
+            progress.cache[key],
+            generation=generation,
+            chromosome_id=len(progress.evaluations) + len(evaluations),
+            cached=not first_time,
+        )
+        evaluations.append(evaluation)
+    return evaluations
+
+
+def _optimise(
+    info: RunInfo, progress: _Progress, evaluator: Any, pm: Any, checkpoint: Path
+) -> RunResult:
+    cfg = info.cfg
+    budget = int(cfg.optimizer.pop_size) * int(cfg.optimizer.generations)
+    algorithm = progress.algorithm
+    started = time.perf_counter() - progress.wall_seconds
+    while progress.evaluations_requested < budget:
+        population = algorithm.ask()
+        room = budget - progress.evaluations_requested
+        population = population[:room]
+        chromosomes = np.asarray(population.get("X"), dtype=float)
+        generation = len(progress.generations) + 1
+        evaluations = _evaluate_population(chromosomes, generation, progress, evaluator)
+        for evaluation in evaluations:
+            pm.hook.gaitbench_evaluation_end(run=info, evaluation=evaluation)
+        fitness = np.array([e.fitness for e in evaluations])
+        progress.evaluations += evaluations
+        progress.evaluations_requested += len(evaluations)
+        best_index = int(np.argmax(fitness))
+        if progress.best is None or fitness[best_index] > progress.best[0]:
+            progress.best = (
+                float(fitness[best_index]),
+                chromosomes[best_index].copy(),
+                evaluations[best_index],
+            )
+        population.set("F", -fitness[:, None])
+        algorithm.tell(infills=population)
+        current = -np.asarray(algorithm.pop.get("F"), dtype=float)[:, 0]
+        progress.wall_seconds = time.perf_counter() - started
+        summary = GenerationSummary(
+            generation=generation,
+            fitness=current,
+            best_fitness=progress.best[0],
+            best_chromosome=progress.best[1],
+            best_evaluation=progress.best[2],
+            evaluations_requested=progress.evaluations_requested,
+            episodes_simulated=progress.episodes_simulated,
+            wall_seconds=progress.wall_seconds,
+            episode_wall_seconds=progress.episode_wall_seconds,
+            distinct_share=distinct_share(np.asarray(algorithm.pop.get("X"))),
+            failures=sum(e.failed for e in evaluations),
+        )
+        progress.generations.append(summary)
+        pm.hook.gaitbench_generation_end(run=info, generation=summary)
+        progress.tracker_state = dict(info.state)
+        _write_checkpoint(checkpoint, cfg, progress)
+    best_fitness, best_chromosome, best_evaluation = progress.best
+    return RunResult(
+        best_fitness=best_fitness,
+        best_chromosome=best_chromosome,
+        best_evaluation=best_evaluation,
+        generations=progress.generations,
+        evaluations=progress.evaluations,
+        evaluations_requested=progress.evaluations_requested,
+        episodes_simulated=progress.episodes_simulated,
+        wall_seconds=progress.wall_seconds,
+        episode_wall_seconds=progress.episode_wall_seconds,
+        output_dir=checkpoint.parent,
+    )

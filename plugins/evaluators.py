@@ -1,0 +1,153 @@
+"""Evaluators: how a population's episodes are spread over cores.
+
+``serial`` runs them in this process; ``process`` (the default) keeps one worker
+per core, each building its simulator once and reusing it for every episode.
+Workers receive plain config and chromosomes and return plain evaluations, so
+the ``spawn`` start method works (pydrake objects never cross a process boundary).
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures import TimeoutError as FutureTimeout
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass
+
+import numpy as np
+from omegaconf import DictConfig, OmegaConf
+
+from gaitbench.evaluation import Evaluation, EvaluationPipeline
+from gaitbench.hookspecs import hookimpl
+
+
+@dataclass
+class EvaluatorConfig:
+    """How many workers, and how long one episode may take before it is abandoned."""
+
+    plugin: str = "process"
+    #: Worker processes; 0 means one per core available to this process.
+    workers: int = 0
+    #: Wall-clock seconds one episode may take before its worker is replaced.
+    episode_timeout: float = 300.0
+    start_method: str = "spawn"
+
+
+def available_cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not Linux
+        return os.cpu_count() or 1
+
+
+def failed_evaluation(reason: str) -> Evaluation:
+    return Evaluation(
+        fitness=0.0,
+        termination="failed",
+        distance=0.0,
+        lateral_drift=0.0,
+        sim_seconds=0.0,
+        wall_seconds=0.0,
+        failure=reason,
+    )
+
+
+class SerialEvaluator:
+    """Every episode in this process, one after another: for debugging and tests."""
+
+    def __init__(self, cfg: DictConfig) -> None:
+        self.pipeline = EvaluationPipeline(cfg)
+
+    def evaluate(self, chromosomes: np.ndarray) -> list[Evaluation]:
+        return [self.pipeline.evaluate(x) for x in chromosomes]
+
+    def close(self) -> None:
+        """Nothing to release."""
+
+
+_worker_pipeline: EvaluationPipeline | None = None
+
+
+def _start_worker(plain_cfg: dict) -> None:
+    global _worker_pipeline
+    _worker_pipeline = EvaluationPipeline(OmegaConf.create(plain_cfg))
+
+
+def _evaluate_in_worker(chromosome: np.ndarray) -> Evaluation:
+    assert _worker_pipeline is not None, "worker was not initialised"
+    return _worker_pipeline.evaluate(chromosome)
+
+
+class ProcessEvaluator:
+    """A pool of long-lived worker processes; a dead or hung worker is replaced.
+
+    A chromosome whose worker died is retried once in a fresh pool, then marked
+    failed; one that exceeds ``episode_timeout`` is marked failed at once.
+    """
+
+    def __init__(self, cfg: DictConfig) -> None:
+        self.plain_cfg = OmegaConf.to_container(cfg, resolve=True)
+        self.workers = cfg.evaluator.workers or available_cores()
+        self.timeout = float(cfg.evaluator.episode_timeout)
+        self.context = multiprocessing.get_context(cfg.evaluator.start_method)
+        self.pool = self._new_pool()
+
+    def _new_pool(self) -> ProcessPoolExecutor:
+        return ProcessPoolExecutor(
+            max_workers=self.workers,
+            mp_context=self.context,
+            initializer=_start_worker,
+            initargs=(self.plain_cfg,),
+        )
+
+    def _replace_pool(self) -> None:
+        for process in list(getattr(self.pool, "_processes", {}).values()):
+            process.kill()
+        self.pool.shutdown(wait=False, cancel_futures=True)
+        self.pool = self._new_pool()
+
+    def evaluate(self, chromosomes: np.ndarray) -> list[Evaluation]:
+        results: list[Evaluation | None] = [None] * len(chromosomes)
+        suspects = self._run_batch(chromosomes, list(range(len(chromosomes))), results)
+        # Retry each chromosome caught in a broken pool alone, so a deterministic
+        # crasher is found and the innocent ones in its batch still get a result.
+        for i in suspects:
+            if self._run_batch(chromosomes, [i], results):
+                results[i] = failed_evaluation("worker process died twice on this chromosome")
+        return results  # type: ignore[return-value]
+
+    def _run_batch(
+        self, chromosomes: np.ndarray, indices: list[int], results: list[Evaluation | None]
+    ) -> list[int]:
+        """Evaluate ``indices`` into ``results``; return those lost to a broken pool."""
+        futures: dict[int, Future] = {
+            i: self.pool.submit(_evaluate_in_worker, chromosomes[i]) for i in indices
+        }
+        lost: list[int] = []
+        for i, future in futures.items():
+            try:
+                results[i] = future.result(timeout=self.timeout)
+            except FutureTimeout:
+                results[i] = failed_evaluation(f"episode exceeded {self.timeout:g} s wall clock")
+                lost += [j for j in futures if results[j] is None and j != i]
+                break
+            except BrokenProcessPool:
+                lost.append(i)
+        if lost or any(results[j] is None for j in futures):
+            self._replace_pool()
+        return [j for j in lost if results[j] is None]
+
+    def close(self) -> None:
+        self.pool.shutdown(wait=True, cancel_futures=True)
+
+
+@hookimpl
+def gaitbench_register_evaluators(register) -> None:
+    register("serial", SerialEvaluator)
+    register("process", ProcessEvaluator)
+
+
+@hookimpl
+def gaitbench_register_configs(register) -> None:
+    register("evaluator", "evaluator_schema", EvaluatorConfig)

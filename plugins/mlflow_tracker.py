@@ -1,0 +1,341 @@
+"""The MLflow tracker: one MLflow run per job, nested under one parent per Hydra multirun.
+
+It is a plugin like any other: the run registers a tracker object whose methods
+implement the lifecycle hooks. It talks to MLflow through ``MlflowClient`` with
+explicit run ids, so several runs in one process (tests, sequential sweeps)
+never share hidden "active run" state.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import time
+import urllib.error
+import urllib.request
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Optional
+
+from hydra.experimental.callback import Callback
+from omegaconf import DictConfig, OmegaConf
+
+from gaitbench import __version__
+from gaitbench.hookspecs import hookimpl
+
+PARENT_ID_FILE = "mlflow_parent_run_id"
+CHECKPOINT_TAG = "gaitbench.checkpoint"
+STATE_RUN_ID = "mlflow_run_id"
+
+
+@dataclass
+class MlflowTrackerConfig:
+    """Where runs go. ``tracking_uri: null`` means ``$MLFLOW_TRACKING_URI`` or ./mlflow.db."""
+
+    plugin: str = "mlflow"
+    tracking_uri: Optional[str] = None
+    experiment: str = "gaitbench"
+    run_name: Optional[str] = None
+
+
+def resolve_tracking_uri(uri: Optional[str]) -> str:
+    """An absolute URI: relative sqlite paths are resolved against the launch directory."""
+    uri = uri or os.environ.get("MLFLOW_TRACKING_URI") or "sqlite:///mlflow.db"
+    if uri.startswith("sqlite:///") and not uri.startswith("sqlite:////"):
+        return "sqlite:///" + str(Path(uri[len("sqlite:///") :]).resolve())
+    return uri
+
+
+def check_reachable(uri: str) -> None:
+    """Fail in seconds, naming the URI, rather than after MLflow's minutes of retries."""
+    if uri.startswith(("http://", "https://")):
+        try:
+            urllib.request.urlopen(uri.rstrip("/") + "/health", timeout=5).close()
+        except (urllib.error.URLError, OSError) as error:
+            raise ValueError(f"tracker.tracking_uri={uri!r} is unreachable: {error}") from None
+    elif uri.startswith("sqlite:///"):
+        folder = Path(uri[len("sqlite:///") :]).parent
+        if not os.access(folder, os.W_OK):
+            raise ValueError(f"tracker.tracking_uri={uri!r}: folder {folder} is not writable")
+
+
+def _client(uri: str):
+    from mlflow.tracking import MlflowClient
+
+    return MlflowClient(tracking_uri=uri)
+
+
+def experiment_id(client, name: str, uri: str) -> str:
+    """The experiment's id, creating it (artifacts beside a sqlite store) if needed."""
+    found = client.get_experiment_by_name(name)
+    if found is not None:
+        return found.experiment_id
+    location = None
+    if uri.startswith("sqlite:///"):
+        location = (Path(uri[len("sqlite:///") :]).parent / "mlartifacts").as_uri()
+    try:
+        return client.create_experiment(name, artifact_location=location)
+    except Exception:  # noqa: BLE001 - another job created it first
+        return client.get_experiment_by_name(name).experiment_id
+
+
+def flatten(cfg: dict, prefix: str = "") -> dict[str, str]:
+    flat: dict[str, str] = {}
+    for key, value in cfg.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, dict):
+            flat.update(flatten(value, name + "."))
+        else:
+            flat[name] = str(value)
+    return flat
+
+
+def _git_commit() -> str:
+    import subprocess
+
+    try:
+        out = subprocess.run(
+            ["git", "rev-parse", "HEAD"],
+            cwd=Path(__file__).parent,
+            capture_output=True,
+            text=True,
+            timeout=5,
+        )
+        return out.stdout.strip() or "unknown"
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def _sweep_parent_id() -> Optional[str]:
+    """The parent run id the multirun callback left in the sweep directory, if any."""
+    try:
+        from hydra.core.hydra_config import HydraConfig
+        from hydra.types import RunMode
+
+        hydra_cfg = HydraConfig.get()
+    except (ImportError, ValueError):
+        return None
+    if hydra_cfg.mode != RunMode.MULTIRUN:
+        return None
+    marker = Path(hydra_cfg.sweep.dir) / PARENT_ID_FILE
+    return marker.read_text().strip() if marker.is_file() else None
+
+
+class MlflowTracker:
+    """Logs params, per-generation metrics, per-evaluation rows and artifacts of one run."""
+
+    def __init__(self, cfg: DictConfig) -> None:
+        self.cfg = cfg
+        self.uri = resolve_tracking_uri(cfg.tracking_uri)
+        self.rows: list[dict] = []
+        self.run_id: Optional[str] = None
+
+    @hookimpl
+    def gaitbench_run_start(self, run) -> None:
+        from mlflow.utils.mlflow_tags import MLFLOW_PARENT_RUN_ID, MLFLOW_RUN_NAME
+
+        check_reachable(self.uri)
+        client = self.client = _client(self.uri)
+        if STATE_RUN_ID in run.state:
+            self.run_id = run.state[STATE_RUN_ID]
+            client.update_run(self.run_id, status="RUNNING")
+            self._load_rows(run)
+            return
+        cfg = run.cfg
+        tags = {
+            "sim": cfg.sim.plugin,
+            "gait": cfg.gait.plugin,
+            "optimizer": cfg.optimizer.get("name", cfg.optimizer.plugin),
+            "fitness": cfg.fitness.plugin,
+            "seed": str(run.seed),
+            "gaitbench.version": __version__,
+            "git.commit": _git_commit(),
+            CHECKPOINT_TAG: str(run.output_dir / "checkpoint.pkl"),
+        }
+        name = self.cfg.run_name or f"{tags['optimizer']}-seed{run.seed}"
+        tags[MLFLOW_RUN_NAME] = name
+        parent = _sweep_parent_id()
+        if parent:
+            tags[MLFLOW_PARENT_RUN_ID] = parent
+        experiment = experiment_id(client, self.cfg.experiment, self.uri)
+        self.run_id = client.create_run(experiment, tags=tags, run_name=name).info.run_id
+        run.state[STATE_RUN_ID] = self.run_id
+        self._log_params(OmegaConf.to_container(cfg, resolve=True))
+        config_yaml = OmegaConf.to_yaml(cfg, resolve=True)
+        (run.output_dir / "config.yaml").write_text(config_yaml)
+        client.log_artifact(self.run_id, str(run.output_dir / "config.yaml"))
+
+    def _log_params(self, cfg: dict) -> None:
+        from mlflow.entities import Param
+
+        params = [Param(key, value[:6000]) for key, value in flatten(cfg).items()]
+        for start in range(0, len(params), 100):
+            self.client.log_batch(self.run_id, params=params[start : start + 100])
+
+    def _load_rows(self, run) -> None:
+        table = run.output_dir / "evaluations.csv"
+        if table.is_file():
+            with open(table) as handle:
+                self.rows = list(csv.DictReader(handle))
+
+    @hookimpl
+    def gaitbench_evaluation_end(self, run, evaluation) -> None:
+        self.rows.append(evaluation.as_row())
+
+    @hookimpl
+    def gaitbench_generation_end(self, run, generation) -> None:
+        from mlflow.entities import Metric
+
+        now = int(time.time() * 1000)
+        step = generation.generation
+        metrics = [Metric(k, v, now, step) for k, v in generation.stats.items()]
+        metrics.append(
+            Metric(
+                "best_fitness_by_evaluations",
+                generation.best_fitness,
+                now,
+                generation.evaluations_requested,
+            )
+        )
+        self.client.log_batch(self.run_id, metrics=metrics)
+        self._write_rows(run)
+
+    def _write_rows(self, run) -> Path:
+        table = run.output_dir / "evaluations.csv"
+        if self.rows:
+            with open(table, "w", newline="") as handle:
+                writer = csv.DictWriter(handle, fieldnames=list(self.rows[0]))
+                writer.writeheader()
+                writer.writerows(self.rows)
+        return table
+
+    @hookimpl
+    def gaitbench_run_end(self, run, status, result) -> None:
+        if self.run_id is None:
+            return
+        try:
+            if result is not None:
+                self._log_result(run, result)
+        finally:
+            self.client.set_terminated(self.run_id, status=status)
+
+    def _log_result(self, run, result) -> None:
+        from mlflow.entities import Metric
+
+        client, out = self.client, run.output_dir
+        best = result.best_evaluation
+        summary = {
+            "final_best_fitness": result.best_fitness,
+            "best_distance": best.distance,
+            "best_speed": best.speed,
+            "best_lateral_drift": best.lateral_drift,
+            "best_goal_time": best.goal_time if best.goal_time is not None else float("nan"),
+            "evaluations_requested": float(result.evaluations_requested),
+            "episodes_simulated": float(result.episodes_simulated),
+            "run_wall_seconds": result.wall_seconds,
+            "episode_wall_seconds": result.episode_wall_seconds,
+        }
+        now = int(time.time() * 1000)
+        client.log_batch(self.run_id, metrics=[Metric(k, v, now, 0) for k, v in summary.items()])
+        client.log_artifact(self.run_id, str(self._write_rows(run)))
+        best_file = out / "best_chromosome.json"
+        best_file.write_text(
+            json.dumps(
+                {
+                    "fitness": result.best_fitness,
+                    "genes": dict(zip(run.layout.names, map(float, result.best_chromosome))),
+                    "evaluation": best.as_row(),
+                },
+                indent=1,
+            )
+        )
+        client.log_artifact(self.run_id, str(best_file))
+        client.log_artifact(self.run_id, str(plot_convergence(result, out / "convergence.png")))
+        plot_step = getattr(run.gait, "plot_step", None)
+        if plot_step is not None:
+            client.log_artifact(self.run_id, str(plot_step(result.best_chromosome, out / "best_step.png")))
+        client.log_artifact(self.run_id, str(out / "checkpoint.pkl"))
+
+    @hookimpl
+    def gaitbench_find_checkpoint(self, run_id: str) -> Optional[str]:
+        try:
+            return _client(self.uri).get_run(run_id).data.tags.get(CHECKPOINT_TAG)
+        except Exception:  # noqa: BLE001 - not a run id this store knows
+            return None
+
+
+def plot_convergence(result, path: Path) -> Path:
+    """Fig. 5 for one run: max, min, mean and best fitness per generation."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    generations = [g.generation for g in result.generations]
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for key, style in (("max_fitness", "-"), ("mean_fitness", "--"), ("min_fitness", ":")):
+        ax.plot(generations, [g.stats[key] for g in result.generations], style, label=key)
+    ax.plot(generations, [g.best_fitness for g in result.generations], "k-", lw=2, label="best so far")
+    ax.set_xlabel("generation")
+    ax.set_ylabel("fitness")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+class MlflowSweepCallback(Callback):
+    """Hydra callback: one parent MLflow run per multirun; each job nests under it."""
+
+    def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
+        if config.tracker.plugin != "mlflow":
+            return
+        uri = resolve_tracking_uri(config.tracker.tracking_uri)
+        check_reachable(uri)
+        client = _client(uri)
+        experiment = experiment_id(client, config.tracker.experiment, uri)
+        sweep_dir = Path(config.hydra.sweep.dir)
+        sweep_dir.mkdir(parents=True, exist_ok=True)
+        name = f"sweep-{sweep_dir.name}"
+        parent = client.create_run(
+            experiment,
+            run_name=name,
+            tags={"gaitbench.sweep_dir": str(sweep_dir.resolve()), "gaitbench.version": __version__},
+        )
+        (sweep_dir / PARENT_ID_FILE).write_text(parent.info.run_id)
+        print(f"MLflow parent run {parent.info.run_id} ({uri})")
+
+    def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
+        marker = Path(config.hydra.sweep.dir) / PARENT_ID_FILE
+        if config.tracker.plugin != "mlflow" or not marker.is_file():
+            return
+        uri = resolve_tracking_uri(config.tracker.tracking_uri)
+        client = _client(uri)
+        parent_id = marker.read_text().strip()
+        parent = client.get_run(parent_id)
+        children = client.search_runs(
+            [parent.info.experiment_id], f"tags.mlflow.parentRunId = '{parent_id}'"
+        )
+        failed = any(child.info.status != "FINISHED" for child in children)
+        client.set_terminated(parent_id, status="FAILED" if failed or not children else "FINISHED")
+        print(runs_table_link(uri, parent.info.experiment_id))
+
+
+def runs_table_link(uri: str, experiment: str) -> str:
+    """Where the classic runs table of this experiment is in `mlflow ui`."""
+    return (
+        f"Compare runs: mlflow ui --backend-store-uri {uri} --host 127.0.0.1 --port 5000\n"
+        f"  then open http://127.0.0.1:5000/#/experiments/{experiment}/runs"
+    )
+
+
+@hookimpl
+def gaitbench_register_trackers(register) -> None:
+    register("mlflow", MlflowTracker)
+
+
+@hookimpl
+def gaitbench_register_configs(register) -> None:
+    register("tracker", "mlflow_schema", MlflowTrackerConfig)
