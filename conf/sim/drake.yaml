@@ -1,0 +1,24 @@
+# Drake simulator (plugins/drake): values on top of the schema the plugin registers as
+# sim/drake_schema (DrakeSimConfig), so Hydra type-checks every override.
+# The measurements behind these defaults are in docs/simulator.md.
+defaults:
+  - drake_schema
+  - _self_
+
+plugin: drake
+time_step: 0.008            # s; SAP with near_rigid_threshold 0 stays faithful at 8 ms
+contact_model: point        # point | hydroelastic
+discrete_solver: sap
+near_rigid_threshold: 0.0
+friction: 1.0
+goal_distance: 1.70         # m, the paper's sprint distance
+max_seconds: 15.0
+fall_height: 0.20           # m, torso origin (walk-ready: 0.317 m)
+fall_tilt_deg: 45.0
+kp: 20.0                    # N·m/rad
+kd: 0.5                     # N·m·s/rad
+effort_limit: 2.5           # N·m, MX-28 stall torque at 12 V
+velocity_limit: 5.76        # rad/s, MX-28 no-load speed at 12 V
+mass_scale: 0.932476        # 2.9 kg quoted / 3.11 kg in the source URDF
+start_posture: first_knot   # first_knot | walk_ready
+path_rate: 4.0              # base path samples per second

@@ -1,0 +1,352 @@
+"""The Drake episode runner: a Darwin-OP-class humanoid replaying joint trajectories open-loop.
+
+The diagram (plant, scene graph, trajectory source) is built once per process; each episode
+swaps the trajectory into the source and resets a Context, which is far cheaper than a
+rebuild (docs/simulator.md has the measured costs).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import xml.etree.ElementTree as ElementTree
+from importlib import resources
+from typing import Any
+
+import numpy as np
+from gaitbench_plugins.drake import check_sim_config
+from pydrake.geometry import (
+    AddContactMaterial,
+    AddRigidHydroelasticProperties,
+    HalfSpace,
+    ProximityProperties,
+    Sphere,
+)
+from pydrake.math import RigidTransform
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction, MultibodyPlantConfig
+from pydrake.multibody.tree import PdControllerGains
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import TrajectorySource
+from pydrake.trajectories import PiecewisePolynomial
+
+from gaitbench.episode import Episode
+from gaitbench.trajectory import LEG_JOINTS, JointTrajectory
+
+MODEL_FILE = "darwin_op.urdf"
+TORSO = "torso"
+FEET = ("l_foot", "r_foot")
+DRAKE_NAMESPACE = "http://drake.mit.edu"
+
+#: The walking engine's ready posture (darwin-op.md): knees bent, torso leaning 13° forward
+#: with flat soles.
+WALK_READY: dict[str, float] = {
+    "l_hip_yaw": 0.0,
+    "l_hip_roll": 0.015,
+    "l_hip_pitch": -0.631,
+    "l_knee": 0.928,
+    "l_ankle_pitch": -0.524,
+    "l_ankle_roll": -0.015,
+    "r_hip_yaw": 0.0,
+    "r_hip_roll": -0.015,
+    "r_hip_pitch": -0.631,
+    "r_knee": 0.928,
+    "r_ankle_pitch": -0.524,
+    "r_ankle_roll": 0.015,
+}
+
+
+def walk_ready_positions() -> np.ndarray:
+    """The ready posture in LEG_JOINTS order."""
+    return np.array([WALK_READY[name] for name in LEG_JOINTS])
+
+
+def model_text(mass_scale: float, friction: float) -> str:
+    """The packaged URDF with every mass and inertia scaled and the foot friction set.
+
+    Scaling mass and inertia by the same factor keeps each link's geometry; friction is written
+    into the feet so that Drake's combination rule (2 µ1 µ2 / (µ1 + µ2)) with an equal ground
+    value gives exactly ``friction``.
+    """
+    ElementTree.register_namespace("drake", DRAKE_NAMESPACE)
+    text = resources.files("gaitbench_plugins.drake").joinpath(MODEL_FILE).read_text()
+    robot = ElementTree.fromstring(text)
+    for inertial in robot.iter("inertial"):
+        mass = inertial.find("mass")
+        mass.set("value", repr(float(mass.get("value")) * mass_scale))
+        inertia = inertial.find("inertia")
+        for key, value in inertia.attrib.items():
+            inertia.set(key, repr(float(value) * mass_scale))
+    for tag in ("mu_dynamic", "mu_static"):
+        for element in robot.iter(f"{{{DRAKE_NAMESPACE}}}{tag}"):
+            element.set("value", repr(float(friction)))
+    return ElementTree.tostring(robot, encoding="unicode")
+
+
+class DrakeSimulator:
+    """One diagram per process; ``run_episode`` resets it and replays a trajectory."""
+
+    def __init__(self, sim_cfg: Any) -> None:
+        check_sim_config(sim_cfg)
+        self.cfg = sim_cfg
+        build_start = time.perf_counter()
+        self._build()
+        self.build_seconds = time.perf_counter() - build_start
+
+    # --- construction ---------------------------------------------------------------
+
+    def _build(self) -> None:
+        cfg = self.cfg
+        builder = DiagramBuilder()
+        plant_config = MultibodyPlantConfig(
+            time_step=float(cfg.time_step),
+            discrete_contact_approximation=str(cfg.discrete_solver),
+            contact_model="point" if cfg.contact_model == "point" else "hydroelastic_with_fallback",
+            sap_near_rigid_threshold=float(cfg.near_rigid_threshold),
+            use_sampled_output_ports=False,
+        )
+        plant, scene_graph = AddMultibodyPlant(plant_config, builder)
+        (self.model,) = Parser(plant).AddModelsFromString(
+            model_text(float(cfg.mass_scale), float(cfg.friction)), "urdf"
+        )
+        self._register_ground(plant)
+        # Without a model-instance argument: before Finalize() the per-instance overload can
+        # return an empty list, which would silently leave every servo without gains.
+        for actuator_index in plant.GetJointActuatorIndices():
+            actuator = plant.get_joint_actuator(actuator_index)
+            actuator.set_controller_gains(PdControllerGains(p=float(cfg.kp), d=float(cfg.kd)))
+            actuator.set_effort_limit(float(cfg.effort_limit))
+        plant.Finalize()
+
+        self.plant = plant
+        self.torso = plant.GetBodyByName(TORSO, self.model)
+        actuators = [plant.get_joint_actuator(i) for i in plant.GetJointActuatorIndices(self.model)]
+        actuator_joint_names = [actuator.joint().name() for actuator in actuators]
+        #: Column of LEG_JOINTS feeding each actuator, in actuator order (the desired-state order).
+        self.actuator_columns = np.array([LEG_JOINTS.index(name) for name in actuator_joint_names])
+        self.joint_position_indices = np.array(
+            [plant.GetJointByName(name, self.model).position_start() for name in LEG_JOINTS]
+        )
+        self.joint_lower = np.array(
+            [plant.GetJointByName(n, self.model).position_lower_limits()[0] for n in LEG_JOINTS]
+        )
+        self.joint_upper = np.array(
+            [plant.GetJointByName(n, self.model).position_upper_limits()[0] for n in LEG_JOINTS]
+        )
+
+        ready = walk_ready_positions()
+        self.trajectory_source = builder.AddSystem(
+            TrajectorySource(
+                self._desired_state_trajectory(
+                    np.array([0.0, 1.0]), np.vstack([ready, ready]), np.zeros((2, len(LEG_JOINTS)))
+                )
+            )
+        )
+        builder.Connect(
+            self.trajectory_source.get_output_port(),
+            plant.get_desired_state_input_port(self.model),
+        )
+        self.diagram = builder.Build()
+        self.simulator = Simulator(self.diagram)
+        self.context = self.simulator.get_mutable_context()
+        self.plant_context = plant.GetMyMutableContextFromRoot(self.context)
+        self.default_context = self.context.Clone()
+        self._collect_foot_spheres(scene_graph)
+
+    def _register_ground(self, plant: Any) -> None:
+        """A half-space at z = 0 with the configured friction (rigid if hydroelastic)."""
+        friction = float(self.cfg.friction)
+        properties = ProximityProperties()
+        AddContactMaterial(friction=CoulombFriction(friction, friction), properties=properties)
+        if self.cfg.contact_model == "hydroelastic":
+            AddRigidHydroelasticProperties(properties=properties)
+        plant.RegisterCollisionGeometry(
+            plant.world_body(), RigidTransform(), HalfSpace(), "ground", properties
+        )
+
+    def _collect_foot_spheres(self, scene_graph: Any) -> None:
+        """Sphere centres in each foot frame and their radius, to rest the soles on the ground."""
+        inspector = scene_graph.model_inspector()
+        self.foot_bodies = [self.plant.GetBodyByName(name, self.model) for name in FEET]
+        self.foot_sphere_centers = []
+        radii = set()
+        for foot in self.foot_bodies:
+            centers = []
+            for geometry_id in self.plant.GetCollisionGeometriesForBody(foot):
+                shape = inspector.GetShape(geometry_id)
+                if isinstance(shape, Sphere):
+                    centers.append(inspector.GetPoseInFrame(geometry_id).translation())
+                    radii.add(shape.radius())
+            self.foot_sphere_centers.append(np.array(centers))
+        (self.foot_sphere_radius,) = radii
+
+    def _desired_state_trajectory(
+        self, times: np.ndarray, positions: np.ndarray, velocities: np.ndarray
+    ) -> PiecewisePolynomial:
+        """First-order hold on [q_d; v_d] in actuator order, speeds clipped to the servo's."""
+        limit = float(self.cfg.velocity_limit)
+        q_desired = positions[:, self.actuator_columns]
+        v_desired = np.clip(velocities[:, self.actuator_columns], -limit, limit)
+        return PiecewisePolynomial.FirstOrderHold(times, np.hstack([q_desired, v_desired]).T)
+
+    # --- episode --------------------------------------------------------------------
+
+    def start_positions(self, trajectory: JointTrajectory) -> np.ndarray:
+        """Leg joint angles (LEG_JOINTS order) the episode starts from."""
+        if self.cfg.start_posture == "walk_ready":
+            return walk_ready_positions()
+        return trajectory.positions[0, self._trajectory_columns(trajectory)]
+
+    def _trajectory_columns(self, trajectory: JointTrajectory) -> list[int]:
+        """Trajectory columns in LEG_JOINTS order (a trajectory may order its joints otherwise)."""
+        return [trajectory.joints.index(name) for name in LEG_JOINTS]
+
+    def reset(self, leg_positions: np.ndarray) -> None:
+        """Restore the initial Context, then stand the robot on its soles over x = y = 0.
+
+        The torso is oriented so that the lower foot is flat (both, in the ready posture) and
+        lowered until the lowest foot sphere touches the ground: no drop, no penetration.
+        """
+        self.context.SetTimeStateAndParametersFrom(self.default_context)
+        q = self.plant.GetPositions(self.plant_context)
+        q[self.joint_position_indices] = leg_positions
+        self.plant.SetPositions(self.plant_context, q)
+        self.plant.SetFreeBodyPose(self.plant_context, self.torso, RigidTransform())
+        # With the torso at the world origin, poses in world are poses in the torso frame B.
+        p_BS_feet = [
+            self.plant.EvalBodyPoseInWorld(self.plant_context, foot).multiply(centers.T)
+            for foot, centers in zip(self.foot_bodies, self.foot_sphere_centers, strict=True)
+        ]
+        for foot in self.foot_bodies:
+            R_WB = self.plant.EvalBodyPoseInWorld(self.plant_context, foot).rotation().inverse()
+            heights = [R_WB.multiply(p_BS)[2].min() for p_BS in p_BS_feet]
+            if heights[self.foot_bodies.index(foot)] <= min(heights) + 1e-9:
+                break
+        base_height = self.foot_sphere_radius - min(heights)
+        self.plant.SetFreeBodyPose(
+            self.plant_context, self.torso, RigidTransform(R_WB, [0.0, 0.0, base_height])
+        )
+        self.simulator.Initialize()
+
+    def _trajectory_problem(self, trajectory: JointTrajectory) -> str | None:
+        """Why a trajectory cannot be simulated, or None."""
+        missing = sorted(set(LEG_JOINTS) - set(trajectory.joints))
+        if missing:
+            return f"trajectory lacks joints {missing}"
+        if trajectory.times.size < 2 or not np.all(np.diff(trajectory.times) > 0):
+            return "trajectory knot times must be at least two and strictly increasing"
+        for name in ("times", "positions", "velocities"):
+            if not np.all(np.isfinite(getattr(trajectory, name))):
+                return f"trajectory {name} contain NaN or infinity"
+        if not trajectory.cycle_seconds > 0:
+            return f"trajectory cycle_seconds must be > 0, got {trajectory.cycle_seconds}"
+        return None
+
+    def _stop_times(self, cycle_seconds: float) -> tuple[np.ndarray, set[int]]:
+        """Where AdvanceTo stops: every half cycle, every path sample, every cycle, the end.
+
+        Returns the times and the indices of those that are cycle boundaries.
+        """
+        end = float(self.cfg.max_seconds)
+        chunk = cycle_seconds / 2
+        candidates = np.concatenate(
+            [
+                np.arange(1, math.floor(end / chunk + 1e-9) + 1) * chunk,
+                np.arange(1, math.floor(end * float(self.cfg.path_rate) + 1e-9) + 1)
+                / float(self.cfg.path_rate),
+                [end],
+            ]
+        )
+        stops = np.unique(np.round(candidates[candidates <= end + 1e-9], 9))
+        cycles = stops / cycle_seconds
+        boundaries = {i for i, c in enumerate(cycles) if abs(c - round(c)) < 1e-7}
+        return stops, boundaries
+
+    def run_episode(self, trajectory: JointTrajectory) -> Episode:
+        """Simulate one episode; a gait that cannot be simulated gives a failed Episode."""
+        wall_start = time.perf_counter()
+        problem = self._trajectory_problem(trajectory)
+        if problem is not None:
+            return Episode.failed(problem, time.perf_counter() - wall_start)
+        try:
+            return self._simulate(trajectory, wall_start)
+        # Drake reports solver failures and bad numerics as RuntimeError or ValueError: a bad
+        # gait must score, not crash an optimisation run.
+        except (RuntimeError, ValueError) as error:
+            return Episode.failed(f"drake: {error}", time.perf_counter() - wall_start)
+
+    def _simulate(self, trajectory: JointTrajectory, wall_start: float) -> Episode:
+        columns = self._trajectory_columns(trajectory)
+        positions = trajectory.positions[:, columns]
+        desired = self._desired_state_trajectory(
+            trajectory.times, positions, trajectory.velocities[:, columns]
+        )
+        self.trajectory_source.UpdateTrajectory(desired)
+        self.reset(self.start_positions(trajectory))
+
+        cos_fall_tilt = math.cos(math.radians(float(self.cfg.fall_tilt_deg)))
+        fall_height = float(self.cfg.fall_height)
+        goal_distance = float(self.cfg.goal_distance)
+        num_joints = len(LEG_JOINTS)
+        q_desired_rows = slice(0, num_joints)
+
+        X_WB = self.torso.EvalPoseInWorld(self.plant_context)
+        start = X_WB.translation().copy()
+        path = [(0.0, *start)]
+        interval_xy = [start[:2].copy()]
+        interval_times = [0.0]
+        squared_errors = []
+        termination, fall_time, goal_time = "timeout", None, None
+        previous_time, previous_x = 0.0, start[0]
+
+        stops, cycle_boundaries = self._stop_times(trajectory.cycle_seconds)
+        for stop_index, stop in enumerate(stops):
+            self.simulator.AdvanceTo(stop)
+            state = self.plant.GetPositionsAndVelocities(self.plant_context)
+            if not np.all(np.isfinite(state)):
+                return Episode.failed(
+                    f"state became NaN before t = {stop:.3f} s", time.perf_counter() - wall_start
+                )
+            X_WB = self.torso.EvalPoseInWorld(self.plant_context)
+            base = X_WB.translation()
+            path.append((stop, *base))
+            if stop_index in cycle_boundaries:
+                interval_xy.append(base[:2].copy())
+                interval_times.append(stop)
+            q_error = (
+                state[self.joint_position_indices]
+                - desired.value(stop)[q_desired_rows, 0][self._inverse_actuator_columns]
+            )
+            squared_errors.append(float(np.mean(q_error**2)))
+
+            if base[2] < fall_height or X_WB.rotation().matrix()[2, 2] < cos_fall_tilt:
+                termination, fall_time = "fell", stop
+                break
+            if base[0] - start[0] >= goal_distance:
+                termination = "goal"
+                fraction = (goal_distance - (previous_x - start[0])) / (base[0] - previous_x)
+                goal_time = previous_time + fraction * (stop - previous_time)
+                break
+            previous_time, previous_x = stop, base[0]
+
+        end_time = float(self.context.get_time())
+        if interval_times[-1] != end_time:
+            interval_xy.append(np.array(path[-1][1:3]))
+            interval_times.append(end_time)
+        return Episode(
+            interval_xy=np.array(interval_xy),
+            interval_times=np.array(interval_times),
+            base_path=np.array(path),
+            termination=termination,
+            sim_seconds=end_time,
+            wall_seconds=time.perf_counter() - wall_start,
+            fall_time=fall_time,
+            goal_time=goal_time,
+            tracking_rms=math.sqrt(float(np.mean(squared_errors))),
+        )
+
+    @property
+    def _inverse_actuator_columns(self) -> np.ndarray:
+        """Maps actuator-ordered rows back to LEG_JOINTS order."""
+        return np.argsort(self.actuator_columns)
