@@ -1,1 +1,194 @@
-"""Built-in plugin: genetic."""
+"""Built-in plugin: the paper's GA-1..GA-4 as pymoo operator compositions, and pymoo baselines.
+
+This module stays light (no pymoo at import time, as the plugin loader imports every plugin
+before any run): it holds the config schemas, their validation and the hook implementations.
+The factories import :mod:`.algorithms` when an optimiser is actually built.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, Callable, Dict
+
+import numpy as np
+from omegaconf import DictConfig, OmegaConf
+
+from gaitbench.hookspecs import hookimpl
+
+if TYPE_CHECKING:
+    from pymoo.core.algorithm import Algorithm
+
+    from gaitbench.genome import GeneLayout
+
+#: Allowed values of the string-valued options of the genetic plugin.
+SELECTIONS = ("random", "roulette")
+CROSSOVERS = ("random_parts", "plane_block")
+SURVIVALS = ("generational", "elitist")
+DRAWS = ("uniform", "gaussian")
+DUPLICATES = ("none", "pymoo", "mutate")
+GENE_KINDS = ("poly", "A", "B", "C")
+
+#: Registered baseline plugin names -> what they build.
+BASELINES = {
+    "pymoo_ga": "pymoo's GA with its default operators",
+    "pymoo_de": "pymoo's differential evolution",
+    "pymoo_pso": "pymoo's particle swarm optimisation",
+    "pymoo_cmaes": "pymoo's CMA-ES (cma package), x0 = best of the initial population",
+    "random_search": "uniform random samples within the gene bounds",
+}
+
+
+@dataclass
+class CrossoverConfig:
+    """Which crossover, and how often it applies."""
+
+    name: str = "random_parts"
+    #: Share of selected pairs that are crossed (the rest pass as copies); the paper crosses all.
+    prob: float = 1.0
+    #: ``random_parts`` only: the chance that each gene is swapped between the two children.
+    swap_prob: float = 0.5
+
+
+@dataclass
+class MutationScale:
+    """Gaussian step per gene kind, as a fraction of that gene's bound width."""
+
+    poly: float = 0.1
+    A: float = 0.1
+    B: float = 0.1
+    C: float = 0.1
+
+
+@dataclass
+class MutationConfig:
+    """The paper's mutation: ``rate`` of the new population, one gene each."""
+
+    rate: float = 0.1
+    #: ``uniform``: redraw the gene within its bounds (paper); ``gaussian``: step, clipped.
+    draw: str = "uniform"
+    scale: MutationScale = field(default_factory=MutationScale)
+
+
+@dataclass
+class GeneticConfig:
+    """Schema of ``conf/optimizer/ga{1..4}.yaml``: one GA is one choice of operators."""
+
+    plugin: str = "genetic"
+    name: str = "ga4"
+    pop_size: int = 20
+    generations: int = 10
+    selection: str = "roulette"
+    crossover: CrossoverConfig = field(default_factory=CrossoverConfig)
+    survival: str = "elitist"
+    mutation: MutationConfig = field(default_factory=MutationConfig)
+    #: ``none`` keeps clones (paper), ``pymoo`` re-mates them away, ``mutate`` re-mutates them.
+    eliminate_duplicates: str = "none"
+
+
+@dataclass
+class BaselineConfig:
+    """Schema of the baseline optimisers; ``options`` go to the pymoo constructor unchanged."""
+
+    plugin: str = "pymoo_ga"
+    name: str = "ga"
+    pop_size: int = 20
+    generations: int = 10
+    options: Dict[str, Any] = field(default_factory=dict)
+
+
+def _node(cfg: Any) -> DictConfig:
+    return cfg if isinstance(cfg, DictConfig) else OmegaConf.create(cfg)
+
+
+def _require(ok: bool, key: str, value: Any, allowed: str) -> None:
+    if not ok:
+        raise ValueError(f"optimizer.{key}={value!r} is out of range; allowed: {allowed}")
+
+
+def _choice(cfg: DictConfig, key: str, allowed: tuple[str, ...]) -> None:
+    value = OmegaConf.select(cfg, key)
+    _require(value in allowed, key, value, ", ".join(allowed))
+
+
+def _fraction(cfg: DictConfig, key: str) -> None:
+    value = OmegaConf.select(cfg, key)
+    ok = isinstance(value, (int, float)) and 0.0 <= value <= 1.0
+    _require(ok, key, value, "a number in [0, 1]")
+
+
+def check_optimizer_config(cfg: Any) -> None:
+    """Raise ValueError naming the key and its allowed values if ``cfg`` cannot be run.
+
+    Accepts a DictConfig, a dict or a schema dataclass. Hydra checks types; this checks ranges.
+    """
+    node = _node(cfg)
+    plugin = node.get("plugin")
+    plugins = ("genetic", *BASELINES)
+    _require(plugin in plugins, "plugin", plugin, ", ".join(plugins))
+    pop_size, generations = node.get("pop_size"), node.get("generations")
+    _require(isinstance(pop_size, int) and pop_size >= 2, "pop_size", pop_size, "an integer >= 2")
+    _require(
+        isinstance(generations, int) and generations >= 1,
+        "generations",
+        generations,
+        "an integer >= 1",
+    )
+    if plugin != "genetic":
+        options = node.get("options")
+        _require(isinstance(options, (DictConfig, dict)), "options", options, "a mapping")
+        return
+    _choice(node, "selection", SELECTIONS)
+    _choice(node, "crossover.name", CROSSOVERS)
+    _choice(node, "survival", SURVIVALS)
+    _choice(node, "mutation.draw", DRAWS)
+    _choice(node, "eliminate_duplicates", DUPLICATES)
+    for key in ("crossover.prob", "crossover.swap_prob", "mutation.rate"):
+        _fraction(node, key)
+    for kind in GENE_KINDS:
+        key = f"mutation.scale.{kind}"
+        value = OmegaConf.select(node, key)
+        ok = isinstance(value, (int, float)) and value >= 0.0
+        _require(ok, key, value, "a number >= 0 (fraction of the bound width)")
+
+
+def distinct_share(X: np.ndarray) -> float:
+    """Share of exactly distinct genomes (rows) in ``X``: 1.0 means no clones.
+
+    An elitist GA fills with clones within a few generations; logging this per generation shows
+    when a run stopped exploring.
+    """
+    X = np.asarray(X)
+    if X.ndim != 2 or len(X) == 0:
+        raise ValueError(f"distinct_share needs a non-empty 2-D array of genomes, got {X.shape}")
+    return len(np.unique(X, axis=0)) / len(X)
+
+
+def make_genetic(
+    cfg: Any, layout: GeneLayout, initial_population: np.ndarray, seed: int
+) -> Algorithm:
+    """Build GA-1..GA-4 (or any other composition of this plugin's operators)."""
+    from .algorithms import build_genetic
+
+    return build_genetic(cfg, layout, initial_population, seed)
+
+
+def make_baseline(
+    cfg: Any, layout: GeneLayout, initial_population: np.ndarray, seed: int
+) -> Algorithm:
+    """Build the baseline named by ``cfg.plugin`` (one of :data:`BASELINES`)."""
+    from .algorithms import build_baseline
+
+    return build_baseline(cfg, layout, initial_population, seed)
+
+
+@hookimpl
+def gaitbench_register_optimizers(register: Callable[..., None]) -> None:
+    register("genetic", make_genetic)
+    for name in BASELINES:
+        register(name, make_baseline)
+
+
+@hookimpl
+def gaitbench_register_configs(register: Callable[..., None]) -> None:
+    register("optimizer", "genetic_schema", GeneticConfig)
+    register("optimizer", "baseline_schema", BaselineConfig)

@@ -1,0 +1,17 @@
+# GA-2 (Salehi et al. 2018, Table 2): roulette-wheel parents, random-parts crossover,
+# 10 % single-gene mutation, children replace their parents.
+defaults:
+  - genetic_schema
+  - _self_
+
+name: ga2
+selection: roulette
+crossover:
+  name: random_parts
+  prob: 1.0
+  swap_prob: 0.5
+survival: generational
+mutation:
+  rate: 0.1
+  draw: uniform
+eliminate_duplicates: none

@@ -1,0 +1,204 @@
+"""Builders: a config plus the shared initial population -> a pymoo Algorithm for ask/tell.
+
+Every builder returns an algorithm whose first ``ask()`` is the given initial population
+(common random numbers across optimisers for one seed), constructed with ``seed`` so that
+``setup(problem)`` alone is reproducible, and drawing all randomness from pymoo's
+``random_state``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numpy as np
+from omegaconf import DictConfig, OmegaConf
+from pymoo.algorithms.base.genetic import GeneticAlgorithm
+from pymoo.algorithms.soo.nonconvex.cmaes import CMAES
+from pymoo.algorithms.soo.nonconvex.de import DE
+from pymoo.algorithms.soo.nonconvex.ga import GA, FitnessSurvival
+from pymoo.algorithms.soo.nonconvex.pso import PSO
+from pymoo.algorithms.soo.nonconvex.random_search import RandomSearch
+from pymoo.core.algorithm import Algorithm
+from pymoo.core.initialization import Initialization
+from pymoo.core.population import Population
+from pymoo.core.problem import Problem
+from pymoo.core.termination import NoTermination
+from pymoo.operators.sampling.rnd import FloatRandomSampling
+from pymoo.operators.selection.rnd import RandomSelection
+from pymoo.util.display.single import SingleObjectiveOutput
+
+from gaitbench.genome import GeneLayout
+
+from . import GENE_KINDS, check_optimizer_config
+from .operators import (
+    GenerationalSurvival,
+    PaperMating,
+    PlaneBlockCrossover,
+    RandomPartsCrossover,
+    RouletteWheelSelection,
+    SingleGeneMutation,
+)
+
+
+def _container(cfg: Any) -> dict[str, Any]:
+    node = cfg if isinstance(cfg, DictConfig) else OmegaConf.create(cfg)
+    return OmegaConf.to_container(node, resolve=True)
+
+
+def _initial_population(
+    layout: GeneLayout, initial_population: np.ndarray, pop_size: int | None
+) -> np.ndarray:
+    """A checked copy; ``pop_size`` None means any number of rows is fine."""
+    X = np.array(initial_population, dtype=float)
+    if X.ndim != 2 or X.shape[1] != layout.size or len(X) == 0:
+        raise ValueError(
+            f"initial population has shape {X.shape}; this gait model needs (n, {layout.size})"
+        )
+    if pop_size is not None and len(X) != pop_size:
+        raise ValueError(f"initial population has {len(X)} rows; optimizer.pop_size is {pop_size}")
+    if not np.isfinite(X).all():
+        raise ValueError("initial population has non-finite genes")
+    outside = (X < layout.lower) | (X > layout.upper)
+    if outside.any():
+        gene = layout.names[int(np.flatnonzero(outside.any(axis=0))[0])]
+        raise ValueError(f"initial population is outside the bounds of gene {gene!r} (and maybe more)")
+    return X
+
+
+def build_genetic(
+    cfg: Any, layout: GeneLayout, initial_population: np.ndarray, seed: int
+) -> GeneticAlgorithm:
+    """GA-1..GA-4 as pymoo's GeneticAlgorithm with the operators the config names."""
+    check_optimizer_config(cfg)
+    c = _container(cfg)
+    unknown = sorted(set(layout.kinds) - set(GENE_KINDS))
+    if unknown:
+        raise ValueError(f"gene layout has kinds {unknown}; mutation scales exist for {GENE_KINDS}")
+    X0 = _initial_population(layout, initial_population, c["pop_size"])
+    selection = RouletteWheelSelection() if c["selection"] == "roulette" else RandomSelection()
+    cross = c["crossover"]
+    if cross["name"] == "plane_block":
+        crossover = PlaneBlockCrossover(layout.plane_mask("sagittal"), prob=cross["prob"])
+    else:
+        crossover = RandomPartsCrossover(swap_prob=cross["swap_prob"], prob=cross["prob"])
+    mut = c["mutation"]
+    mutation = SingleGeneMutation(layout.kinds, rate=mut["rate"], draw=mut["draw"], scale=mut["scale"])
+    survival = FitnessSurvival() if c["survival"] == "elitist" else GenerationalSurvival()
+    return GeneticAlgorithm(
+        pop_size=c["pop_size"],
+        sampling=X0,
+        mating=PaperMating(selection, crossover, mutation, duplicates=c["eliminate_duplicates"]),
+        survival=survival,
+        # Duplicates are handled in mating only: the shared initial population stays whole.
+        eliminate_duplicates=False,
+        output=SingleObjectiveOutput(),
+        seed=seed,
+    )
+
+
+class GeneratorNormal:
+    """``randn(lam, n)`` for the cma package, drawn from pymoo's Generator.
+
+    cma otherwise seeds and samples the global ``np.random`` (and treats seed 0 as "use the
+    clock"), which would make CMA-ES runs depend on anything else using that global state.
+    """
+
+    def __init__(self, random_state: np.random.Generator) -> None:
+        self.random_state = random_state
+
+    def __call__(self, *shape: int) -> np.ndarray:
+        return self.random_state.standard_normal(shape)
+
+
+class SeededCMAES(CMAES):
+    """pymoo's CMA-ES whose first generation is the given population and x0 its best member."""
+
+    def __init__(self, initial_population: np.ndarray, seed: int | None = None, **kwargs: Any):
+        super().__init__(**kwargs)
+        self.initialization = Initialization(initial_population)
+        self.n_sample_points = len(initial_population)
+        self.seed = seed
+
+    def _setup(self, problem, **kwargs):
+        super()._setup(problem, **kwargs)
+        self.options["seed"] = np.nan
+        self.options["randn"] = GeneratorNormal(self.random_state)
+
+
+class InitialThenRandomSearch(RandomSearch):
+    """Pure random search: the given population first, then uniform samples within the bounds."""
+
+    def __init__(
+        self, initial_population: np.ndarray, pop_size: int, seed: int | None = None, **kwargs: Any
+    ):
+        super().__init__(
+            n_points_per_iteration=pop_size, sampling=FloatRandomSampling(), seed=seed, **kwargs
+        )
+        self.initial_population = initial_population
+
+    def _initialize_infill(self):
+        return Population.new(X=self.initial_population.copy())
+
+
+def build_baseline(
+    cfg: Any, layout: GeneLayout, initial_population: np.ndarray, seed: int
+) -> Algorithm:
+    """pymoo's GA, DE, PSO, CMA-ES or random search, started from the shared population."""
+    check_optimizer_config(cfg)
+    c = _container(cfg)
+    plugin, pop_size, options = c["plugin"], c["pop_size"], c["options"]
+    if plugin == "pymoo_cmaes":
+        X0 = _initial_population(layout, initial_population, None)
+        return SeededCMAES(X0, seed=seed, pop_size=pop_size, **options)
+    if plugin == "random_search":
+        X0 = _initial_population(layout, initial_population, None)
+        return InitialThenRandomSearch(X0, pop_size, seed=seed, **options)
+    X0 = _initial_population(layout, initial_population, pop_size)
+    classes = {"pymoo_ga": GA, "pymoo_de": DE, "pymoo_pso": PSO}
+    return classes[plugin](pop_size=pop_size, sampling=X0, seed=seed, **options)
+
+
+@dataclass
+class AskTellTrace:
+    """What one ask/tell run saw: per generation, the asked genomes and their fitness."""
+
+    asked: list[np.ndarray] = field(default_factory=list)
+    fitness: list[np.ndarray] = field(default_factory=list)
+    #: Fitness of the algorithm's population after each tell (its survivors).
+    population_fitness: list[np.ndarray] = field(default_factory=list)
+
+    @property
+    def best(self) -> float:
+        """Best fitness of any evaluated genome."""
+        return float(max(f.max() for f in self.fitness))
+
+
+def run_ask_tell(
+    algorithm: Algorithm,
+    problem: Problem,
+    fitness: Callable[[np.ndarray], np.ndarray],
+    budget: int,
+    seed: int,
+) -> AskTellTrace:
+    """Drive ``algorithm`` exactly as gaitbench's core does, minus simulation, cache and hooks.
+
+    ``fitness`` maps genomes (n, n_var) to fitness values to maximise; pymoo is told ``-fitness``.
+    Stops when ``budget`` evaluations are spent or the algorithm has nothing more to ask.
+    """
+    algorithm.setup(problem, termination=NoTermination(), seed=seed)
+    trace = AskTellTrace()
+    evaluations = 0
+    while evaluations < budget and algorithm.has_next():
+        pop = algorithm.ask()
+        if pop is None or len(pop) == 0:
+            break
+        X = pop.get("X")
+        f = np.asarray(fitness(X), dtype=float)
+        pop.set("F", -f[:, None])
+        algorithm.tell(infills=pop)
+        evaluations += len(pop)
+        trace.asked.append(X)
+        trace.fitness.append(f)
+        trace.population_fitness.append(-algorithm.pop.get("F")[:, 0])
+    return trace
