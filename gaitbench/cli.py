@@ -13,7 +13,7 @@ import sys
 import hydra
 from omegaconf import DictConfig
 
-from gaitbench.config import CONFIG_NAME, CONFIG_MODULE, register_schemas
+from gaitbench.config import CONFIG_MODULE, CONFIG_NAME, register_schemas
 
 
 def _user_error(message: str) -> None:

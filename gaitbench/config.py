@@ -9,7 +9,7 @@ list of the valid ones (``optimizer=ga9``).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Optional
+from typing import Any
 
 from omegaconf import MISSING, DictConfig
 
@@ -29,9 +29,9 @@ class GaitbenchConfig:
     evaluator: Any = MISSING
     tracker: Any = MISSING
     #: MLflow run id or checkpoint path to continue from.
-    resume: Optional[str] = None
+    resume: str | None = None
     #: Where checkpoints and per-run files go; ``null`` means Hydra's output directory.
-    output_dir: Optional[str] = None
+    output_dir: str | None = None
 
 
 def register_schemas() -> None:
@@ -40,7 +40,9 @@ def register_schemas() -> None:
 
     from gaitbench.plugins import plugin_manager, register_configs
 
-    ConfigStore.instance().store(name="gaitbench_schema", node=GaitbenchConfig, provider="gaitbench")
+    ConfigStore.instance().store(
+        name="gaitbench_schema", node=GaitbenchConfig, provider="gaitbench"
+    )
     register_configs(plugin_manager())
 
 

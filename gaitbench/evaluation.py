@@ -78,7 +78,11 @@ class EvaluationPipeline:
 
     def evaluate(self, chromosome: np.ndarray) -> Evaluation:
         episode = self.episode(chromosome)
-        fitness = 0.0 if episode.termination == "failed" else self.fitness_function(episode, self.fitness_cfg)
+        fitness = (
+            0.0
+            if episode.termination == "failed"
+            else self.fitness_function(episode, self.fitness_cfg)
+        )
         if not np.isfinite(fitness):
             fitness, episode.failure, episode.termination = 0.0, "non-finite fitness", "failed"
         return Evaluation(

@@ -15,7 +15,8 @@ imports light: import pydrake, mlflow or ray inside the factories you register.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING, Any, Callable
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
 
 import pluggy
 

@@ -7,8 +7,9 @@ Built-in plugins are found exactly like third-party ones: through the
 from __future__ import annotations
 
 import functools
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import Any
 
 import pluggy
 

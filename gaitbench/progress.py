@@ -62,7 +62,10 @@ class ProgressReporter:
             ("distance / speed", f"{best.distance:.3f} m / {best.speed:.3f} m/s"),
             ("lateral drift", f"{best.lateral_drift:+.3f} m"),
             ("ended by", best.termination),
-            ("evaluations (episodes simulated)", f"{result.evaluations_requested} ({result.episodes_simulated})"),
+            (
+                "evaluations (episodes simulated)",
+                f"{result.evaluations_requested} ({result.episodes_simulated})",
+            ),
             ("wall time", f"{result.wall_seconds:.1f} s"),
             ("artifacts", str(run.output_dir)),
         ):

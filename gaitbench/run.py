@@ -260,11 +260,13 @@ def _evaluate_population(
     """Evaluate a population, simulating only genomes never seen before in this run."""
     keys = [x.tobytes() for x in chromosomes]
     new = {}
-    for key, x in zip(keys, chromosomes):
+    for key, x in zip(keys, chromosomes, strict=True):
         if key not in progress.cache and key not in new:
             new[key] = x
     if new:
-        for key, evaluation in zip(new, evaluator.evaluate(np.array(list(new.values())))):
+        for key, evaluation in zip(
+            new, evaluator.evaluate(np.array(list(new.values()))), strict=True
+        ):
             progress.cache[key] = evaluation
             progress.episode_wall_seconds += evaluation.wall_seconds
     progress.episodes_simulated += len(new)

@@ -16,7 +16,7 @@ import urllib.error
 import urllib.request
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Optional
+from typing import Any
 
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
@@ -34,12 +34,12 @@ class MlflowTrackerConfig:
     """Where runs go. ``tracking_uri: null`` means ``$MLFLOW_TRACKING_URI`` or ./mlflow.db."""
 
     plugin: str = "mlflow"
-    tracking_uri: Optional[str] = None
+    tracking_uri: str | None = None
     experiment: str = "gaitbench"
-    run_name: Optional[str] = None
+    run_name: str | None = None
 
 
-def resolve_tracking_uri(uri: Optional[str]) -> str:
+def resolve_tracking_uri(uri: str | None) -> str:
     """An absolute URI: relative sqlite paths are resolved against the launch directory."""
     uri = uri or os.environ.get("MLFLOW_TRACKING_URI") or "sqlite:///mlflow.db"
     if uri.startswith("sqlite:///") and not uri.startswith("sqlite:////"):
@@ -107,7 +107,7 @@ def _git_commit() -> str:
         return "unknown"
 
 
-def _sweep_parent_id() -> Optional[str]:
+def _sweep_parent_id() -> str | None:
     """The parent run id the multirun callback left in the sweep directory, if any."""
     try:
         from hydra.core.hydra_config import HydraConfig
@@ -129,7 +129,7 @@ class MlflowTracker:
         self.cfg = cfg
         self.uri = resolve_tracking_uri(cfg.tracking_uri)
         self.rows: list[dict] = []
-        self.run_id: Optional[str] = None
+        self.run_id: str | None = None
 
     @hookimpl
     def gaitbench_run_start(self, run) -> None:
@@ -244,7 +244,9 @@ class MlflowTracker:
             json.dumps(
                 {
                     "fitness": result.best_fitness,
-                    "genes": dict(zip(run.layout.names, map(float, result.best_chromosome))),
+                    "genes": dict(
+                        zip(run.layout.names, map(float, result.best_chromosome), strict=True)
+                    ),
                     "evaluation": best.as_row(),
                 },
                 indent=1,
@@ -254,11 +256,13 @@ class MlflowTracker:
         client.log_artifact(self.run_id, str(plot_convergence(result, out / "convergence.png")))
         plot_step = getattr(run.gait, "plot_step", None)
         if plot_step is not None:
-            client.log_artifact(self.run_id, str(plot_step(result.best_chromosome, out / "best_step.png")))
+            client.log_artifact(
+                self.run_id, str(plot_step(result.best_chromosome, out / "best_step.png"))
+            )
         client.log_artifact(self.run_id, str(out / "checkpoint.pkl"))
 
     @hookimpl
-    def gaitbench_find_checkpoint(self, run_id: str) -> Optional[str]:
+    def gaitbench_find_checkpoint(self, run_id: str) -> str | None:
         try:
             return _client(self.uri).get_run(run_id).data.tags.get(CHECKPOINT_TAG)
         except Exception:  # noqa: BLE001 - not a run id this store knows
@@ -276,7 +280,9 @@ def plot_convergence(result, path: Path) -> Path:
     fig, ax = plt.subplots(figsize=(6, 4))
     for key, style in (("max_fitness", "-"), ("mean_fitness", "--"), ("min_fitness", ":")):
         ax.plot(generations, [g.stats[key] for g in result.generations], style, label=key)
-    ax.plot(generations, [g.best_fitness for g in result.generations], "k-", lw=2, label="best so far")
+    ax.plot(
+        generations, [g.best_fitness for g in result.generations], "k-", lw=2, label="best so far"
+    )
     ax.set_xlabel("generation")
     ax.set_ylabel("fitness")
     ax.legend()
@@ -302,7 +308,10 @@ class MlflowSweepCallback(Callback):
         parent = client.create_run(
             experiment,
             run_name=name,
-            tags={"gaitbench.sweep_dir": str(sweep_dir.resolve()), "gaitbench.version": __version__},
+            tags={
+                "gaitbench.sweep_dir": str(sweep_dir.resolve()),
+                "gaitbench.version": __version__,
+            },
         )
         (sweep_dir / PARENT_ID_FILE).write_text(parent.info.run_id)
         print(f"MLflow parent run {parent.info.run_id} ({uri})")

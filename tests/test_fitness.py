@@ -2,15 +2,15 @@
 
 import numpy as np
 import pytest
-from omegaconf import OmegaConf
-
-from gaitbench.episode import Episode
 from gaitbench_plugins.fitness import (
     FitnessConfig,
     salehi2018_forward,
     salehi2018_printed,
     speed,
 )
+from omegaconf import OmegaConf
+
+from gaitbench.episode import Episode
 
 CFG = OmegaConf.structured(FitnessConfig)
 

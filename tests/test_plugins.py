@@ -1,7 +1,6 @@
 """The plugin system: hook contract, registries, and discovery of a real third-party package."""
 
 import inspect
-import os
 import subprocess
 import sys
 from pathlib import Path
@@ -93,31 +92,37 @@ def third_party_site(tmp_path_factory) -> Path:
     """The example plugin really installed (pip, no dependencies) into its own site dir."""
     target = tmp_path_factory.mktemp("site")
     subprocess.run(
-        [sys.executable, "-m", "pip", "install", "--quiet", "--no-deps", "--no-build-isolation",
-         "--target", str(target), str(FIXTURE)],
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "install",
+            "--quiet",
+            "--no-deps",
+            "--no-build-isolation",
+            "--target",
+            str(target),
+            str(FIXTURE),
+        ],
         check=True,
     )
     return target
 
 
-def run_cli(args, site: Path, cwd: Path) -> subprocess.CompletedProcess:
-    env = {**os.environ, "PYTHONPATH": str(site)}
-    return subprocess.run(
-        [sys.executable, "-m", "gaitbench", *args],
-        env=env, cwd=cwd, capture_output=True, text=True, timeout=120,
-    )
-
-
 class TestThirdPartyPlugin:
-    def test_listed_with_its_distribution(self, third_party_site, tmp_path):
-        """`gaitbench plugins` lists the installed package's fitness function and who provides it."""
-        out = run_cli(["plugins"], third_party_site, tmp_path)
+    def test_listed_with_its_distribution(self, cli, third_party_site, tmp_path):
+        """`gaitbench plugins` lists the fitness function of the installed package and its name."""
+        out = cli(["plugins"], tmp_path, env={"PYTHONPATH": str(third_party_site)})
         assert out.returncode == 0, out.stderr
         assert "straight_distance" in out.stdout
         assert "gaitbench-example-plugin" in out.stdout
 
-    def test_its_config_option_composes(self, third_party_site, tmp_path):
-        """`fitness=straight_distance` works once the package is installed, with no edit to gaitbench."""
-        out = run_cli(["fitness=straight_distance", "--cfg", "job"], third_party_site, tmp_path)
+    def test_its_config_option_composes(self, cli, third_party_site, tmp_path):
+        """`fitness=straight_distance` composes once the package is installed."""
+        out = cli(
+            ["fitness=straight_distance", "--cfg", "job"],
+            tmp_path,
+            env={"PYTHONPATH": str(third_party_site)},
+        )
         assert out.returncode == 0, out.stderr
         assert "drift_weight: 2.0" in out.stdout

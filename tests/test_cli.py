@@ -1,0 +1,109 @@
+"""The real CLI end to end: composition, user errors, and what lands in MLflow."""
+
+import json
+
+import pytest
+from mlflow.tracking import MlflowClient
+
+
+class TestComposition:
+    def test_help_lists_the_groups(self, cli, tmp_path):
+        """`--help` shows every plugin group."""
+        out = cli(["--help"], tmp_path)
+        assert out.returncode == 0, out.stderr
+        for group in ("sim", "gait", "optimizer", "fitness", "tracker", "evaluator", "experiment"):
+            assert f"{group}:" in out.stdout
+
+    def test_cfg_job_prints_the_composed_config(self, cli, tmp_path):
+        """`--cfg job` prints the defaults: Drake, poly_tfs, GA-4, Eq. 3 forward-signed."""
+        out = cli(["--cfg", "job"], tmp_path)
+        assert out.returncode == 0, out.stderr
+        for text in (
+            "plugin: drake",
+            "plugin: poly_tfs",
+            "name: ga4",
+            "plugin: salehi2018_forward",
+        ):
+            assert text in out.stdout
+
+    def test_unknown_option_lists_the_valid_ones(self, cli, tmp_path):
+        """`optimizer=ga9` fails and names the options that exist."""
+        out = cli(["optimizer=ga9"], tmp_path)
+        assert out.returncode != 0
+        assert "ga9" in out.stderr and "ga4" in out.stderr
+        assert "Traceback" not in out.stderr
+
+    def test_wrong_type_names_the_key(self, cli, tmp_path):
+        """`optimizer.pop_size=abc` fails Hydra's type check, naming the key."""
+        out = cli(["optimizer.pop_size=abc"], tmp_path)
+        assert out.returncode != 0
+        assert "pop_size" in out.stderr
+        assert "Traceback" not in out.stderr
+
+
+@pytest.mark.slow
+class TestRunLogsToMlflow:
+    def test_single_run_is_tracked(self, cli, quick, tmp_path, store):
+        """One job: one FINISHED run with params, tags, per-generation metrics and artifacts."""
+        out = cli(
+            [
+                "optimizer=ga4",
+                *quick,
+                f"tracker.tracking_uri={store}",
+                f"output_dir={tmp_path}/out",
+            ],
+            tmp_path,
+        )
+        assert out.returncode == 0, out.stderr[-3000:]
+        client = MlflowClient(store)
+        experiment = client.get_experiment_by_name("gaitbench")
+        (run,) = client.search_runs([experiment.experiment_id])
+        assert run.info.status == "FINISHED"
+        assert run.data.params["optimizer.pop_size"] == "4"
+        assert run.data.params["sim.plugin"] == "drake"
+        assert run.data.tags["optimizer"] == "ga4"
+        assert run.data.tags["seed"] == "0"
+        history = client.get_metric_history(run.info.run_id, "best_fitness")
+        assert [m.step for m in history] == [1, 2]
+        assert client.get_metric_history(run.info.run_id, "evaluations")[-1].value == 8
+        artifacts = {a.path for a in client.list_artifacts(run.info.run_id)}
+        assert {
+            "config.yaml",
+            "evaluations.csv",
+            "best_chromosome.json",
+            "convergence.png",
+        } <= artifacts
+        best = json.loads((tmp_path / "out" / "best_chromosome.json").read_text())
+        assert best["fitness"] == pytest.approx(run.data.metrics["final_best_fitness"])
+        assert len(best["genes"]) == 87
+
+    def test_multirun_nests_every_job_under_one_parent(self, cli, quick, tmp_path, store):
+        """A 4-job multirun makes one parent run and four children pointing at it."""
+        out = cli(
+            [
+                "--multirun",
+                "optimizer=ga1,ga4",
+                "seed=0,1",
+                *quick,
+                "optimizer.generations=1",
+                f"tracker.tracking_uri={store}",
+                f"hydra.sweep.dir={tmp_path}/sweep",
+            ],
+            tmp_path,
+            timeout=600,
+        )
+        assert out.returncode == 0, out.stderr[-3000:]
+        client = MlflowClient(store)
+        experiment = client.get_experiment_by_name("gaitbench").experiment_id
+        runs = client.search_runs([experiment])
+        parents = [r for r in runs if "mlflow.parentRunId" not in r.data.tags]
+        children = [r for r in runs if "mlflow.parentRunId" in r.data.tags]
+        assert len(parents) == 1 and len(children) == 4
+        assert {c.data.tags["mlflow.parentRunId"] for c in children} == {parents[0].info.run_id}
+        assert {(c.data.tags["optimizer"], c.data.tags["seed"]) for c in children} == {
+            ("ga1", "0"),
+            ("ga1", "1"),
+            ("ga4", "0"),
+            ("ga4", "1"),
+        }
+        assert all(r.info.status == "FINISHED" for r in runs)
