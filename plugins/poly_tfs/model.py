@@ -1,0 +1,318 @@
+"""The paper's joint-trajectory model: Eq. 1 polynomials and Eq. 2 truncated Fourier series.
+
+One step is modelled with the left leg as support; the next step swaps the roles and
+mirrors the angles (M on [yaw, roll, pitch, knee, ankle pitch, roll]). Every gene is one
+coefficient of one equation; :class:`PolyTfsModel` turns a chromosome into a
+:class:`~gaitbench.trajectory.JointTrajectory` for the simulator. See docs/gait-model.md.
+"""
+
+from __future__ import annotations
+
+import functools
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gaitbench.genome import FRONTAL, SAGITTAL, GeneLayout
+from gaitbench.trajectory import LEG_JOINTS, JointTrajectory
+
+#: Per-leg joint order inside a step's role vector (support leg then swing leg).
+LEG = ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
+#: Mirror of one leg's angles onto the other: roll and yaw flip, pitch joints keep their sign.
+MIRROR = np.array([-1.0, -1.0, 1.0, 1.0, 1.0, -1.0])
+#: Darwin-OP walk-ready posture (robots/darwin-op.md), LEG_JOINTS order; the start ramp begins here.
+WALK_READY = np.array(
+    [0.0, 0.015, -0.631, 0.928, -0.524, -0.015, 0.0, -0.015, -0.631, 0.928, -0.524, 0.015]
+)
+#: Joint limits (rad) as rotations about +axis, LEG_JOINTS order (robots/darwin-op.md, source A').
+JOINT_LOWER = np.array(
+    [-2.5, -0.93, -1.68, 0.0, -1.39, -1.02, -0.66, -1.01, -1.77, 0.0, -1.38, -0.68]
+)
+JOINT_UPPER = np.array([0.69, 1.0, 0.5, 2.25, 1.22, 0.6, 2.42, 1.01, 0.45, 2.25, 1.24, 1.04])
+
+PARAMETERISATIONS = ("conditioned", "literal")
+REFERENCE_PATH = Path(__file__).with_name("reference.json")
+
+
+@dataclass(frozen=True)
+class Equation:
+    """One equation of the model and the role-vector slots (0-5 support, 6-11 swing) it drives."""
+
+    name: str
+    kind: str
+    plane: str
+    slots: tuple[int, ...]
+
+
+def _slot(role: str, joint: str) -> int:
+    return (0 if role == "support" else 6) + LEG.index(joint)
+
+
+def equations(share_yaw: bool = True, share_frontal: bool = False) -> tuple[Equation, ...]:
+    """The model's equations in chromosome order (Fig. 4: polynomials first, then TFS).
+
+    A shared equation (``both.<joint>``) drives the joint of both legs with the same angle
+    (about the same +axis), which is how hip sway moves both hip rolls in a step. Yaw is
+    grouped with the frontal plane: GA-3 swaps "all pitches" against everything else.
+    """
+    eqs = [Equation(f"support.{j}", "poly", SAGITTAL, (_slot("support", j),)) for j in LEG[2:5]]
+    eqs += [Equation(f"swing.{j}", "tfs", SAGITTAL, (_slot("swing", j),)) for j in LEG[2:5]]
+    frontal = [("hip_yaw", share_yaw), ("hip_roll", share_frontal), ("ankle_roll", share_frontal)]
+    for joint, shared in frontal:
+        if shared:
+            slots = (_slot("support", joint), _slot("swing", joint))
+            eqs.append(Equation(f"both.{joint}", "tfs", FRONTAL, slots))
+    for role in ("support", "swing"):
+        for joint, shared in frontal:
+            if not shared:
+                eqs.append(Equation(f"{role}.{joint}", "tfs", FRONTAL, (_slot(role, joint),)))
+    return tuple(eqs)
+
+
+def frequency_bands(terms: int, step_seconds: float) -> np.ndarray:
+    """B bands (terms, 2) in rad/s, as multiples of the step frequency w = 2 pi / T.
+
+    Term 1 lies in [0, 0.25] w (an offset and a slow trend, since Eq. 2 has no constant);
+    term i >= 2 in [0.3, 0.9] w shifted by 0.65 w per term, so the bands cover the cycle
+    frequency w/2, the step frequency w and the swing phase's 1.25 w. Disjoint bands stop
+    fits from choosing beating pairs of nearly equal frequencies.
+    """
+    w = 2 * np.pi / step_seconds
+    bands = [(0.0, 0.25)] + [(0.3 + 0.65 * (i - 2), 0.9 + 0.65 * (i - 2)) for i in range(2, terms + 1)]
+    return np.array(bands) * w
+
+
+def _smoothstep(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """C1 smoothstep on [0, 1] and its derivative."""
+    x = np.clip(x, 0.0, 1.0)
+    return x * x * (3 - 2 * x), 6 * x * (1 - x)
+
+
+class PolyTfsModel:
+    """Chromosome -> joint targets, for one configured layout (degree, terms, sharing)."""
+
+    def __init__(self, cfg: Any, reference: np.ndarray | None = None) -> None:
+        """``reference`` overrides the stored one (the fit passes its result this way)."""
+        if cfg.parameterisation not in PARAMETERISATIONS:
+            raise ValueError(
+                f"unknown parameterisation {cfg.parameterisation!r}; allowed: {PARAMETERISATIONS}"
+            )
+        if cfg.poly_degree < 0 or cfg.tfs_terms < 1:
+            raise ValueError("poly_degree must be >= 0 and tfs_terms >= 1")
+        self.cfg = cfg
+        self.step_seconds = float(cfg.step_seconds)
+        self.conditioned = cfg.parameterisation == "conditioned"
+        self.degree = int(cfg.poly_degree)
+        self.terms = int(cfg.tfs_terms)
+        self.equations = equations(bool(cfg.share_yaw), bool(cfg.share_frontal))
+        self.poly_eqs = [e for e in self.equations if e.kind == "poly"]
+        self.tfs_eqs = [e for e in self.equations if e.kind == "tfs"]
+        self.names, self.planes, self.kinds = self._gene_names()
+        n_poly = len(self.poly_eqs) * (self.degree + 1)
+        self.poly_index = np.arange(n_poly).reshape(len(self.poly_eqs), self.degree + 1)
+        self.tfs_index = n_poly + np.arange(len(self.tfs_eqs) * self.terms * 3).reshape(
+            len(self.tfs_eqs), self.terms, 3
+        )
+        self.scatter_poly = self._scatter(self.poly_eqs)
+        self.scatter_tfs = self._scatter(self.tfs_eqs)
+        self._reference = (
+            self._load_reference() if reference is None else np.asarray(reference, dtype=float)
+        )
+        self.layout = self._layout(self._reference)
+
+    @property
+    def key(self) -> str:
+        """Identifies the layout whose reference chromosome reference.json stores."""
+        return (
+            f"{self.cfg.parameterisation}-deg{self.degree}-terms{self.terms}"
+            f"-yaw{'shared' if self.cfg.share_yaw else 'split'}"
+            f"-frontal{'shared' if self.cfg.share_frontal else 'split'}"
+            f"-T{self.step_seconds:g}"
+        )
+
+    def _gene_names(self) -> tuple[tuple[str, ...], tuple[str, ...], tuple[str, ...]]:
+        names, planes, kinds = [], [], []
+        for eq in self.poly_eqs:
+            for k in range(self.degree + 1):
+                names.append(f"{eq.name}.a{k}")
+                planes.append(eq.plane)
+                kinds.append("poly")
+        for eq in self.tfs_eqs:
+            for i in range(1, self.terms + 1):
+                for kind in ("A", "B", "C"):
+                    names.append(f"{eq.name}.{kind}{i}")
+                    planes.append(eq.plane)
+                    kinds.append(kind)
+        return tuple(names), tuple(planes), tuple(kinds)
+
+    @staticmethod
+    def _scatter(eqs: list[Equation]) -> np.ndarray:
+        scatter = np.zeros((len(eqs), 12))
+        for row, eq in enumerate(eqs):
+            scatter[row, list(eq.slots)] = 1.0
+        return scatter
+
+    # --- bounds and reference -------------------------------------------------
+
+    def _layout(self, reference: np.ndarray) -> GeneLayout:
+        """Bounds in absolute units per gene type, around the reference (docs: "Bounds")."""
+        b = self.cfg.bounds
+        half = np.zeros(len(self.names))
+        kinds = np.array(self.kinds)
+        half[kinds == "poly"] = b.poly
+        half[kinds == "A"] = b.A
+        half[kinds == "C"] = b.C if self.conditioned else np.pi
+        lower, upper = reference - half, reference + half
+        w = 2 * np.pi / self.step_seconds
+        if self.conditioned:
+            bands = frequency_bands(self.terms, self.step_seconds)
+            b_lower = np.broadcast_to(bands[:, 0], self.tfs_index[..., 1].shape)
+            b_upper = np.broadcast_to(bands[:, 1], self.tfs_index[..., 1].shape)
+        else:
+            b_lower, b_upper = 0.0, b.literal_b_max * w
+        lower[self.tfs_index[..., 1]] = b_lower
+        upper[self.tfs_index[..., 1]] = b_upper
+        return GeneLayout(self.names, self.planes, self.kinds, lower, upper)
+
+    def _load_reference(self) -> np.ndarray:
+        path = Path(self.cfg.reference) if self.cfg.reference else REFERENCE_PATH
+        data = _read_json(str(path))
+        if "names" in data and "values" in data:
+            entry = data
+        elif self.key in data.get("chromosomes", {}):
+            entry = data["chromosomes"][self.key]
+        else:
+            from gaitbench_plugins.poly_tfs.fit import fit_reference
+
+            entry = fit_reference(self.cfg, data["samples"])
+        by_name = dict(zip(entry["names"], entry["values"]))
+        missing = [n for n in self.names if n not in by_name]
+        if missing:
+            raise ValueError(f"reference {path} lacks genes {missing[:5]} for layout {self.key}")
+        return np.array([by_name[n] for n in self.names], dtype=float)
+
+    def reference(self) -> np.ndarray:
+        """The reference chromosome: the fit of the hand-designed walk (a copy)."""
+        return self._reference.copy()
+
+    def initial_population(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        """``n`` chromosomes: reference plus Gaussian noise, or uniform over the bounds."""
+        lo, hi = self.layout.lower, self.layout.upper
+        init = self.cfg.init
+        if init.kind == "uniform":
+            return rng.uniform(lo, hi, size=(n, self.layout.size))
+        if init.kind != "around_reference":
+            raise ValueError(f"unknown init.kind {init.kind!r}; allowed: around_reference, uniform")
+        noise = rng.normal(size=(n, self.layout.size)) * init.sigma * (hi - lo)
+        population = np.clip(self._reference + noise, lo, hi)
+        if init.include_reference and n > 0:
+            population[0] = self._reference
+        return population
+
+    # --- evaluation -----------------------------------------------------------
+
+    def step_angles(self, chromosome: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Role-vector angles and rates (len(tau), 12) of one left-support step at local times.
+
+        Columns 0-5 are the support (left) leg, 6-11 the swing (right) leg, each in LEG order.
+        The equations are evaluated as written, also outside [0, T] (used for blending).
+        """
+        return self.evaluate(self.layout.check(chromosome), tau)
+
+    def evaluate(self, x: np.ndarray, tau: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`step_angles` without the gene check (for the fit, before bounds exist)."""
+        tau = np.asarray(tau, dtype=float)
+        half = self.step_seconds / 2
+        if self.conditioned:
+            u, du, t_tfs = (tau - half) / half, 1.0 / half, tau - half
+        else:
+            u, du, t_tfs = tau, 1.0, tau
+        powers = np.arange(self.degree + 1)
+        basis = u[:, None] ** powers
+        dbasis = np.zeros_like(basis)
+        dbasis[:, 1:] = powers[1:] * u[:, None] ** (powers[1:] - 1) * du
+        coeffs = x[self.poly_index]
+        q = basis @ coeffs.T @ self.scatter_poly
+        dq = dbasis @ coeffs.T @ self.scatter_poly
+        abc = x[self.tfs_index]
+        a, b, c = abc[..., 0], abc[..., 1], abc[..., 2]
+        arg = t_tfs[:, None, None] * b + c
+        q = q + (a * np.sin(arg)).sum(axis=-1) @ self.scatter_tfs
+        dq = dq + (a * b * np.cos(arg)).sum(axis=-1) @ self.scatter_tfs
+        return q, dq
+
+    def trajectory(self, chromosome: np.ndarray, seconds: float) -> JointTrajectory:
+        """Joint targets for an episode of ``seconds``, on ``knot_seconds`` knots.
+
+        Steps alternate left/right support with mirrored angles; at each step boundary the
+        two steps' equations are cross-faded over ``blend_seconds`` (C1, so positions and
+        rates are continuous); the whole gait is ramped in from the walk-ready posture over
+        ``ramp_seconds``; targets are clipped to the joint limits.
+        """
+        T = self.step_seconds
+        times = np.arange(0.0, seconds + 1e-9, self.cfg.knot_seconds)
+        step = np.floor(times / T)
+        tau = times - step * T
+        this_q, this_dq = self._legs(chromosome, tau, step)
+        w = self.cfg.blend_seconds
+        if w > 0:
+            near_start = tau < w / 2
+            other_tau = np.where(near_start, tau + T, tau - T)
+            other_step = np.where(near_start, step - 1, step + 1)
+            other_q, other_dq = self._legs(chromosome, other_tau, other_step)
+            # s is the weight of the later step: 0 at the window's start, 1 at its end.
+            offset = np.where(near_start, tau, tau - T)
+            s, ds = _smoothstep((offset + w / 2) / w)
+            in_window = (tau < w / 2) | (tau > T - w / 2)
+            s = np.where(in_window, s, np.where(near_start, 1.0, 0.0))
+            ds = np.where(in_window, ds / w, 0.0)
+            earlier_q = np.where(near_start[:, None], other_q, this_q)
+            later_q = np.where(near_start[:, None], this_q, other_q)
+            earlier_dq = np.where(near_start[:, None], other_dq, this_dq)
+            later_dq = np.where(near_start[:, None], this_dq, other_dq)
+            q = earlier_q + s[:, None] * (later_q - earlier_q)
+            dq = (
+                earlier_dq
+                + s[:, None] * (later_dq - earlier_dq)
+                + ds[:, None] * (later_q - earlier_q)
+            )
+            this_q = np.where(in_window[:, None], q, this_q)
+            this_dq = np.where(in_window[:, None], dq, this_dq)
+        q, dq = this_q, this_dq
+        if self.cfg.ramp_seconds > 0:
+            r, dr = _smoothstep(times / self.cfg.ramp_seconds)
+            dr = dr / self.cfg.ramp_seconds
+            dq = r[:, None] * dq + dr[:, None] * (q - WALK_READY)
+            q = WALK_READY + r[:, None] * (q - WALK_READY)
+        clipped = (q < JOINT_LOWER) | (q > JOINT_UPPER)
+        q = np.clip(q, JOINT_LOWER, JOINT_UPPER)
+        dq = np.where(clipped, 0.0, dq)
+        return JointTrajectory(times, q, dq, cycle_seconds=2 * T, joints=LEG_JOINTS)
+
+    def _legs(
+        self, chromosome: np.ndarray, tau: np.ndarray, step: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """LEG_JOINTS angles and rates: even steps left support, odd steps mirrored and swapped."""
+        role_q, role_dq = self.step_angles(chromosome, tau)
+        odd = (step % 2 == 1)[:, None]
+        return _swap_mirror(role_q, odd), _swap_mirror(role_dq, odd)
+
+    def plot_step(self, chromosome: np.ndarray, path: str | Path) -> Path:
+        """Save a Fig. 2-like figure of one step of ``chromosome`` against the reference samples."""
+        from gaitbench_plugins.poly_tfs.fit import plot_step
+
+        return plot_step(chromosome, path, model=self)
+
+
+def _swap_mirror(role: np.ndarray, odd: np.ndarray) -> np.ndarray:
+    """Left/right leg angles from a role vector; on odd steps the right leg supports."""
+    mirrored = np.concatenate([role[:, 6:] * MIRROR, role[:, :6] * MIRROR], axis=1)
+    return np.where(odd, mirrored, role)
+
+
+@functools.lru_cache(maxsize=8)
+def _read_json(path: str) -> dict:
+    return json.loads(Path(path).read_text())
