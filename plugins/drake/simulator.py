@@ -152,6 +152,7 @@ class DrakeSimulator:
         self.context = self.simulator.get_mutable_context()
         self.plant_context = plant.GetMyMutableContextFromRoot(self.context)
         self.default_context = self.context.Clone()
+        self.scene_graph = scene_graph
         self._collect_foot_spheres(scene_graph)
 
     def _register_ground(self, plant: Any) -> None:

@@ -1,0 +1,205 @@
+"""The Drake simulator plugin: the robot model, real episodes, termination, and reset."""
+
+import math
+
+import numpy as np
+import pytest
+from gaitbench_plugins.drake import check_sim_config, default_sim_config
+from gaitbench_plugins.drake.simulator import DrakeSimulator, walk_ready_positions
+from pydrake.geometry import Role
+
+from gaitbench.plugins import build_registry, make_plugin_manager
+from gaitbench.trajectory import LEG_JOINTS, JointTrajectory
+
+KNOT_SECONDS = 0.01
+CYCLE_SECONDS = 0.96
+
+
+def held_posture(seconds: float, deltas: dict[str, float] | None = None) -> JointTrajectory:
+    """The walk-ready posture, with ``deltas`` (rad) added over the first second, then held."""
+    times = np.arange(0.0, seconds + 1e-9, KNOT_SECONDS)
+    positions = np.tile(walk_ready_positions(), (times.size, 1))
+    ramp = np.clip(times, 0.0, 1.0)
+    for name, delta in (deltas or {}).items():
+        positions[:, LEG_JOINTS.index(name)] += delta * ramp
+    velocities = np.gradient(positions, times, axis=0)
+    return JointTrajectory(times, positions, velocities, CYCLE_SECONDS)
+
+
+@pytest.fixture(scope="module")
+def simulator() -> DrakeSimulator:
+    return DrakeSimulator(default_sim_config())
+
+
+class TestConfig:
+    def test_defaults_pass_the_check(self):
+        """The default configuration is valid."""
+        check_sim_config(default_sim_config())
+
+    @pytest.mark.parametrize(
+        "key,value,allowed",
+        [
+            ("time_step", -0.001, "> 0"),
+            ("fall_height", 0.40, "below the standing torso height"),
+            ("contact_model", "soft", "point, hydroelastic"),
+            ("start_posture", "crouch", "first_knot, walk_ready"),
+            ("near_rigid_threshold", 2.0, "[0, 1]"),
+        ],
+    )
+    def test_out_of_range_values_name_the_key_and_the_allowed_values(self, key, value, allowed):
+        """An invalid value raises ValueError naming the key and what is allowed."""
+        with pytest.raises(ValueError, match=rf"sim\.{key}.*") as error:
+            check_sim_config(default_sim_config(**{key: value}))
+        assert allowed in str(error.value)
+
+    def test_the_plugin_registers_the_simulator_and_its_schema(self):
+        """Loading entry points provides sim=drake and the drake_schema config node."""
+        registry = build_registry(make_plugin_manager())
+        assert "drake" in registry.names("simulator")
+        stored = []
+        plugin = make_plugin_manager().get_plugin("drake")
+        plugin.gaitbench_register_configs(register=lambda *args: stored.append(args))
+        assert [(group, name) for group, name, _ in stored] == [("sim", "drake_schema")]
+
+
+class TestModel:
+    def test_model_has_20_servos_of_which_the_12_leg_joints_are_driven(self, simulator):
+        """20 servo joints: 12 revolute leg joints with PD actuators, 8 fixed arm/head joints."""
+        plant = simulator.plant
+        joints = [plant.get_joint(i) for i in plant.GetJointIndices(simulator.model)]
+        servos = [joint for joint in joints if joint.type_name() != "quaternion_floating"]
+        assert len(servos) == 20
+        driven = sorted(joint.name() for joint in servos if joint.num_velocities() == 1)
+        assert driven == sorted(LEG_JOINTS)
+        assert plant.num_actuated_dofs() == 12
+        actuators = [plant.get_joint_actuator(i) for i in plant.GetJointActuatorIndices()]
+        assert all(actuator.has_controller() for actuator in actuators)
+        assert all(actuator.effort_limit() == pytest.approx(2.5) for actuator in actuators)
+
+    def test_total_mass_is_scaled_to_2_9_kg(self, simulator):
+        """All masses scaled by 2.9/3.11: the robot weighs 2.9 kg."""
+        plant, context = simulator.plant, simulator.plant_context
+        assert plant.CalcTotalMass(context) == pytest.approx(2.9, abs=0.005)
+
+    def test_robot_is_0_455_m_tall_with_straight_legs(self, simulator):
+        """Sole to head top with every joint at zero is the published 0.455 m."""
+        plant = simulator.plant
+        context = plant.CreateDefaultContext()
+        inspector = simulator.scene_graph.model_inspector()
+        head = plant.GetBodyByName("head")
+        (visual,) = inspector.GetGeometries(
+            plant.GetBodyFrameIdOrThrow(head.index()), Role.kIllustration
+        )
+        X_WG = plant.EvalBodyPoseInWorld(context, head).multiply(inspector.GetPoseInFrame(visual))
+        head_top = X_WG.translation()[2] + inspector.GetShape(visual).height() / 2
+        sole = (
+            min(
+                (plant.EvalBodyPoseInWorld(context, foot).multiply(centers.T))[2].min()
+                for foot, centers in zip(
+                    simulator.foot_bodies, simulator.foot_sphere_centers, strict=True
+                )
+            )
+            - simulator.foot_sphere_radius
+        )
+        assert head_top - sole == pytest.approx(0.455, abs=0.002)
+
+    @pytest.mark.parametrize(
+        "joint,angle,axis,sign",
+        [
+            ("l_hip_pitch", -0.5, 0, +1),  # flexion (negative) swings the foot forward
+            ("l_knee", 0.5, 0, -1),  # flexion (positive) swings the foot back
+            ("l_hip_roll", 0.3, 1, +1),  # rotation about +x lifts the left foot leftward
+            ("r_hip_roll", 0.3, 1, +1),  # same axis direction on the right leg
+        ],
+    )
+    def test_joint_angles_follow_the_shared_convention(self, simulator, joint, angle, axis, sign):
+        """A positive angle rotates about the joint's +x/+y/+z world axis on both legs."""
+        plant = simulator.plant
+        context = plant.CreateDefaultContext()
+        foot = plant.GetBodyByName(f"{joint[0]}_foot")
+        before = plant.EvalBodyPoseInWorld(context, foot).translation()
+        plant.GetJointByName(joint).set_angle(context, angle)
+        after = plant.EvalBodyPoseInWorld(context, foot).translation()
+        assert sign * (after[axis] - before[axis]) > 0.02
+
+
+class TestEpisodes:
+    def test_robot_stands_for_15_s_in_the_ready_posture(self, simulator):
+        """A constant walk-ready trajectory stands the whole episode (timeout), not drifting."""
+        episode = simulator.run_episode(held_posture(15.0))
+        assert episode.termination == "timeout"
+        assert episode.sim_seconds == pytest.approx(15.0)
+        assert episode.fall_time is None
+        assert abs(episode.distance) < 0.01 and abs(episode.lateral_drift) < 0.005
+        assert episode.base_path[:, 3].min() > 0.30
+        assert episode.tracking_rms < 0.02
+        expected_times = [*np.arange(16) * CYCLE_SECONDS, 15.0]
+        np.testing.assert_allclose(episode.interval_times, expected_times)
+        assert episode.interval_xy.shape == (17, 2)
+        np.testing.assert_allclose(episode.interval_xy[0], [0.0, 0.0], atol=1e-12)
+
+    def test_a_bad_gait_falls(self, simulator):
+        """Bending both hips forward by 0.9 rad topples the robot: termination 'fell'."""
+        episode = simulator.run_episode(
+            held_posture(5.0, {"l_hip_pitch": -0.9, "r_hip_pitch": -0.9})
+        )
+        assert episode.termination == "fell" and episode.fell
+        assert 0.0 < episode.fall_time < 2.0
+        assert episode.sim_seconds == pytest.approx(episode.fall_time)
+        assert episode.interval_times[-1] == pytest.approx(episode.fall_time)
+
+    def test_leaning_forward_reaches_a_short_goal(self):
+        """Leaning forward moves the torso 3 cm: a 2 cm goal ends the episode with 'goal'."""
+        simulator = DrakeSimulator(default_sim_config(goal_distance=0.02, max_seconds=5.0))
+        episode = simulator.run_episode(
+            held_posture(5.0, {"l_ankle_pitch": -0.08, "r_ankle_pitch": -0.08})
+        )
+        assert episode.termination == "goal"
+        assert 0.0 < episode.goal_time <= episode.sim_seconds < 5.0
+        assert episode.base_path[-1, 1] >= 0.02
+
+    def test_nan_target_gives_a_failed_episode_with_a_reason(self, simulator):
+        """A NaN in the targets is reported as a failed episode, never raised."""
+        trajectory = held_posture(2.0)
+        trajectory.positions[50, 3] = math.nan
+        episode = simulator.run_episode(trajectory)
+        assert episode.termination == "failed"
+        assert "NaN" in episode.failure
+
+    def test_joints_are_mapped_by_name(self, simulator):
+        """A trajectory listing its joints in another order drives the same joints."""
+        simulator_short = DrakeSimulator(default_sim_config(max_seconds=2.0))
+        standard = held_posture(2.0, {"l_hip_roll": 0.1, "r_knee": 0.2})
+        order = np.random.default_rng(0).permutation(len(LEG_JOINTS))
+        shuffled = JointTrajectory(
+            standard.times,
+            standard.positions[:, order],
+            standard.velocities[:, order],
+            CYCLE_SECONDS,
+            joints=tuple(LEG_JOINTS[i] for i in order),
+        )
+        expected = simulator_short.run_episode(standard)
+        np.testing.assert_array_equal(
+            simulator_short.run_episode(shuffled).base_path, expected.base_path
+        )
+
+    def test_context_reset_repeats_an_episode_bit_for_bit(self):
+        """The same trajectory gives identical results before and after another episode."""
+        simulator = DrakeSimulator(default_sim_config(max_seconds=3.0))
+        lean = held_posture(3.0, {"l_ankle_roll": 0.05, "r_hip_pitch": -0.1})
+        first = simulator.run_episode(lean)
+        simulator.run_episode(held_posture(3.0, {"l_hip_pitch": -0.9, "r_hip_pitch": -0.9}))
+        again = simulator.run_episode(lean)
+        np.testing.assert_array_equal(again.base_path, first.base_path)
+        np.testing.assert_array_equal(again.interval_xy, first.interval_xy)
+        assert again.tracking_rms == first.tracking_rms
+
+    def test_the_reference_walk_reaches_the_goal(self, simulator):
+        """The gait model's reference chromosome walks 1.70 m inside 15 s without falling."""
+        from gaitbench_plugins.poly_tfs import default_gait_config, make_gait_model
+
+        gait = make_gait_model(default_gait_config())
+        episode = simulator.run_episode(gait.trajectory(gait.reference(), 15.0))
+        assert episode.termination == "goal"
+        assert episode.goal_time < 15.0
+        assert episode.distance >= 1.70
