@@ -7,8 +7,9 @@ The factories import :mod:`.algorithms` when an optimiser is actually built.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Callable, Dict
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
@@ -93,7 +94,7 @@ class BaselineConfig:
     name: str = "ga"
     pop_size: int = 20
     generations: int = 10
-    options: Dict[str, Any] = field(default_factory=dict)
+    options: dict[str, Any] = field(default_factory=dict)
 
 
 def _node(cfg: Any) -> DictConfig:
@@ -186,6 +187,14 @@ def gaitbench_register_optimizers(register: Callable[..., None]) -> None:
     register("genetic", make_genetic)
     for name in BASELINES:
         register(name, make_baseline)
+
+
+@hookimpl
+def gaitbench_check_config(cfg: Any) -> None:
+    """Check ``cfg.optimizer`` when one of this plugin's optimisers is selected."""
+    optimizer = cfg.get("optimizer") if hasattr(cfg, "get") else None
+    if optimizer is not None and optimizer.get("plugin") in ("genetic", *BASELINES):
+        check_optimizer_config(optimizer)
 
 
 @hookimpl

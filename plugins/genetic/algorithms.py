@@ -2,21 +2,23 @@
 
 Every builder returns an algorithm whose first ``ask()`` is the given initial population
 (common random numbers across optimisers for one seed), constructed with ``seed`` so that
-``setup(problem)`` alone is reproducible, and drawing all randomness from pymoo's
-``random_state``.
+``setup(problem)`` alone is reproducible, drawing all randomness from pymoo's
+``random_state``, and with ``NoTermination``: the core owns the budget, and pymoo's default
+criteria (f/x tolerance over 30 generations) would otherwise finalise a stagnating GA-4.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 from pymoo.algorithms.base.genetic import GeneticAlgorithm
 from pymoo.algorithms.soo.nonconvex.cmaes import CMAES
 from pymoo.algorithms.soo.nonconvex.de import DE
-from pymoo.algorithms.soo.nonconvex.ga import GA, FitnessSurvival
+from pymoo.algorithms.soo.nonconvex.ga import GA, FitnessSurvival, comp_by_cv_and_fitness
 from pymoo.algorithms.soo.nonconvex.pso import PSO
 from pymoo.algorithms.soo.nonconvex.random_search import RandomSearch
 from pymoo.core.algorithm import Algorithm
@@ -26,6 +28,7 @@ from pymoo.core.problem import Problem
 from pymoo.core.termination import NoTermination
 from pymoo.operators.sampling.rnd import FloatRandomSampling
 from pymoo.operators.selection.rnd import RandomSelection
+from pymoo.operators.selection.tournament import TournamentSelection
 from pymoo.util.display.single import SingleObjectiveOutput
 
 from gaitbench.genome import GeneLayout
@@ -62,7 +65,9 @@ def _initial_population(
     outside = (X < layout.lower) | (X > layout.upper)
     if outside.any():
         gene = layout.names[int(np.flatnonzero(outside.any(axis=0))[0])]
-        raise ValueError(f"initial population is outside the bounds of gene {gene!r} (and maybe more)")
+        raise ValueError(
+            f"initial population is outside the bounds of gene {gene!r} (and maybe more)"
+        )
     return X
 
 
@@ -83,9 +88,12 @@ def build_genetic(
     else:
         crossover = RandomPartsCrossover(swap_prob=cross["swap_prob"], prob=cross["prob"])
     mut = c["mutation"]
-    mutation = SingleGeneMutation(layout.kinds, rate=mut["rate"], draw=mut["draw"], scale=mut["scale"])
+    mutation = SingleGeneMutation(
+        layout.kinds, rate=mut["rate"], draw=mut["draw"], scale=mut["scale"]
+    )
     survival = FitnessSurvival() if c["survival"] == "elitist" else GenerationalSurvival()
     return GeneticAlgorithm(
+        termination=NoTermination(),
         pop_size=c["pop_size"],
         sampling=X0,
         mating=PaperMating(selection, crossover, mutation, duplicates=c["eliminate_duplicates"]),
@@ -109,6 +117,15 @@ class GeneratorNormal:
 
     def __call__(self, *shape: int) -> np.ndarray:
         return self.random_state.standard_normal(shape)
+
+
+def compare_by_cv_and_fitness(pop, P, random_state=None, **kwargs):
+    """pymoo GA's default tournament comparison, as a module-level (picklable) function.
+
+    pymoo's own is wrapped by a local decorator function that pickle cannot name, and the core
+    pickles the algorithm into a checkpoint after every generation.
+    """
+    return comp_by_cv_and_fitness(pop, P, random_state=random_state, **kwargs)
 
 
 class SeededCMAES(CMAES):
@@ -150,13 +167,19 @@ def build_baseline(
     plugin, pop_size, options = c["plugin"], c["pop_size"], c["options"]
     if plugin == "pymoo_cmaes":
         X0 = _initial_population(layout, initial_population, None)
-        return SeededCMAES(X0, seed=seed, pop_size=pop_size, **options)
-    if plugin == "random_search":
+        algorithm = SeededCMAES(X0, seed=seed, pop_size=pop_size, **options)
+    elif plugin == "random_search":
         X0 = _initial_population(layout, initial_population, None)
-        return InitialThenRandomSearch(X0, pop_size, seed=seed, **options)
-    X0 = _initial_population(layout, initial_population, pop_size)
-    classes = {"pymoo_ga": GA, "pymoo_de": DE, "pymoo_pso": PSO}
-    return classes[plugin](pop_size=pop_size, sampling=X0, seed=seed, **options)
+        algorithm = InitialThenRandomSearch(X0, pop_size, seed=seed, **options)
+    else:
+        X0 = _initial_population(layout, initial_population, pop_size)
+        if plugin == "pymoo_ga":
+            options.setdefault("selection", TournamentSelection(compare_by_cv_and_fitness))
+        classes = {"pymoo_ga": GA, "pymoo_de": DE, "pymoo_pso": PSO}
+        algorithm = classes[plugin](pop_size=pop_size, sampling=X0, seed=seed, **options)
+    # GA and DE set their default termination in __init__, after any argument.
+    algorithm.termination = NoTermination()
+    return algorithm
 
 
 @dataclass

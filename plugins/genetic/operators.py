@@ -162,7 +162,9 @@ class GenerationalSurvival(Survival):
 
     def _do(self, problem, pop, *args, n_survive=None, algorithm=None, **kwargs):
         if algorithm is None or algorithm.off is None:
-            raise ValueError("generational survival needs the algorithm's offspring (algorithm.off)")
+            raise ValueError(
+                "generational survival needs the algorithm's offspring (algorithm.off)"
+            )
         offspring = set(algorithm.off)
         is_child = np.array([individual in offspring for individual in pop])
         parents = np.flatnonzero(~is_child)
@@ -223,4 +225,3 @@ class PaperMating(Mating):
         off = self.crossover(problem, parents, random_state=random_state, **kwargs)
         off = off[:n_offsprings]
         return self.mutation(problem, off, random_state=random_state, **kwargs)
-
