@@ -6,6 +6,8 @@ Fast: analytic fitness only, no simulation.
 from __future__ import annotations
 
 import pickle
+import subprocess
+import sys
 from pathlib import Path
 
 import gaitbench_plugins.genetic as genetic
@@ -353,6 +355,12 @@ class TestConfig:
                     compose("optimizer/ga4", overrides=["optimizer.pop_size=abc"])
         finally:
             GlobalHydra.instance().clear()
+
+    def test_plugin_module_does_not_import_pymoo(self):
+        """Loading the plugin (as the plugin manager does for every command) stays light."""
+        code = "import sys, gaitbench_plugins.genetic; print('pymoo' in sys.modules)"
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+        assert out.stdout.strip() == "False", out.stderr
 
     def test_registers_every_optimizer_and_both_schemas(self):
         """The hooks register the GA plugin, each baseline and the two schemas."""
