@@ -7,6 +7,7 @@ only once a command needs them, so ``--help`` stays fast.
 
 from __future__ import annotations
 
+import os
 import signal
 import sys
 
@@ -64,6 +65,9 @@ def main() -> None:
 
         report_main(sys.argv[2:])
         return
+    # One BLAS thread per process: each evaluator worker already owns a core, and CMA-ES's
+    # 87x87 linear algebra was ~100x slower with threads fighting over 2 cores.
+    os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     signal.signal(signal.SIGTERM, _raise_interrupt)
     register_schemas()
     _hydra_main()

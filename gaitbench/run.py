@@ -293,6 +293,8 @@ def _optimise(
     started = time.perf_counter() - progress.wall_seconds
     while progress.evaluations_requested < budget:
         population = algorithm.ask()
+        if population is None or len(population) == 0:  # nothing new left to try
+            break
         room = budget - progress.evaluations_requested
         population = population[:room]
         chromosomes = np.asarray(population.get("X"), dtype=float)

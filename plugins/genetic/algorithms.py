@@ -16,13 +16,11 @@ from typing import Any
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 from pymoo.algorithms.base.genetic import GeneticAlgorithm
-from pymoo.algorithms.soo.nonconvex.cmaes import CMAES
 from pymoo.algorithms.soo.nonconvex.de import DE
 from pymoo.algorithms.soo.nonconvex.ga import GA, FitnessSurvival, comp_by_cv_and_fitness
 from pymoo.algorithms.soo.nonconvex.pso import PSO
 from pymoo.algorithms.soo.nonconvex.random_search import RandomSearch
 from pymoo.core.algorithm import Algorithm
-from pymoo.core.initialization import Initialization
 from pymoo.core.population import Population
 from pymoo.core.problem import Problem
 from pymoo.core.termination import NoTermination
@@ -105,20 +103,6 @@ def build_genetic(
     )
 
 
-class GeneratorNormal:
-    """``randn(lam, n)`` for the cma package, drawn from pymoo's Generator.
-
-    cma otherwise seeds and samples the global ``np.random`` (and treats seed 0 as "use the
-    clock"), which would make CMA-ES runs depend on anything else using that global state.
-    """
-
-    def __init__(self, random_state: np.random.Generator) -> None:
-        self.random_state = random_state
-
-    def __call__(self, *shape: int) -> np.ndarray:
-        return self.random_state.standard_normal(shape)
-
-
 def compare_by_cv_and_fitness(pop, P, random_state=None, **kwargs):
     """pymoo GA's default tournament comparison, as a module-level (picklable) function.
 
@@ -126,21 +110,6 @@ def compare_by_cv_and_fitness(pop, P, random_state=None, **kwargs):
     pickles the algorithm into a checkpoint after every generation.
     """
     return comp_by_cv_and_fitness(pop, P, random_state=random_state, **kwargs)
-
-
-class SeededCMAES(CMAES):
-    """pymoo's CMA-ES whose first generation is the given population and x0 its best member."""
-
-    def __init__(self, initial_population: np.ndarray, seed: int | None = None, **kwargs: Any):
-        super().__init__(**kwargs)
-        self.initialization = Initialization(initial_population)
-        self.n_sample_points = len(initial_population)
-        self.seed = seed
-
-    def _setup(self, problem, **kwargs):
-        super()._setup(problem, **kwargs)
-        self.options["seed"] = np.nan
-        self.options["randn"] = GeneratorNormal(self.random_state)
 
 
 class InitialThenRandomSearch(RandomSearch):
@@ -166,6 +135,9 @@ def build_baseline(
     c = _container(cfg)
     plugin, pop_size, options = c["plugin"], c["pop_size"], c["options"]
     if plugin == "pymoo_cmaes":
+        # Imported here: the cma package pulls in scipy.stats, seconds of start-up for every run.
+        from .cmaes import SeededCMAES
+
         X0 = _initial_population(layout, initial_population, None)
         algorithm = SeededCMAES(X0, seed=seed, pop_size=pop_size, **options)
     elif plugin == "random_search":

@@ -1,0 +1,41 @@
+"""CMA-ES seeded from the shared initial population, drawing its normals from pymoo's RNG.
+
+A module of its own because importing ``cma`` costs seconds (it imports scipy.stats).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from pymoo.algorithms.soo.nonconvex.cmaes import CMAES
+from pymoo.core.initialization import Initialization
+
+
+class GeneratorNormal:
+    """``randn(lam, n)`` for the cma package, drawn from pymoo's Generator.
+
+    cma otherwise seeds and samples the global ``np.random`` (and treats seed 0 as "use the
+    clock"), which would make CMA-ES runs depend on anything else using that global state.
+    """
+
+    def __init__(self, random_state: np.random.Generator) -> None:
+        self.random_state = random_state
+
+    def __call__(self, *shape: int) -> np.ndarray:
+        return self.random_state.standard_normal(shape)
+
+
+class SeededCMAES(CMAES):
+    """pymoo's CMA-ES whose first generation is the given population and x0 its best member."""
+
+    def __init__(self, initial_population: np.ndarray, seed: int | None = None, **kwargs: Any):
+        super().__init__(**kwargs)
+        self.initialization = Initialization(initial_population)
+        self.n_sample_points = len(initial_population)
+        self.seed = seed
+
+    def _setup(self, problem, **kwargs):
+        super()._setup(problem, **kwargs)
+        self.options["seed"] = np.nan
+        self.options["randn"] = GeneratorNormal(self.random_state)
