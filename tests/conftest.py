@@ -1,6 +1,10 @@
 """Shared helpers: run the real CLI in a subprocess, with a private MLflow store."""
 
 import os
+
+# One BLAS thread, as the CLI sets: two cores shared by threads made CMA-ES ~100x slower.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 import subprocess
 import sys
 from pathlib import Path
