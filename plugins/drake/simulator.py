@@ -277,13 +277,17 @@ class DrakeSimulator:
         except (RuntimeError, ValueError) as error:
             return Episode.failed(f"drake: {error}", time.perf_counter() - wall_start)
 
-    def _simulate(self, trajectory: JointTrajectory, wall_start: float) -> Episode:
+    def set_trajectory(self, trajectory: JointTrajectory) -> PiecewisePolynomial:
+        """Swap the trajectory into the source (no rebuild); returns the desired-state spline."""
         columns = self._trajectory_columns(trajectory)
-        positions = trajectory.positions[:, columns]
         desired = self._desired_state_trajectory(
-            trajectory.times, positions, trajectory.velocities[:, columns]
+            trajectory.times, trajectory.positions[:, columns], trajectory.velocities[:, columns]
         )
         self.trajectory_source.UpdateTrajectory(desired)
+        return desired
+
+    def _simulate(self, trajectory: JointTrajectory, wall_start: float) -> Episode:
+        desired = self.set_trajectory(trajectory)
         self.reset(self.start_positions(trajectory))
 
         cos_fall_tilt = math.cos(math.radians(float(self.cfg.fall_tilt_deg)))
@@ -300,6 +304,7 @@ class DrakeSimulator:
         squared_errors = []
         termination, fall_time, goal_time = "timeout", None, None
         previous_time, previous_x = 0.0, start[0]
+        lowest_height, least_cos_tilt = start[2], 1.0
 
         stops, cycle_boundaries = self._stop_times(trajectory.cycle_seconds)
         for stop_index, stop in enumerate(stops):
@@ -321,7 +326,12 @@ class DrakeSimulator:
             )
             squared_errors.append(float(np.mean(q_error**2)))
 
-            if base[2] < fall_height or X_WB.rotation().matrix()[2, 2] < cos_fall_tilt:
+            cos_tilt = X_WB.rotation().matrix()[2, 2]
+            lowest_height, least_cos_tilt = (
+                min(lowest_height, base[2]),
+                min(least_cos_tilt, cos_tilt),
+            )
+            if base[2] < fall_height or cos_tilt < cos_fall_tilt:
                 termination, fall_time = "fell", stop
                 break
             if base[0] - start[0] >= goal_distance:
@@ -345,6 +355,10 @@ class DrakeSimulator:
             fall_time=fall_time,
             goal_time=goal_time,
             tracking_rms=math.sqrt(float(np.mean(squared_errors))),
+            extra={
+                "min_torso_height": float(lowest_height),
+                "max_torso_tilt_deg": math.degrees(math.acos(min(1.0, least_cos_tilt))),
+            },
         )
 
     @property
