@@ -500,12 +500,14 @@ def _seconds(value: float) -> str:
     return f"{value:.1f} s ({int(hours)} h {rest / 60:.1f} min)" if hours else f"{value:.1f} s"
 
 
-def _new_figure(ncols: int = 1, nrows: int = 1, width: float = 6.4, height: float = 4.0):
+def _new_figure(
+    ncols: int = 1, nrows: int = 1, width: float = 6.4, height: float = 4.0, sharey: bool = False
+):
     """A pyplot-free Figure: no GUI backend, no global state between figures."""
     from matplotlib.figure import Figure as MplFigure
 
     fig = MplFigure(figsize=(width * ncols, height * nrows), layout="constrained")
-    return fig, fig.subplots(nrows, ncols, squeeze=False)
+    return fig, fig.subplots(nrows, ncols, squeeze=False, sharey=sharey)
 
 
 def _save(fig: Any, path: Path) -> Path:
@@ -514,8 +516,11 @@ def _save(fig: Any, path: Path) -> Path:
     return path
 
 
-def _band(ax: Any, x: np.ndarray, mean: np.ndarray, half: np.ndarray, **style: Any) -> None:
-    ax.plot(x, mean, **style)
+def _band(
+    ax: Any, x: np.ndarray, mean: np.ndarray, half: np.ndarray, steps: bool = False, **style: Any
+) -> None:
+    """A mean curve with its CI band; ``steps`` holds each value until the next x (best so far)."""
+    ax.plot(x, mean, drawstyle="steps-post" if steps else "default", **style)
     ok = np.isfinite(half)
     if ok.any():
         ax.fill_between(
@@ -526,6 +531,7 @@ def _band(ax: Any, x: np.ndarray, mean: np.ndarray, half: np.ndarray, **style: A
             color=style.get("color"),
             alpha=0.15,
             linewidth=0,
+            step="post" if steps else None,
         )
 
 
@@ -535,10 +541,12 @@ def _uses_eq3(data: ReportData) -> bool:
 
 def plot_fig5(data: ReportData, path: Path) -> Path:
     """Fig. 5: max, min, average and best fitness per generation, mean over repetitions ± CI."""
+    from matplotlib.ticker import MaxNLocator
+
     groups = data.groups()
     ncols = min(len(groups), 4)
     nrows = math.ceil(len(groups) / ncols)
-    fig, axes = _new_figure(ncols, nrows, width=4.2, height=3.4)
+    fig, axes = _new_figure(ncols, nrows, width=4.2, height=3.4, sharey=True)
     for ax, (name, records) in zip(axes.flat, groups.items(), strict=False):
         for key, (label, color, style) in CURVES.items():
             mean, half = curve_interval(_matrix(records, key))
@@ -548,6 +556,7 @@ def plot_fig5(data: ReportData, path: Path) -> Path:
         if _uses_eq3(data):
             ax.axhline(THRESHOLD, color="grey", linewidth=0.8, linestyle="-.")
         ax.set_title(f"{name} (n = {len(records)})")
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
         ax.set_xlabel("generation")
         ax.set_ylabel("fitness")
         ax.grid(alpha=0.3)
@@ -610,7 +619,7 @@ def plot_anytime(data: ReportData, path: Path) -> Path:
         grid, matrix = _anytime_matrix(records)
         if grid.size:
             mean, half = curve_interval(matrix)
-            _band(ax, grid, mean, half, color=f"C{i}", label=name, drawstyle="steps-post")
+            _band(ax, grid, mean, half, color=f"C{i}", label=name, steps=True)
     ax.set_xlabel("evaluations")
     ax.set_ylabel("best fitness so far")
     ax.grid(alpha=0.3)
@@ -1002,7 +1011,11 @@ def _blocks(data: ReportData, figures: dict[str, Path]) -> list[Block]:
         ]
     blocks += [
         ("h2", "Wall time"),
-        ("p", f"Whole sweep: {_seconds(data.sweep_seconds)} (first start to last end)."),
+        (
+            "p",
+            f"Whole sweep: {_seconds(data.sweep_seconds)} (the parent run's start to end, "
+            "or the first job's start to the last one's end); per optimiser:",
+        ),
         ("table", _wall_table(data)),
     ]
     return blocks
@@ -1025,7 +1038,7 @@ def _markdown(blocks: Sequence[Block], out_dir: Path) -> str:
             lines.append("")
         elif kind == "figure":
             rel = content.path.relative_to(out_dir).as_posix()
-            lines += [f"![{content.caption}]({rel})", "", f"*{content.caption}*", ""]
+            lines += [f"![{content.path.stem}]({rel})", "", f"*{content.caption}*", ""]
     return "\n".join(lines)
 
 

@@ -1,0 +1,432 @@
+"""The comparison report: Eq. 4, Holm, Vargha–Delaney A, and whole reports on a real MLflow store.
+
+The synthetic sweeps are written with ``MlflowClient`` into a sqlite store in a temporary
+folder, with exactly the tags, metrics and artifacts the MLflow tracker logs, so the report
+reads them the way it reads a real multirun.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gaitbench import report
+from gaitbench.report import (
+    ReportError,
+    collect,
+    confidence_interval,
+    ecdf,
+    first_generation_reaching,
+    first_goal_evaluation,
+    holm,
+    median_iqr,
+    vargha_delaney_a,
+    write_report,
+)
+
+#: Best-so-far fitness per generation of each synthetic run: (optimizer, seed) -> curve.
+CURVES = {
+    ("ga1", 0): [0.10, 0.20, 0.30],
+    ("ga1", 1): [0.20, 0.20, 0.25],
+    ("ga4", 0): [0.30, 0.62, 0.70],
+    ("ga4", 1): [0.40, 0.60, 0.90],
+}
+POP = 4
+
+
+# --- statistics -------------------------------------------------------------------------------
+
+
+class TestConfidenceInterval:
+    def test_small_sample_uses_t(self):
+        """n = 5 < 30: t(0.975, 4) = 2.776445 from the t table; σ has ddof = 1."""
+        mean, half = confidence_interval([1, 2, 3, 4, 5])
+        assert mean == 3
+        assert half == pytest.approx(2.776445 * math.sqrt(2.5) / math.sqrt(5), abs=1e-6)
+
+    def test_two_values_use_t_with_one_degree_of_freedom(self):
+        mean, half = confidence_interval([0.7, 0.9])
+        assert mean == pytest.approx(0.8)
+        assert half == pytest.approx(12.706205 * 0.1414214 / math.sqrt(2), abs=1e-5)
+
+    def test_large_sample_uses_z(self):
+        """n = 30 ≥ 30: z(0.975) = 1.959964 from the z table."""
+        values = np.arange(30, dtype=float)
+        mean, half = confidence_interval(values)
+        assert mean == pytest.approx(14.5)
+        sd = math.sqrt(sum((v - 14.5) ** 2 for v in values) / 29)
+        assert half == pytest.approx(1.959964 * sd / math.sqrt(30), abs=1e-6)
+
+    def test_alpha_changes_the_quantile(self):
+        """α = 0.10 with n = 5: t(0.95, 4) = 2.131847."""
+        _, half = confidence_interval([1, 2, 3, 4, 5], alpha=0.10)
+        assert half == pytest.approx(2.131847 * math.sqrt(0.5), abs=1e-6)
+
+    def test_one_value_has_no_interval(self):
+        mean, half = confidence_interval([0.4])
+        assert mean == 0.4 and math.isnan(half)
+
+
+def test_median_iqr():
+    assert median_iqr([1, 2, 3, 4, 5]) == (3.0, 2.0, 4.0)
+
+
+def test_holm_worked_example():
+    """m = 4: sorted 0.005·4 = 0.02, 0.01·3 = 0.03, 0.03·2 = 0.06, max(0.04·1, 0.06) = 0.06."""
+    adjusted = holm([0.01, 0.04, 0.03, 0.005])
+    np.testing.assert_allclose(adjusted, [0.03, 0.06, 0.06, 0.02])
+
+
+def test_holm_caps_at_one_and_skips_nan():
+    adjusted = holm([0.5, math.nan, 0.8])
+    assert adjusted[0] == 1.0 and adjusted[2] == 1.0 and math.isnan(adjusted[1])
+
+
+class TestVarghaDelaney:
+    def test_identical_samples_are_even(self):
+        assert vargha_delaney_a([1, 2, 3], [1, 2, 3]) == 0.5
+
+    def test_complete_dominance(self):
+        assert vargha_delaney_a([4, 5, 6], [1, 2, 3]) == 1.0
+        assert vargha_delaney_a([1, 2, 3], [4, 5, 6]) == 0.0
+
+    def test_ties_count_half(self):
+        """Pairs: (2>1), (2=2), (3>1), (3>2) -> (3 + 0.5) / 4."""
+        assert vargha_delaney_a([2, 3], [1, 2]) == pytest.approx(0.875)
+
+
+def test_first_generation_reaching():
+    assert first_generation_reaching([0.3, 0.59, 0.6, 0.7], 0.6) == 3
+    assert first_generation_reaching([0.61], 0.6) == 1
+    assert first_generation_reaching([0.1, 0.5], 0.6) is None
+
+
+def test_first_goal_and_ecdf():
+    rows = [
+        {"chromosome_id": 2, "termination": "goal"},
+        {"chromosome_id": 0, "termination": "fell"},
+        {"chromosome_id": 1, "termination": "timeout"},
+    ]
+    assert first_goal_evaluation(rows) == 3
+    assert first_goal_evaluation(rows[1:]) == math.inf
+    np.testing.assert_allclose(ecdf([3, math.inf], [0, 2, 3, 10]), [0, 0, 0.5, 0.5])
+
+
+# --- a synthetic sweep in a real MLflow store ---------------------------------------------------
+
+
+def _evaluation_rows(curve: list[float], seed: int) -> list[dict]:
+    """POP rows per generation; one of them holds the best so far, a goal when ≥ 0.6."""
+    rows = []
+    for generation, best in enumerate(curve, start=1):
+        for slot in range(POP):
+            star = slot == (generation + seed) % POP
+            fitness = best if star else best - 0.05 * (slot + 1)
+            goal = star and fitness >= 0.6
+            rows.append(
+                {
+                    "fitness": fitness,
+                    "termination": "goal" if goal else ("timeout" if slot % 2 else "fell"),
+                    "distance": 1.7 * fitness,
+                    "lateral_drift": 0.01 * slot,
+                    "sim_seconds": 9.0 if goal else 15.0,
+                    "wall_seconds": 2.0,
+                    "goal_time": 9.0 if goal else None,
+                    "fall_time": None,
+                    "tracking_rms": 0.02,
+                    "failure": None,
+                    "generation": generation,
+                    "chromosome_id": len(rows),
+                    "cached": False,
+                    "speed": 1.7 * fitness / (9.0 if goal else 15.0),
+                }
+            )
+    return rows
+
+
+def _log_job(client, experiment: str, parent: str | None, name: str, seed: int, folder: Path):
+    from mlflow.entities import Metric, Param
+
+    curve = CURVES[(name, seed)]
+    tags = {
+        "optimizer": name,
+        "sim": "drake",
+        "gait": "poly_tfs",
+        "fitness": "salehi2018_forward",
+        "seed": str(seed),
+        "gaitbench.version": "0.1.0",
+        "git.commit": "0123456789abcdef",
+    }
+    if parent:
+        tags["mlflow.parentRunId"] = parent
+    run_id = client.create_run(experiment, tags=tags, run_name=f"{name}-seed{seed}").info.run_id
+    params = {"optimizer.pop_size": POP, "optimizer.generations": len(curve), "seed": seed}
+    client.log_batch(run_id, params=[Param(k, str(v)) for k, v in params.items()])
+    now = int(time.time() * 1000)
+    metrics = []
+    for generation, best in enumerate(curve, start=1):
+        stats = {
+            "best_fitness": best,
+            "max_fitness": best,
+            "mean_fitness": best - 0.1,
+            "min_fitness": best - 0.2,
+            "evaluations": POP * generation,
+            "episodes_simulated": POP * generation,
+            "wall_seconds": 10.0 * generation,
+            "distinct_share": 1.0,
+            "failures": 0,
+        }
+        metrics += [Metric(k, float(v), now, generation) for k, v in stats.items()]
+        metrics.append(Metric("best_fitness_by_evaluations", best, now, POP * generation))
+    rows = _evaluation_rows(curve, seed)
+    best_row = max(rows, key=lambda r: r["fitness"])
+    final = {
+        "final_best_fitness": curve[-1],
+        "best_distance": best_row["distance"],
+        "best_speed": best_row["speed"],
+        "best_lateral_drift": best_row["lateral_drift"],
+        "best_goal_time": best_row["goal_time"] or math.nan,
+        "evaluations_requested": POP * len(curve),
+        "episodes_simulated": POP * len(curve),
+        "run_wall_seconds": 30.0,
+        "episode_wall_seconds": 24.0,
+    }
+    metrics += [Metric(k, float(v), now, 0) for k, v in final.items()]
+    client.log_batch(run_id, metrics=metrics)
+    table = folder / run_id / "evaluations.csv"
+    table.parent.mkdir(parents=True)
+    with open(table, "w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    client.log_artifact(run_id, str(table))
+    client.set_terminated(run_id, "FINISHED")
+    return run_id
+
+
+def _experiment(client, uri: str, name: str, folder: Path, nested: bool):
+    """2 optimisers x 2 seeds x 3 generations and one killed job, nested under a parent or not."""
+    from gaitbench_plugins.mlflow_tracker import experiment_id
+
+    experiment = experiment_id(client, name, uri)
+    parent = None
+    if nested:
+        parent = client.create_run(
+            experiment, run_name="sweep", tags={"gaitbench.sweep_dir": str(folder)}
+        ).info.run_id
+    for optimizer, seed in CURVES:
+        _log_job(client, experiment, parent, optimizer, seed, folder / "files" / name)
+    tags = {"optimizer": "ga2", "seed": "0"}
+    if parent:
+        tags["mlflow.parentRunId"] = parent
+    killed = client.create_run(experiment, tags=tags).info.run_id
+    client.set_terminated(killed, "KILLED")
+    if parent:
+        client.set_terminated(parent, "FINISHED")
+    return parent, killed
+
+
+@pytest.fixture(scope="module")
+def sweep(tmp_path_factory):
+    """One sqlite store (made once: creating it is the slow part) with two experiments:
+    ``gaitbench`` holds a multirun (parent + children), ``loose`` top-level runs."""
+    from mlflow.tracking import MlflowClient
+
+    folder = tmp_path_factory.mktemp("sweep")
+    uri = f"sqlite:///{folder / 'mlflow.db'}"
+    client = MlflowClient(tracking_uri=uri)
+    parent, killed = _experiment(client, uri, "gaitbench", folder, nested=True)
+    _experiment(client, uri, "loose", folder, nested=False)
+    return folder, uri, client, parent, killed
+
+
+def _table_rows(markdown: str, heading: str) -> dict[str, list[str]]:
+    """The rows of the first table after ``heading``, keyed by their first cell."""
+    lines = markdown.split(heading, 1)[1].splitlines()
+    start = next(i for i, line in enumerate(lines) if line.startswith("|"))
+    rows: dict[str, list[str]] = {}
+    for line in lines[start + 2 :]:
+        if not line.startswith("|"):
+            break
+        cells = [cell.strip() for cell in line.strip("|").split("|")]
+        rows[cells[0]] = cells
+    return rows
+
+
+def _recomputed(client, parent: str) -> dict[str, dict]:
+    """Table 3 numbers straight from the runs, without the report's code."""
+    from scipy import stats
+
+    experiment = client.get_run(parent).info.experiment_id
+    children = client.search_runs([experiment], f"tags.mlflow.parentRunId = '{parent}'")
+    by_optimizer: dict[str, list] = {}
+    for child in children:
+        if child.info.status == "FINISHED":
+            by_optimizer.setdefault(child.data.tags["optimizer"], []).append(child)
+    expected = {}
+    for name, runs in by_optimizer.items():
+        finals = np.array([r.data.metrics["final_best_fitness"] for r in runs])
+        n = finals.size
+        half = stats.t.ppf(0.975, n - 1) * finals.std(ddof=1) / math.sqrt(n)
+        histories = []
+        for r in runs:
+            history = client.get_metric_history(r.info.run_id, "best_fitness")
+            histories.append([m.value for m in sorted(history, key=lambda m: m.step)])
+        mean_curve = np.mean(histories, axis=0)
+        reached = [g for g, v in enumerate(mean_curve, start=1) if v >= 0.6]
+        expected[name] = {
+            "mean": f"{finals.mean():.6f}",
+            "half": f"{half:.6f}",
+            "median": f"{np.median(finals):.6f}",
+            "reaching": str(reached[0]) if reached else "–",
+            "pop": str(runs[0].data.params["optimizer.pop_size"]),
+            "generations": str(runs[0].data.params["optimizer.generations"]),
+        }
+    return expected
+
+
+@pytest.fixture(scope="module")
+def made(sweep, tmp_path_factory):
+    """The report of the synthetic sweep, made through the command's entry point."""
+    _, uri, client, parent, _ = sweep
+    out = tmp_path_factory.mktemp("report")
+    report.main([parent, "--tracking-uri", uri, "--out", str(out)])
+    return out, client, parent
+
+
+class TestFullReport:
+    def test_table3_matches_the_runs(self, made):
+        out, client, parent = made
+        rows = _table_rows((out / "report.md").read_text(), "## Table 3")
+        expected = _recomputed(client, parent)
+        assert set(rows) == set(expected) == {"ga1", "ga4"}
+        for name, want in expected.items():
+            row = rows[name]
+            assert row[1:4] == [want["pop"], want["generations"], "2"]
+            assert row[4] == want["mean"]
+            assert row[5] == want["half"]
+            assert row[7] == want["median"]
+            assert row[9] == want["reaching"]
+        assert rows["ga4"][9] == "2" and rows["ga1"][9] == "–"
+        assert rows["ga4"][10:] == ["0.832135", "8"]
+        assert rows["ga1"][10:] == ["0.353547", "–"]
+
+    def test_figures_and_html_exist(self, made):
+        out, _, _ = made
+        for name in (
+            "fig5_convergence",
+            "fig6_best_fitness",
+            "anytime",
+            "ecdf_goal",
+            "generation_distributions",
+        ):
+            figure = out / "figures" / f"{name}.png"
+            assert figure.is_file() and figure.read_bytes()[:4] == b"\x89PNG"
+            assert f"figures/{name}.png" in (out / "report.md").read_text()
+        page = (out / "report.html").read_text()
+        assert "Table 3" in page and page.count("data:image/png;base64,") == 5
+
+    def test_report_is_logged_to_the_parent(self, made):
+        _, client, parent = made
+        logged = {Path(a.path).name for a in client.list_artifacts(parent, report.ARTIFACT_PATH)}
+        assert {"report.md", "report.html", "figures"} <= logged
+        figures = {Path(a.path).name for a in client.list_artifacts(parent, "report/figures")}
+        assert "fig5_convergence.png" in figures
+
+    def test_beyond_the_paper(self, made):
+        """Goals: ga4 reaches 170 cm in generation 2 of both seeds, at evaluations 7 and 8."""
+        out, _, _ = made
+        markdown = (out / "report.md").read_text()
+        goals = _table_rows(markdown, "## Reaching 170 cm")
+        assert goals["ga4"][1:] == ["2/2", "7.5", "7"]
+        assert goals["ga1"][1:] == ["0/2", "–", "–"]
+        tests = _table_rows(markdown, "## Pairwise tests")
+        assert tests["ga1"] == ["ga1", "ga4", "0.0", "0.3333", "0.3333", "no", "0.000"]
+        assert "Left out because they did not finish" in markdown and "KILLED" in markdown
+        assert "## Wall time" in markdown
+
+
+def test_collect_groups_and_skips(sweep):
+    folder, uri, client, parent, killed = sweep
+    data = collect(client, parent, uri)
+    assert list(data.groups()) == ["ga1", "ga4"]
+    assert [r.seed for r in data.groups()["ga4"]] == ["0", "1"]
+    assert data.skipped == [(killed, "KILLED")]
+    assert data.parent_id == parent
+    np.testing.assert_allclose(data.groups()["ga4"][1].curves["best_fitness"], CURVES[("ga4", 1)])
+
+
+def test_experiment_of_top_level_runs(sweep, tmp_path):
+    """An experiment name reports its top-level job runs and logs nothing back."""
+    _, uri, client, _, _ = sweep
+    data = collect(client, "loose", uri)
+    assert data.parent_id is None and len(data.runs) == 4 and len(data.skipped) == 1
+    paths = write_report(data, tmp_path / "out")
+    assert paths["markdown"].is_file() and paths["html"].is_file()
+
+
+def test_experiment_of_sweeps_names_their_parents(sweep):
+    _, uri, client, parent, _ = sweep
+    with pytest.raises(ReportError, match=parent):
+        collect(client, "gaitbench", uri)
+
+
+def test_unknown_target_exits_2(sweep, capsys):
+    _, uri, _, _, _ = sweep
+    with pytest.raises(SystemExit) as exit_info:
+        report.main(["nosuchid", "--tracking-uri", uri])
+    assert exit_info.value.code == 2
+    assert "'nosuchid' is neither a run id nor an experiment name" in capsys.readouterr().err
+
+
+def _cli(args: list[str], cwd: Path) -> subprocess.CompletedProcess:
+    env = {k: v for k, v in os.environ.items() if k != "MLFLOW_TRACKING_URI"}
+    return subprocess.run(
+        [sys.executable, "-m", "gaitbench", "report", *args],
+        cwd=cwd,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+
+
+def test_cli_bad_run_id(sweep):
+    """The default store is ./mlflow.db; a bad id is one clear line, exit 2, no traceback."""
+    folder = sweep[0]
+    result = _cli(["nosuchid"], folder)
+    assert result.returncode == 2
+    assert "Traceback" not in result.stderr
+    errors = [line for line in result.stderr.splitlines() if "error" in line.lower()]
+    assert errors == [
+        "gaitbench report: error: 'nosuchid' is neither a run id nor an experiment name "
+        "in this store"
+    ]
+
+
+def test_cli_missing_store_creates_nothing(tmp_path):
+    result = _cli(["nosuchid"], tmp_path)
+    assert result.returncode == 2
+    assert "no MLflow store at" in result.stderr and "Traceback" not in result.stderr
+    assert not (tmp_path / "mlflow.db").exists()
+
+
+def test_help_is_fast_and_light():
+    """--help must not import mlflow, matplotlib or scipy."""
+    code = (
+        "import sys; from gaitbench import report\n"
+        "try:\n    report.main(['--help'])\nexcept SystemExit:\n    pass\n"
+        "heavy = [m for m in ('mlflow', 'matplotlib', 'scipy') if m in sys.modules]\n"
+        "assert not heavy, heavy"
+    )
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    assert "parent run id" in result.stdout
