@@ -1,7 +1,8 @@
 """Evaluators: how a population's episodes are spread over cores.
 
 ``serial`` runs them in this process; ``process`` (the default) keeps one worker
-per core, each building its simulator once and reusing it for every episode.
+per core, each building its simulator once and reusing it for every episode;
+``ray`` does the same with long-lived Ray actors, on a local or an existing cluster.
 Workers receive plain config and chromosomes and return plain evaluations, so
 the ``spawn`` start method works (pydrake objects never cross a process boundary).
 """
@@ -32,6 +33,8 @@ class EvaluatorConfig:
     #: Wall-clock seconds one episode may take before its worker is replaced.
     episode_timeout: float = 300.0
     start_method: str = "spawn"
+    #: Ray only: ``null`` starts a local Ray; ``auto`` or ``ray://host:10001`` joins a cluster.
+    address: str | None = None
 
 
 def available_cores() -> int:
@@ -142,10 +145,68 @@ class ProcessEvaluator:
         self.pool.shutdown(wait=True, cancel_futures=True)
 
 
+class _PipelineActor:
+    """A Ray actor holding one evaluation pipeline (one Drake diagram) for its lifetime."""
+
+    def __init__(self, plain_cfg: dict) -> None:
+        self.pipeline = EvaluationPipeline(OmegaConf.create(plain_cfg))
+
+    def evaluate(self, chromosome: np.ndarray) -> Evaluation:
+        return self.pipeline.evaluate(chromosome)
+
+
+class RayEvaluator:
+    """Long-lived Ray actors, one CPU each, fed through ``ray.util.ActorPool`` in order.
+
+    Joins the cluster at ``evaluator.address`` or starts a local Ray with ``workers``
+    CPUs; an actor that dies makes its chromosome a failed evaluation.
+    """
+
+    def __init__(self, cfg: DictConfig) -> None:
+        import ray
+        from ray.util import ActorPool
+
+        self.ray = ray
+        self.started_ray = not ray.is_initialized()
+        if self.started_ray:
+            local = {} if cfg.evaluator.address else {"num_cpus": cfg.evaluator.workers or None}
+            ray.init(
+                address=cfg.evaluator.address,
+                include_dashboard=False,
+                log_to_driver=False,
+                **local,
+            )
+        workers = cfg.evaluator.workers or int(ray.cluster_resources().get("CPU", 1))
+        actor = ray.remote(num_cpus=1)(_PipelineActor)
+        plain_cfg = OmegaConf.to_container(cfg, resolve=True)
+        self.actors = [actor.remote(plain_cfg) for _ in range(workers)]
+        self.pool = ActorPool(self.actors)
+
+    def evaluate(self, chromosomes: np.ndarray) -> list[Evaluation]:
+        from ray.exceptions import RayActorError
+
+        results = []
+        jobs = self.pool.map(lambda actor, x: actor.evaluate.remote(x), list(chromosomes))
+        while True:
+            try:
+                results.append(next(jobs))
+            except StopIteration:
+                return results
+            except RayActorError as error:
+                results.append(failed_evaluation(f"ray actor died: {error}".splitlines()[0]))
+
+    def close(self) -> None:
+        for actor in self.actors:
+            self.ray.kill(actor)
+        if self.started_ray:
+            self.ray.shutdown()
+
+
 @hookimpl
 def gaitbench_register_evaluators(register) -> None:
     register("serial", SerialEvaluator)
     register("process", ProcessEvaluator)
+    register("ray", RayEvaluator)
 
 
 @hookimpl

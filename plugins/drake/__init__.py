@@ -134,3 +134,10 @@ def gaitbench_register_simulators(register: Callable[..., None]) -> None:
 @hookimpl
 def gaitbench_register_configs(register: Callable[..., None]) -> None:
     register("sim", "drake_schema", DrakeSimConfig)
+
+
+@hookimpl
+def gaitbench_check_config(cfg: Any) -> None:
+    """Check ``cfg.sim`` when the Drake simulator is selected."""
+    if cfg.sim.plugin == "drake":
+        check_sim_config(cfg.sim)

@@ -1,0 +1,9 @@
+defaults:
+  - evaluator_schema
+  - _self_
+
+plugin: ray
+# null: start a local Ray; auto or ray://HOST:10001: join an existing cluster.
+address: null
+# 0: one actor per CPU the cluster offers.
+workers: 0
