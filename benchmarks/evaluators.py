@@ -1,4 +1,4 @@
-"""Evaluations per second for one generation of 20, serial vs process; and framework overhead.
+"""Evaluations per second for one generation of 20: serial, process, ray; and framework overhead.
 
 Prints, per evaluator: wall time of one generation (the reference walk's population,
 15-s episodes), evaluations/s, speed-up and parallel efficiency (speed-up / workers);
@@ -42,14 +42,16 @@ def main() -> None:
 
     serial = generation_time(["evaluator=serial"], population)
     print(f"serial : {serial:6.2f} s per generation of {args.pop}, {args.pop / serial:5.2f} eval/s")
-    parallel = generation_time(
-        ["evaluator=process", f"evaluator.workers={args.workers}"], population
-    )
-    speedup = serial / parallel
-    print(
-        f"process: {parallel:6.2f} s per generation of {args.pop}, {args.pop / parallel:5.2f} eval/s,"
-        f" speed-up {speedup:.2f}, efficiency {speedup / args.workers:.2f} ({args.workers} workers)"
-    )
+    for name in ("process", "ray"):
+        seconds = generation_time(
+            [f"evaluator={name}", f"evaluator.workers={args.workers}"], population
+        )
+        speedup = serial / seconds
+        print(
+            f"{name:7s}: {seconds:6.2f} s per generation, {args.pop / seconds:5.2f} eval/s, "
+            f"speed-up {speedup:.2f}, efficiency {speedup / args.workers:.2f} "
+            f"({args.workers} workers)"
+        )
 
     import tempfile
 
