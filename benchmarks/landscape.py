@@ -6,7 +6,8 @@ the end) at Gaussian noise of 0.5/1/2/5/10 % of each gene's bound width, and for
 single-gene mutants (one gene redrawn uniformly within its bounds, the paper's mutation),
 with the RMS change of the commanded joint trajectories beside each level.
 
-    python benchmarks/landscape.py --samples 20 --workers 2 > landscape.log 2>&1
+    python benchmarks/landscape.py --samples 20 --workers 2 > benchmarks/landscape.log 2>&1
+    python benchmarks/landscape.py --reference-only   # the reference walks, 15 s and to the goal
 """
 
 from __future__ import annotations
@@ -19,7 +20,6 @@ from typing import Any
 
 import numpy as np
 import yaml
-
 from gaitbench_plugins.poly_tfs import default_gait_config, make_gait_model
 
 LEVELS = (0.005, 0.01, 0.02, 0.05, 0.10)
@@ -43,6 +43,7 @@ def _episode(chromosome: np.ndarray) -> dict:
         "walked": episode.termination != "fell" and episode.termination != "failed",
         "distance": episode.distance,
         "drift": episode.lateral_drift,
+        "fall_time": episode.fall_time,
     }
 
 
@@ -51,6 +52,26 @@ def _rms_change(model: Any, chromosomes: np.ndarray) -> float:
     reference = model.trajectory(model.reference(), SECONDS).positions
     changes = [model.trajectory(x, SECONDS).positions - reference for x in chromosomes]
     return float(np.sqrt(np.mean(np.square(changes))))
+
+
+def reference_walks(parameterisation: str, extra: dict) -> None:
+    """Print the reference's 15-s episode (goal out of reach) and its episode to the 1.70 m goal."""
+    from gaitbench_plugins.drake import default_sim_config
+    from gaitbench_plugins.drake.simulator import DrakeSimulator
+
+    model = make_gait_model(default_gait_config(parameterisation=parameterisation, **extra))
+    trajectory = model.trajectory(model.reference(), SECONDS)
+    for goal in (100.0, 1.70):
+        sim = DrakeSimulator(default_sim_config(goal_distance=goal, max_seconds=SECONDS))
+        episode = sim.run_episode(trajectory)
+        print(
+            f"{parameterisation:12s} goal {goal:6.2f} m: {episode.termination}, "
+            f"{episode.distance:.3f} m in {episode.sim_seconds:.2f} s "
+            f"({episode.distance / episode.sim_seconds:.3f} m/s), lateral drift "
+            f"{100 * episode.lateral_drift:+.1f} cm, goal time {episode.goal_time}, "
+            f"wall {episode.wall_seconds:.2f} s",
+            flush=True,
+        )
 
 
 def perturbations(model: Any, samples: int, seed: int) -> dict[str, np.ndarray]:
@@ -90,6 +111,9 @@ def run(parameterisation: str, samples: int, workers: int, seed: int, extra: dic
                 "mean_distance_walkers": float(
                     np.mean([r["distance"] for r in results if r["walked"]] or [np.nan])
                 ),
+                "median_fall_time": float(
+                    np.median([r["fall_time"] for r in results if r["fall_time"]] or [np.nan])
+                ),
                 "faster_than_reference": int(
                     sum(r["walked"] and r["distance"] > reference["distance"] for r in results)
                 ),
@@ -104,7 +128,9 @@ def run(parameterisation: str, samples: int, workers: int, seed: int, extra: dic
             print(
                 f"{parameterisation:12s} {name:12s} walked {row['walked']:3d}/{row['n']:<3d} "
                 f"rms change {1e3 * row['rms_change_rad']:7.1f} mrad  "
-                f"faster {row['faster_than_reference']:3d}  ({time.perf_counter() - start:.0f} s)"
+                f"faster {row['faster_than_reference']:3d}  "
+                f"median fall {row['median_fall_time']:4.1f} s"
+                f"  ({time.perf_counter() - start:.0f} s)"
                 + (f"  by kind {row['walked_by_kind']}" if "walked_by_kind" in row else ""),
                 flush=True,
             )
@@ -119,8 +145,13 @@ def main() -> None:
     parser.add_argument("--parameterisations", nargs="+", default=["conditioned", "literal"])
     parser.add_argument("--gait", nargs="*", default=[], help="gait overrides, e.g. ramp_seconds=0")
     parser.add_argument("--json", help="also write the results here")
+    parser.add_argument("--reference-only", action="store_true", help="only the reference walks")
     args = parser.parse_args()
     extra = {k: yaml.safe_load(v) for k, v in (item.split("=", 1) for item in args.gait)}
+    if args.reference_only:
+        for parameterisation in args.parameterisations:
+            reference_walks(parameterisation, extra)
+        return
     results = {
         p: run(p, args.samples, args.workers, args.seed, extra) for p in args.parameterisations
     }

@@ -12,10 +12,18 @@ from gaitbench.trajectory import LEG_JOINTS
 
 T = 0.48
 #: Fit error bounds (rad RMS at the samples): polynomial joints, sagittal Fourier, roll.
-FIT_BOUNDS = {"support.hip_pitch": 0.005, "support.knee": 0.006, "support.ankle_pitch": 0.005,
-              "swing.hip_pitch": 0.006, "swing.knee": 0.010, "swing.ankle_pitch": 0.006,
-              "support.hip_roll": 0.001, "swing.hip_roll": 0.001,
-              "support.ankle_roll": 0.001, "swing.ankle_roll": 0.001}
+FIT_BOUNDS = {
+    "support.hip_pitch": 0.005,
+    "support.knee": 0.006,
+    "support.ankle_pitch": 0.005,
+    "swing.hip_pitch": 0.006,
+    "swing.knee": 0.010,
+    "swing.ankle_pitch": 0.006,
+    "support.hip_roll": 0.001,
+    "swing.hip_roll": 0.001,
+    "support.ankle_roll": 0.001,
+    "swing.ankle_roll": 0.001,
+}
 
 
 @pytest.fixture(scope="module")
@@ -44,16 +52,25 @@ class TestGenes:
         assert layout.kinds.count("poly") == 15
         assert sum(layout.kinds.count(k) for k in "ABC") == 72
         assert layout.names[:5] == tuple(f"support.hip_pitch.a{k}" for k in range(5))
-        assert layout.names[15:18] == ("swing.hip_pitch.A1", "swing.hip_pitch.B1",
-                                       "swing.hip_pitch.C1")
-        assert {"support.knee.a3", "swing.knee.A2", "swing.knee.B2", "swing.knee.C2",
-                "both.hip_yaw.A1", "support.hip_roll.C3", "swing.ankle_roll.B2"} <= set(
-            layout.names)
+        assert layout.names[15:18] == (
+            "swing.hip_pitch.A1",
+            "swing.hip_pitch.B1",
+            "swing.hip_pitch.C1",
+        )
+        assert {
+            "support.knee.a3",
+            "swing.knee.A2",
+            "swing.knee.B2",
+            "swing.knee.C2",
+            "both.hip_yaw.A1",
+            "support.hip_roll.C3",
+            "swing.ankle_roll.B2",
+        } <= set(layout.names)
 
     def test_planes_split_pitch_genes_from_roll_and_yaw(self, model):
         """Sagittal: the six pitch equations (42 genes); frontal: yaw and the four rolls."""
         layout = model.layout
-        sagittal = [n for n, p in zip(layout.names, layout.planes) if p == SAGITTAL]
+        sagittal = [n for n, p in zip(layout.names, layout.planes, strict=True) if p == SAGITTAL]
         assert len(sagittal) == 15 + 27
         assert all(n.split(".")[1] in ("hip_pitch", "knee", "ankle_pitch") for n in sagittal)
         assert layout.plane_mask(FRONTAL).sum() == 45
@@ -181,13 +198,22 @@ class TestTrajectory:
         assert np.all(traj.positions <= JOINT_UPPER + 1e-12)
         assert np.any(traj.positions == JOINT_LOWER)
 
-    def test_trajectory_starts_at_walk_ready_and_has_cycle_length(self, model):
-        """The ramp starts at the walk-ready posture; knots every 10 ms; cycle = two steps."""
+    def test_trajectory_has_knots_and_cycle_length(self, model):
+        """Knots every 10 ms up to the episode's end; a cycle is two steps."""
         traj = model.trajectory(model.reference(), 2.0)
-        np.testing.assert_allclose(traj.positions[0], WALK_READY)
         assert traj.cycle_seconds == pytest.approx(2 * T)
         assert traj.joints == LEG_JOINTS
         assert traj.times[1] == pytest.approx(0.01) and traj.times[-1] == pytest.approx(2.0)
+
+    def test_the_optional_ramp_starts_at_walk_ready(self):
+        """With ramp_seconds > 0 the first knot is the walk-ready posture, the gait after it."""
+        m = make_gait_model(default_gait_config(ramp_seconds=0.96))
+        plain = make_gait_model(default_gait_config())
+        traj = m.trajectory(m.reference(), 2.0)
+        np.testing.assert_allclose(traj.positions[0], WALK_READY)
+        np.testing.assert_allclose(
+            traj.positions[-1], plain.trajectory(m.reference(), 2.0).positions[-1]
+        )
 
     def test_fifteen_seconds_of_targets_take_a_few_milliseconds(self, model):
         """Vectorised: far below an episode's wall time (about a second)."""
@@ -245,7 +271,7 @@ class TestReference:
             assert rms[joint] < bound, joint
 
     def test_model_replays_the_engine_step(self, model):
-        """Without ramp, the model's targets follow the engine's commanded angles in steady state."""
+        """Without ramp or blend, the targets follow the engine's commanded angles."""
         m = no_ramp_no_blend()
         t = np.arange(2.0, 4.0, 0.01)
         traj = m.trajectory(m.reference(), 4.0)

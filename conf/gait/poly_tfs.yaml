@@ -20,7 +20,7 @@ bounds:
   literal_b_max: 2.0          # literal: B in [0, 2 x 2 pi / step_seconds]
 knot_seconds: 0.01            # trajectory knots (first-order hold in the simulator)
 blend_seconds: 0.04           # C1 cross-fade at every step boundary
-ramp_seconds: 0.96            # gait ramped in from the walk-ready posture over one cycle
+ramp_seconds: 0.0             # > 0: ramp in from walk-ready over this long; 0: start at knot 0
 init:
   kind: around_reference      # around_reference | uniform
   sigma: 0.02                 # Gaussian noise, share of each gene's bound width

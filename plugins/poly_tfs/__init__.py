@@ -7,7 +7,7 @@ runs, not when the plugin manager imports this module.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Optional
+from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
 
@@ -60,15 +60,16 @@ class PolyTfsConfig:
     knot_seconds: float = 0.01
     #: Cross-fade between consecutive steps' equations at every step boundary.
     blend_seconds: float = 0.04
-    #: The gait is ramped in from the walk-ready posture over this long (0: no ramp).
-    ramp_seconds: float = 0.96
+    #: If > 0, the gait is ramped in from the walk-ready posture over this long. Off by
+    #: default: starting at the gait's first knot walked better (docs/gait-model.md).
+    ramp_seconds: float = 0.0
     init: InitConfig = field(default_factory=InitConfig)
     #: A JSON with the reference chromosome (``names``/``values``); null: the shipped one.
-    reference: Optional[str] = None
+    reference: str | None = None
 
 
 def default_gait_config(**overrides: Any) -> DictConfig:
-    """The default ``gait=poly_tfs`` config; nested keys as ``init__sigma=0.1`` or ``init={...}``."""
+    """The default ``gait=poly_tfs`` config; nested keys as ``init__sigma=0.1`` or a dict."""
     cfg = OmegaConf.structured(PolyTfsConfig)
     for key, value in overrides.items():
         OmegaConf.update(cfg, key.replace("__", "."), value, merge=True)

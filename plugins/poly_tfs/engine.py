@@ -71,7 +71,9 @@ def leg_ik(ankle: np.ndarray) -> np.ndarray:
     if np.any(np.abs(cos_knee) > 1):
         raise ValueError("leg IK: foot target out of reach")
     knee = np.arccos(cos_knee)
-    hip_pitch = np.arctan2(-x, -z_plane) - np.arctan2(CALF * np.sin(knee), THIGH + CALF * np.cos(knee))
+    hip_pitch = np.arctan2(-x, -z_plane) - np.arctan2(
+        CALF * np.sin(knee), THIGH + CALF * np.cos(knee)
+    )
     ankle_pitch = -(hip_pitch + knee)
     zeros = np.zeros_like(x)
     return np.stack([zeros, roll, hip_pitch, knee, ankle_pitch, -roll], axis=-1)

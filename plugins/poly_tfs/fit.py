@@ -15,9 +15,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy.optimize import least_squares
-
-from gaitbench.trajectory import LEG_JOINTS
 from gaitbench_plugins.poly_tfs import default_gait_config, engine
 from gaitbench_plugins.poly_tfs.model import (
     LEG,
@@ -26,6 +23,9 @@ from gaitbench_plugins.poly_tfs.model import (
     equations,
     frequency_bands,
 )
+from scipy.optimize import least_squares
+
+from gaitbench.trajectory import LEG_JOINTS
 
 #: Ridge weight on Fourier amplitudes: stops near-collinear terms from cancelling each other.
 AMPLITUDE_RIDGE = 1e-5
@@ -48,7 +48,9 @@ def _linear_start(b: np.ndarray, t: np.ndarray, y: np.ndarray) -> np.ndarray:
     """For fixed frequencies Eq. 2 is linear in (A cos C, A sin C): solve that exactly."""
     basis = np.concatenate([np.sin(np.outer(t, b)), np.cos(np.outer(t, b))], axis=1)
     ridge = np.sqrt(AMPLITUDE_RIDGE) * np.eye(basis.shape[1])
-    coef = np.linalg.lstsq(np.vstack([basis, ridge]), np.r_[y, np.zeros(basis.shape[1])], rcond=None)[0]
+    coef = np.linalg.lstsq(
+        np.vstack([basis, ridge]), np.r_[y, np.zeros(basis.shape[1])], rcond=None
+    )[0]
     alpha, beta = coef[: b.size], coef[b.size :]
     return np.stack([np.hypot(alpha, beta), b, np.arctan2(beta, alpha)], axis=1).ravel()
 
@@ -74,8 +76,10 @@ def fit_tfs(
     else:
         mesh = np.meshgrid(*[lo[i] + (hi[i] - lo[i]) * grid for i in range(terms)])
         starts = list(np.array(mesh).reshape(terms, -1).T)
-    starts += [np.sort(rng.uniform(lo, hi)) if np.allclose(lo, lo[0]) else rng.uniform(lo, hi)
-               for _ in range(RANDOM_STARTS)]
+    starts += [
+        np.sort(rng.uniform(lo, hi)) if np.allclose(lo, lo[0]) else rng.uniform(lo, hi)
+        for _ in range(RANDOM_STARTS)
+    ]
     p_lo = np.stack([np.full(terms, -np.inf), lo, np.full(terms, -np.inf)], axis=1).ravel()
     p_hi = np.stack([np.full(terms, np.inf), hi, np.full(terms, np.inf)], axis=1).ravel()
 
@@ -83,8 +87,9 @@ def fit_tfs(
         return np.r_[_tfs_value(p, t) - y, np.sqrt(AMPLITUDE_RIDGE) * p[0::3]]
 
     # Rank the starts by their exact linear solve, polish only the most promising ones.
-    candidates = [np.clip(_linear_start(np.asarray(b), t, y), p_lo + 1e-9, p_hi - 1e-9)
-                  for b in starts]
+    candidates = [
+        np.clip(_linear_start(np.asarray(b), t, y), p_lo + 1e-9, p_hi - 1e-9) for b in starts
+    ]
     ranked = sorted(candidates, key=lambda p: float(np.sum(residual(p) ** 2)))
     best, best_cost = None, np.inf
     for p0 in ranked[:POLISHED_STARTS]:
@@ -131,7 +136,7 @@ def fit_reference(gait_cfg: Any, samples: dict, seed: int = 0) -> dict:
     entry = {
         "names": list(model.names),
         "values": x.tolist(),
-        "rms_at_samples": dict(zip(_role_names(), rms.tolist())),
+        "rms_at_samples": dict(zip(_role_names(), rms.tolist(), strict=True)),
     }
     _fitted[model.key] = entry
     return entry
@@ -152,7 +157,7 @@ def dense_rms(model: PolyTfsModel, chromosome: np.ndarray, params: engine.Engine
     tau, truth = engine.steady_step_samples(params, sample_seconds=0.005)
     fitted, _ = model.step_angles(chromosome, tau)
     rms = np.sqrt(np.mean((fitted - truth) ** 2, axis=0))
-    return dict(zip(_role_names(), rms.tolist()))
+    return dict(zip(_role_names(), rms.tolist(), strict=True))
 
 
 def plot_step(chromosome: np.ndarray, path: str | Path, model: PolyTfsModel | None = None) -> Path:
@@ -169,8 +174,12 @@ def plot_step(chromosome: np.ndarray, path: str | Path, model: PolyTfsModel | No
     tau = np.linspace(0.0, model.step_seconds, 200)
     curve, _ = model.step_angles(chromosome, tau)
     fig, axes = plt.subplots(4, 3, figsize=(11, 10), sharex=True)
-    order = [("support", LEG[2:5]), ("swing", LEG[2:5]), ("support", (LEG[0], LEG[1], LEG[5])),
-             ("swing", (LEG[0], LEG[1], LEG[5]))]
+    order = [
+        ("support", LEG[2:5]),
+        ("swing", LEG[2:5]),
+        ("support", (LEG[0], LEG[1], LEG[5])),
+        ("swing", (LEG[0], LEG[1], LEG[5])),
+    ]
     for r, (role, joints) in enumerate(order):
         for c, joint in enumerate(joints):
             slot = (0 if role == "support" else 6) + LEG.index(joint)

@@ -81,7 +81,9 @@ def frequency_bands(terms: int, step_seconds: float) -> np.ndarray:
     fits from choosing beating pairs of nearly equal frequencies.
     """
     w = 2 * np.pi / step_seconds
-    bands = [(0.0, 0.25)] + [(0.3 + 0.65 * (i - 2), 0.9 + 0.65 * (i - 2)) for i in range(2, terms + 1)]
+    bands = [(0.0, 0.25)] + [
+        (0.3 + 0.65 * (i - 2), 0.9 + 0.65 * (i - 2)) for i in range(2, terms + 1)
+    ]
     return np.array(bands) * w
 
 
@@ -116,8 +118,7 @@ class PolyTfsModel:
         self.tfs_index = n_poly + np.arange(len(self.tfs_eqs) * self.terms * 3).reshape(
             len(self.tfs_eqs), self.terms, 3
         )
-        self.scatter_poly = self._scatter(self.poly_eqs)
-        self.scatter_tfs = self._scatter(self.tfs_eqs)
+        self.slot_source = self._slot_source()
         self._reference = (
             self._load_reference() if reference is None else np.asarray(reference, dtype=float)
         )
@@ -148,12 +149,14 @@ class PolyTfsModel:
                     kinds.append(kind)
         return tuple(names), tuple(planes), tuple(kinds)
 
-    @staticmethod
-    def _scatter(eqs: list[Equation]) -> np.ndarray:
-        scatter = np.zeros((len(eqs), 12))
-        for row, eq in enumerate(eqs):
-            scatter[row, list(eq.slots)] = 1.0
-        return scatter
+    def _slot_source(self) -> np.ndarray:
+        """For each of the 12 role slots, the index of the equation (poly, then TFS) driving it."""
+        source = np.full(12, -1)
+        for row, eq in enumerate(self.poly_eqs + self.tfs_eqs):
+            source[list(eq.slots)] = row
+        if np.any(source < 0):
+            raise ValueError("gait model: some joint has no equation")
+        return source
 
     # --- bounds and reference -------------------------------------------------
 
@@ -188,7 +191,7 @@ class PolyTfsModel:
             from gaitbench_plugins.poly_tfs.fit import fit_reference
 
             entry = fit_reference(self.cfg, data["samples"])
-        by_name = dict(zip(entry["names"], entry["values"]))
+        by_name = dict(zip(entry["names"], entry["values"], strict=True))
         missing = [n for n in self.names if n not in by_name]
         if missing:
             raise ValueError(f"reference {path} lacks genes {missing[:5]} for layout {self.key}")
@@ -235,14 +238,18 @@ class PolyTfsModel:
         dbasis = np.zeros_like(basis)
         dbasis[:, 1:] = powers[1:] * u[:, None] ** (powers[1:] - 1) * du
         coeffs = x[self.poly_index]
-        q = basis @ coeffs.T @ self.scatter_poly
-        dq = dbasis @ coeffs.T @ self.scatter_poly
         abc = x[self.tfs_index]
         a, b, c = abc[..., 0], abc[..., 1], abc[..., 2]
         arg = t_tfs[:, None, None] * b + c
-        q = q + (a * np.sin(arg)).sum(axis=-1) @ self.scatter_tfs
-        dq = dq + (a * b * np.cos(arg)).sum(axis=-1) @ self.scatter_tfs
-        return q, dq
+        # Element-wise sums, not matmul: BLAS threads crawl when workers share the cores.
+        values = np.concatenate(
+            [(basis[:, None, :] * coeffs).sum(axis=-1), (a * np.sin(arg)).sum(axis=-1)], axis=1
+        )
+        rates = np.concatenate(
+            [(dbasis[:, None, :] * coeffs).sum(axis=-1), (a * b * np.cos(arg)).sum(axis=-1)],
+            axis=1,
+        )
+        return values[:, self.slot_source], rates[:, self.slot_source]
 
     def trajectory(self, chromosome: np.ndarray, seconds: float) -> JointTrajectory:
         """Joint targets for an episode of ``seconds``, on ``knot_seconds`` knots.
