@@ -1,0 +1,78 @@
+"""Evaluators give equal numbers serial, in processes and on Ray; a killed worker costs nothing."""
+
+import os
+import signal
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from gaitbench import plugins
+from gaitbench.config import compose
+
+SHORT = ["sim.max_seconds=2.0"]
+
+
+@pytest.fixture(scope="module")
+def population() -> np.ndarray:
+    """The reference gait and five individuals around it, as the default init draws them."""
+    cfg = compose(SHORT)
+    gait = plugins.get("gait_model", cfg.gait.plugin)(cfg.gait)
+    return gait.initial_population(6, np.random.default_rng(3))
+
+
+def evaluate(name: str, chromosomes: np.ndarray, *extra: str) -> list:
+    cfg = compose([*SHORT, f"evaluator={name}", *extra])
+    evaluator = plugins.get("evaluator", name)(cfg)
+    try:
+        return evaluator.evaluate(chromosomes)
+    finally:
+        evaluator.close()
+
+
+def numbers(evaluations) -> list[tuple]:
+    return [(e.fitness, e.distance, e.lateral_drift, e.termination) for e in evaluations]
+
+
+@pytest.fixture(scope="module")
+def serial_results(population):
+    return evaluate("serial", population)
+
+
+@pytest.mark.slow
+class TestSameNumbersEverywhere:
+    def test_process_pool_matches_serial(self, population, serial_results):
+        """Two worker processes give bit-identical fitness, distance and drift, in order."""
+        assert numbers(evaluate("process", population, "evaluator.workers=2")) == numbers(
+            serial_results
+        )
+
+    def test_ray_matches_serial(self, population, serial_results):
+        """Two Ray actors on a local Ray give the same numbers as one process."""
+        assert numbers(evaluate("ray", population, "evaluator.workers=2")) == numbers(
+            serial_results
+        )
+
+
+@pytest.mark.slow
+class TestWorkerFaults:
+    def test_killed_worker_is_replaced_and_its_episode_retried(self, population, serial_results):
+        """SIGKILL of a busy worker: the pool is rebuilt and every result arrives unchanged."""
+        cfg = compose([*SHORT, "evaluator=process", "evaluator.workers=2"])
+        evaluator = plugins.get("evaluator", "process")(cfg)
+        try:
+            evaluator.evaluate(population[:2])  # workers up and warm
+            victims = list(evaluator.pool._processes)
+            results = {}
+            worker = threading.Thread(
+                target=lambda: results.update(out=evaluator.evaluate(population))
+            )
+            worker.start()
+            time.sleep(0.5)
+            os.kill(victims[0], signal.SIGKILL)
+            worker.join(timeout=300)
+            assert numbers(results["out"]) == numbers(serial_results)
+            assert victims[0] not in evaluator.pool._processes
+        finally:
+            evaluator.close()
