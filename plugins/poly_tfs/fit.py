@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -140,6 +141,15 @@ def fit_reference(gait_cfg: Any, samples: dict, seed: int = 0) -> dict:
     }
     _fitted[model.key] = entry
     return entry
+
+
+def samples_for(step_seconds: float, data: dict) -> dict:
+    """The stored samples, or, for another step time, the engine's step re-recorded at it."""
+    params = engine.EngineParams(**data["engine"])
+    if abs(params.step_seconds - step_seconds) < 1e-9:
+        return data["samples"]
+    tau, angles = engine.steady_step_samples(replace(params, step_seconds=step_seconds))
+    return {"times": tau.tolist(), "angles": angles.tolist()}
 
 
 def _gene_count(gait_cfg: Any) -> int:

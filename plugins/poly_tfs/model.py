@@ -188,9 +188,9 @@ class PolyTfsModel:
         elif self.key in data.get("chromosomes", {}):
             entry = data["chromosomes"][self.key]
         else:
-            from gaitbench_plugins.poly_tfs.fit import fit_reference
+            from gaitbench_plugins.poly_tfs.fit import fit_reference, samples_for
 
-            entry = fit_reference(self.cfg, data["samples"])
+            entry = fit_reference(self.cfg, samples_for(self.step_seconds, data))
         by_name = dict(zip(entry["names"], entry["values"], strict=True))
         missing = [n for n in self.names if n not in by_name]
         if missing:
