@@ -6,7 +6,7 @@ defaults:
   - _self_
 
 plugin: drake
-time_step: 0.008            # s; SAP with near_rigid_threshold 0 stays faithful at 8 ms
+time_step: 0.008            # s; SAP, near_rigid_threshold 0 (docs/simulator.md)
 contact_model: point        # point | hydroelastic
 discrete_solver: sap
 near_rigid_threshold: 0.0

@@ -28,8 +28,8 @@ START_POSTURES = ("first_knot", "walk_ready")
 class DrakeSimConfig:
     """Settings of the Drake simulator; the defaults were chosen by measurement (docs/simulator.md).
 
-    ``time_step`` 8 ms with ``near_rigid_threshold`` 0 matches SAP at 2 ms on the reference walk
-    within the fidelity criteria at about 5x the speed (benchmarks/drake_fidelity.py).
+    ``time_step`` 8 ms (SAP, ``near_rigid_threshold`` 0): against a 4x smaller step it agrees
+    on fall/no-fall for 19 of 21 gaits and on distance within 1.2 %; 6 ms was no better.
     """
 
     plugin: str = "drake"
