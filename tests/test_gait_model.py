@@ -216,14 +216,14 @@ class TestTrajectory:
         )
 
     def test_fifteen_seconds_of_targets_take_a_few_milliseconds(self, model):
-        """Vectorised: far below an episode's wall time (about a second)."""
+        """Vectorised: far below an episode's wall time (about a second); CPU time, not wall."""
         import time
 
         model.trajectory(model.reference(), 15.0)
-        start = time.perf_counter()
-        for _ in range(5):
+        start = time.process_time()
+        for _ in range(10):
             model.trajectory(model.reference(), 15.0)
-        assert (time.perf_counter() - start) / 5 < 0.05
+        assert (time.process_time() - start) / 10 < 0.02
 
 
 class TestPopulation:
@@ -278,6 +278,28 @@ class TestReference:
         q = np.array([traj.at(ti) for ti in t])
         truth = engine.joint_angles(t)
         assert np.sqrt(np.mean((q - truth) ** 2)) < 0.01
+
+
+class TestPlugin:
+    def test_hooks_register_the_model_and_its_schema(self):
+        """The plugin registers gait model ``poly_tfs`` and config ``gait/poly_tfs_schema``."""
+        import gaitbench_plugins.poly_tfs as plugin
+
+        models, configs = [], []
+        plugin.gaitbench_register_gait_models(register=lambda *a: models.append(a))
+        plugin.gaitbench_register_configs(register=lambda *a: configs.append(a))
+        assert models == [("poly_tfs", plugin.make_gait_model)]
+        assert configs == [("gait", "poly_tfs_schema", plugin.PolyTfsConfig)]
+
+    def test_unknown_parameterisation_is_rejected(self):
+        """A misspelt parameterisation names the allowed ones."""
+        with pytest.raises(ValueError, match="conditioned"):
+            make_gait_model(default_gait_config(parameterisation="raw"))
+
+    def test_plot_step_writes_a_figure(self, model, tmp_path):
+        """The tracker can log a Fig. 2-like PNG of any chromosome."""
+        path = model.plot_step(model.reference(), tmp_path / "step.png")
+        assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
 @pytest.mark.slow

@@ -234,9 +234,10 @@ class PolyTfsModel:
         else:
             u, du, t_tfs = tau, 1.0, tau
         powers = np.arange(self.degree + 1)
-        basis = u[:, None] ** powers
+        basis = np.ones((tau.size, self.degree + 1))
+        basis[:, 1:] = np.cumprod(np.broadcast_to(u[:, None], (tau.size, self.degree)), axis=1)
         dbasis = np.zeros_like(basis)
-        dbasis[:, 1:] = powers[1:] * u[:, None] ** (powers[1:] - 1) * du
+        dbasis[:, 1:] = powers[1:] * basis[:, :-1] * du
         coeffs = x[self.poly_index]
         abc = x[self.tfs_index]
         a, b, c = abc[..., 0], abc[..., 1], abc[..., 2]
@@ -263,32 +264,27 @@ class PolyTfsModel:
         times = np.arange(0.0, seconds + 1e-9, self.cfg.knot_seconds)
         step = np.floor(times / T)
         tau = times - step * T
-        this_q, this_dq = self._legs(chromosome, tau, step)
+        x = self.layout.check(chromosome)
+        q, dq = self._legs(x, tau, step)
         w = self.cfg.blend_seconds
         if w > 0:
-            near_start = tau < w / 2
-            other_tau = np.where(near_start, tau + T, tau - T)
-            other_step = np.where(near_start, step - 1, step + 1)
-            other_q, other_dq = self._legs(chromosome, other_tau, other_step)
-            # s is the weight of the later step: 0 at the window's start, 1 at its end.
-            offset = np.where(near_start, tau, tau - T)
-            s, ds = _smoothstep((offset + w / 2) / w)
-            in_window = (tau < w / 2) | (tau > T - w / 2)
-            s = np.where(in_window, s, np.where(near_start, 1.0, 0.0))
-            ds = np.where(in_window, ds / w, 0.0)
-            earlier_q = np.where(near_start[:, None], other_q, this_q)
-            later_q = np.where(near_start[:, None], this_q, other_q)
-            earlier_dq = np.where(near_start[:, None], other_dq, this_dq)
-            later_dq = np.where(near_start[:, None], this_dq, other_dq)
-            q = earlier_q + s[:, None] * (later_q - earlier_q)
-            dq = (
-                earlier_dq
-                + s[:, None] * (later_dq - earlier_dq)
-                + ds[:, None] * (later_q - earlier_q)
+            # Offset from the nearest boundary, and which step lies on its other side.
+            offset = np.where(tau < T / 2, tau, tau - T)
+            idx = np.flatnonzero(np.abs(offset) < w / 2)
+            after = offset[idx] >= 0
+            other_q, other_dq = self._legs(
+                x, tau[idx] + np.where(after, T, -T), step[idx] + np.where(after, -1, 1)
             )
-            this_q = np.where(in_window[:, None], q, this_q)
-            this_dq = np.where(in_window[:, None], dq, this_dq)
-        q, dq = this_q, this_dq
+            # s weighs the later step: 0 at the window's start, 1 at its end.
+            s, ds = _smoothstep((offset[idx] + w / 2) / w)
+            s, ds = s[:, None], ds[:, None] / w
+            sign = np.where(after, 1.0, -1.0)[:, None]
+            # later - earlier, seen from this knot's own step.
+            gap_q, gap_dq = sign * (q[idx] - other_q), sign * (dq[idx] - other_dq)
+            earlier_q = np.where(after[:, None], other_q, q[idx])
+            earlier_dq = np.where(after[:, None], other_dq, dq[idx])
+            q[idx] = earlier_q + s * gap_q
+            dq[idx] = earlier_dq + s * gap_dq + ds * gap_q
         if self.cfg.ramp_seconds > 0:
             r, dr = _smoothstep(times / self.cfg.ramp_seconds)
             dr = dr / self.cfg.ramp_seconds
@@ -300,10 +296,10 @@ class PolyTfsModel:
         return JointTrajectory(times, q, dq, cycle_seconds=2 * T, joints=LEG_JOINTS)
 
     def _legs(
-        self, chromosome: np.ndarray, tau: np.ndarray, step: np.ndarray
+        self, x: np.ndarray, tau: np.ndarray, step: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
         """LEG_JOINTS angles and rates: even steps left support, odd steps mirrored and swapped."""
-        role_q, role_dq = self.step_angles(chromosome, tau)
+        role_q, role_dq = self.evaluate(x, tau)
         odd = (step % 2 == 1)[:, None]
         return _swap_mirror(role_q, odd), _swap_mirror(role_dq, odd)
 
