@@ -235,7 +235,10 @@ def run(cfg: DictConfig, extra_plugins: list[object] = ()) -> RunResult:
     status, result = "FAILED", None
     evaluator = None
     try:
-        pm.hook.gaitbench_run_start(run=info)
+        try:
+            pm.hook.gaitbench_run_start(run=info)
+        except ValueError as error:  # a tracker refusing the run: an unreachable store, say
+            raise ConfigError(str(error)) from None
         progress.tracker_state = dict(info.state)
         evaluator = plugins.get("evaluator", cfg.evaluator.plugin)(cfg)
         result = _optimise(info, progress, evaluator, pm, output_dir / CHECKPOINT_NAME)

@@ -40,20 +40,13 @@ class TestBadInput:
         assert time.monotonic() - started < 60
 
     def test_unwritable_output_dir_is_named(self, cli, tmp_path, store, quick):
-        """An output directory that cannot be written is a user error, not a traceback."""
-        locked = tmp_path / "locked"
-        locked.mkdir()
-        locked.chmod(0o500)
-        try:
-            out = cli(
-                [*quick, f"output_dir={locked}/run", f"tracker.tracking_uri={store}"], tmp_path
-            )
-        finally:
-            locked.chmod(0o700)
-        if os.geteuid() == 0:
-            pytest.skip("root can write anywhere; the permission check cannot fail here")
+        """An output directory that cannot be created is a user error, not a traceback."""
+        blocker = tmp_path / "a-file"
+        blocker.write_text("not a directory")
+        out = cli([*quick, f"output_dir={blocker}/run", f"tracker.tracking_uri={store}"], tmp_path)
         assert out.returncode == 2
-        assert "output_dir" in out.stderr
+        assert "output_dir" in out.stderr and str(blocker) in out.stderr
+        assert "Traceback" not in out.stderr
 
 
 @pytest.mark.slow
