@@ -37,6 +37,13 @@ def _init_worker(gait_overrides: dict) -> None:
     _worker["model"] = make_gait_model(default_gait_config(**gait_overrides))
 
 
+def _sim_summary() -> str:
+    from gaitbench_plugins.drake import default_sim_config
+
+    cfg = default_sim_config()
+    return f"time_step {cfg.time_step}, {cfg.contact_model} contact, kp {cfg.kp}, kd {cfg.kd}"
+
+
 def _episode(chromosome: np.ndarray) -> dict:
     episode = _worker["sim"].run_episode(_worker["model"].trajectory(chromosome, SECONDS))
     return {
@@ -99,7 +106,7 @@ def run(parameterisation: str, samples: int, workers: int, seed: int, extra: dic
     rows = {}
     with ProcessPoolExecutor(workers, initializer=_init_worker, initargs=(overrides,)) as pool:
         reference = next(pool.map(_episode, [model.reference()]))
-        print(f"{parameterisation} reference: {reference}", flush=True)
+        print(f"{parameterisation} reference: {reference} (sim: {_sim_summary()})", flush=True)
         for name, chromosomes in sets.items():
             start = time.perf_counter()
             results = list(pool.map(_episode, chromosomes))

@@ -126,11 +126,6 @@ def joint_angles(times: np.ndarray, p: EngineParams = EngineParams()) -> np.ndar
     return np.concatenate(angles, axis=-1)
 
 
-def standing_angles(p: EngineParams = EngineParams()) -> np.ndarray:
-    """The engine's posture before it starts stepping (both feet flat, no sway)."""
-    return joint_angles(np.zeros(1), p)[0]
-
-
 def steady_step_samples(
     p: EngineParams = EngineParams(), sample_seconds: float = 0.04, settle_steps: int = 4
 ) -> tuple[np.ndarray, np.ndarray]:

@@ -61,7 +61,7 @@ def fit_tfs(
 ) -> np.ndarray:
     """[A1, B1, C1, ...] minimising the squared error of Eq. 2 with B inside ``b_bounds``.
 
-    Starts: a grid over B (three values per band, or sorted triples over a free range) and
+    Starts: a grid over B (four values per band, or increasing tuples over a free range) and
     random draws, each completed by the exact linear solve for A and C, then polished by
     ``scipy.optimize.least_squares``. Returned with A >= 0 and C in (-pi, pi].
     """

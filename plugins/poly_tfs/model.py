@@ -154,8 +154,6 @@ class PolyTfsModel:
         source = np.full(12, -1)
         for row, eq in enumerate(self.poly_eqs + self.tfs_eqs):
             source[list(eq.slots)] = row
-        if np.any(source < 0):
-            raise ValueError("gait model: some joint has no equation")
         return source
 
     # --- bounds and reference -------------------------------------------------
@@ -169,13 +167,12 @@ class PolyTfsModel:
         half[kinds == "A"] = b.A
         half[kinds == "C"] = b.C if self.conditioned else np.pi
         lower, upper = reference - half, reference + half
-        w = 2 * np.pi / self.step_seconds
         if self.conditioned:
             bands = frequency_bands(self.terms, self.step_seconds)
             b_lower = np.broadcast_to(bands[:, 0], self.tfs_index[..., 1].shape)
             b_upper = np.broadcast_to(bands[:, 1], self.tfs_index[..., 1].shape)
         else:
-            b_lower, b_upper = 0.0, b.literal_b_max * w
+            b_lower, b_upper = 0.0, b.literal_b_max * 2 * np.pi / self.step_seconds
         lower[self.tfs_index[..., 1]] = b_lower
         upper[self.tfs_index[..., 1]] = b_upper
         return GeneLayout(self.names, self.planes, self.kinds, lower, upper)
