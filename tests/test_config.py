@@ -1,0 +1,69 @@
+"""Every option of every config group composes onto its schema and instantiates its plugin."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gaitbench import plugins
+from gaitbench.config import compose
+
+CONF = Path(__file__).parent.parent / "conf"
+KIND_OF_GROUP = {
+    "sim": "simulator",
+    "gait": "gait_model",
+    "fitness": "fitness",
+    "optimizer": "optimizer",
+    "evaluator": "evaluator",
+    "tracker": "tracker",
+}
+OPTIONS = [
+    (group, path.stem)
+    for group in [*KIND_OF_GROUP, "experiment"]
+    for path in sorted((CONF / group).glob("*.yaml"))
+]
+
+
+def instantiate(cfg, group: str):
+    """Build what the option names, as the run (or a worker) would."""
+    factory = plugins.get(KIND_OF_GROUP[group], cfg[group].plugin)
+    if group == "fitness":
+        return factory
+    if group == "optimizer":
+        gait = plugins.get("gait_model", cfg.gait.plugin)(cfg.gait)
+        initial = gait.initial_population(cfg.optimizer.pop_size, np.random.default_rng(0))
+        return factory(cfg.optimizer, gait.layout, initial, 0)
+    if group == "evaluator":
+        evaluator = factory(cfg)
+        evaluator.close()
+        return evaluator
+    return factory(cfg[group])
+
+
+@pytest.mark.parametrize("group,option", OPTIONS, ids=[f"{g}={o}" for g, o in OPTIONS])
+def test_option_composes_and_instantiates(group, option):
+    """`<group>=<option>` composes, passes every plugin's checks, and builds its object."""
+    from gaitbench.run import check_config
+
+    cfg = compose([f"{group}={option}"])
+    check_config(cfg)
+    if group == "experiment":
+        assert cfg.optimizer.pop_size == 20 and cfg.optimizer.generations == 10
+        return
+    assert instantiate(cfg, group) is not None
+
+
+def test_every_group_has_options():
+    """The defaults list's groups all exist in conf/ with at least one option."""
+    for group in [*KIND_OF_GROUP, "experiment"]:
+        assert any((CONF / group).glob("*.yaml")), group
+
+
+def test_schema_rejects_a_wrong_type():
+    """Structured configs type-check overrides: a word for an integer fails at composition."""
+    from hydra.errors import ConfigCompositionException
+    from omegaconf.errors import ValidationError
+
+    with pytest.raises(ConfigCompositionException, match="pop_size") as raised:
+        compose(["optimizer.pop_size=abc"])
+    assert isinstance(raised.value.__cause__, ValidationError)
