@@ -19,8 +19,8 @@ gait:
     kind: around_reference
     # Gaussian noise, share of each gene's bound width: wide enough that most of generation 1
     # falls (Eq. 3 saturates near 1 at 170 cm, so a population of walkers leaves nothing to
-    # optimise), narrow enough that some of it still walks part of the way.
-    sigma: 0.05
+    # optimise), narrow enough that a few still walk (measured: docs/report.md, "Presets").
+    sigma: 0.10
     # The reference itself walks to 170 cm: seeding it would put fitness ~1 in generation 1.
     include_reference: false
 

@@ -19,7 +19,7 @@ optimizer:
 gait:
   init:
     kind: around_reference
-    sigma: 0.05
+    sigma: 0.10
     include_reference: false
 
 hydra:
