@@ -355,6 +355,8 @@ def _find(client: Any, target: str) -> tuple[str, Any | None, list]:
     if run is not None:
         experiment = run.info.experiment_id
         children = _all_runs(client, experiment, f"tags.mlflow.parentRunId = '{target}'")
+        if not children and "optimizer" not in run.data.tags:
+            raise ReportError(f"run {target} has no child runs and is not a gaitbench job run")
         return experiment, run, children or [run]
     try:
         found = client.get_experiment_by_name(target)

@@ -373,10 +373,31 @@ def test_experiment_of_top_level_runs(sweep, tmp_path):
     assert paths["markdown"].is_file() and paths["html"].is_file()
 
 
+def test_speed_preset_adds_best_speeds(sweep, tmp_path):
+    """With the speed fitness: each optimiser's best speed, and the paper flagged incomparable."""
+    _, uri, client, parent, _ = sweep
+    data = collect(client, parent, uri)
+    for record in data.runs:
+        record.fitness = "speed"
+    markdown = write_report(data, tmp_path)["markdown"].read_text()
+    speeds = _table_rows(markdown, "## Best walking speed")
+    fastest = max(r.metric("best_speed") for r in data.groups()["ga4"])
+    assert speeds["ga4"][1] == f"{fastest:.3f}"
+    assert "not comparable" in markdown
+
+
 def test_experiment_of_sweeps_names_their_parents(sweep):
     _, uri, client, parent, _ = sweep
     with pytest.raises(ReportError, match=parent):
         collect(client, "gaitbench", uri)
+
+
+def test_sweep_without_children_is_an_error(sweep):
+    _, uri, client, _, _ = sweep
+    experiment = client.get_experiment_by_name("loose").experiment_id
+    empty = client.create_run(experiment, tags={"gaitbench.sweep_dir": "/nowhere"}).info.run_id
+    with pytest.raises(ReportError, match="has no child runs"):
+        collect(client, empty, uri)
 
 
 def test_unknown_target_exits_2(sweep, capsys):
