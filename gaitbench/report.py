@@ -1126,8 +1126,16 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _check_store(uri: str) -> None:
-    """Never let a mistyped sqlite path create an empty store just to report it is empty."""
-    if uri.startswith("sqlite:///") and uri != "sqlite:///:memory:":
+    """Fail fast on a server that is down, and never let a mistyped sqlite path create an
+    empty store just to report that it is empty."""
+    from gaitbench_plugins.mlflow_tracker import check_reachable
+
+    if uri.startswith(("http://", "https://")):
+        try:
+            check_reachable(uri)
+        except ValueError as error:
+            raise ReportError(str(error)) from None
+    elif uri.startswith("sqlite:///") and uri != "sqlite:///:memory:":
         path = Path(uri[len("sqlite:///") :])
         if not path.is_file():
             raise ReportError(
