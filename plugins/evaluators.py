@@ -28,7 +28,7 @@ class EvaluatorConfig:
     """How many workers, and how long one episode may take before it is abandoned."""
 
     plugin: str = "process"
-    #: Worker processes; 0 means one per core available to this process.
+    #: Worker processes; 0 means one per core, divided by the jobs a joblib launcher runs at once.
     workers: int = 0
     #: Wall-clock seconds one episode may take before its worker is replaced.
     episode_timeout: float = 300.0
@@ -42,6 +42,25 @@ def available_cores() -> int:
         return len(os.sched_getaffinity(0))
     except AttributeError:  # not Linux
         return os.cpu_count() or 1
+
+
+def concurrent_jobs() -> int:
+    """How many Hydra jobs run at once beside this one (joblib launcher), else 1."""
+    try:
+        from hydra.core.hydra_config import HydraConfig
+
+        launcher = HydraConfig.get().launcher
+    except (ImportError, ValueError):  # not inside a Hydra job
+        return 1
+    if "joblib" not in str(launcher.get("_target_", "")):
+        return 1
+    n_jobs = int(launcher.get("n_jobs") or -1)
+    return available_cores() if n_jobs < 0 else n_jobs
+
+
+def default_workers() -> int:
+    """One worker per core, shared out between concurrent jobs so cores are not oversubscribed."""
+    return max(1, available_cores() // concurrent_jobs())
 
 
 def failed_evaluation(reason: str) -> Evaluation:
@@ -91,7 +110,7 @@ class ProcessEvaluator:
 
     def __init__(self, cfg: DictConfig) -> None:
         self.plain_cfg = OmegaConf.to_container(cfg, resolve=True)
-        self.workers = cfg.evaluator.workers or available_cores()
+        self.workers = cfg.evaluator.workers or default_workers()
         self.timeout = float(cfg.evaluator.episode_timeout)
         self.context = multiprocessing.get_context(cfg.evaluator.start_method)
         self.pool = self._new_pool()

@@ -99,3 +99,101 @@ class TestResume:
         for r in runs:
             steps = [m.step for m in client.get_metric_history(r.info.run_id, "best_fitness")]
             assert steps == [1, 2, 3]
+
+
+def count_back(uri: str) -> tuple[int, int, int]:
+    """(runs, params, metric points) in the store, read back through the MLflow client."""
+    client = MlflowClient(uri)
+    experiment = client.get_experiment_by_name("gaitbench").experiment_id
+    runs = client.search_runs([experiment])
+    params = sum(len(r.data.params) for r in runs)
+    points = sum(
+        len(client.get_metric_history(r.info.run_id, key)) for r in runs for key in r.data.metrics
+    )
+    return len(runs), params, points
+
+
+@pytest.mark.slow
+class TestConcurrentRuns:
+    def test_four_parallel_jobs_share_one_sqlite_store(self, cli, quick, tmp_path, store):
+        """Four jobs at once (joblib launcher) lose no run, param or metric, and never lock."""
+        out = cli(
+            [
+                "--multirun",
+                "hydra/launcher=joblib",
+                "hydra.launcher.n_jobs=4",
+                "seed=0,1,2,3",
+                *quick,
+                f"tracker.tracking_uri={store}",
+                f"hydra.sweep.dir={tmp_path}/sweep",
+            ],
+            tmp_path,
+            timeout=900,
+        )
+        assert out.returncode == 0, out.stderr[-3000:]
+        assert "database is locked" not in out.stderr
+        runs, params, points = count_back(store)
+        client = MlflowClient(store)
+        experiment = client.get_experiment_by_name("gaitbench").experiment_id
+        children = [
+            r for r in client.search_runs([experiment]) if "mlflow.parentRunId" in r.data.tags
+        ]
+        assert runs == 5 and len(children) == 4
+        per_child_params = {len(c.data.params) for c in children}
+        assert len(per_child_params) == 1
+        # 9 per-generation metrics x 2 generations + best_fitness_by_evaluations x 2 + 8 finals
+        assert {len(c.data.metrics) for c in children} == {18}
+        assert points == 4 * (9 * 2 + 2 + 8)
+
+    def test_run_logs_to_a_real_tracking_server(self, cli, quick, tmp_path):
+        """Team use: a job logs over HTTP to `mlflow server` on localhost, and reads back whole."""
+        import socket
+
+        with socket.socket() as probe:
+            probe.bind(("127.0.0.1", 0))
+            port = probe.getsockname()[1]
+        server = subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "mlflow",
+                "server",
+                "--host",
+                "127.0.0.1",
+                "--port",
+                str(port),
+                "--backend-store-uri",
+                f"sqlite:///{tmp_path}/server.db",
+                "--default-artifact-root",
+                str(tmp_path / "server-artifacts"),
+                "--workers",
+                "1",
+            ],
+            cwd=tmp_path,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
+        uri = f"http://127.0.0.1:{port}"
+        try:
+            import urllib.request
+
+            deadline = time.monotonic() + 120
+            while time.monotonic() < deadline:
+                try:
+                    urllib.request.urlopen(f"{uri}/health", timeout=2).close()
+                    break
+                except OSError:
+                    time.sleep(0.5)
+            out = cli(
+                [*quick, f"tracker.tracking_uri={uri}", f"output_dir={tmp_path}/out"], tmp_path
+            )
+            assert out.returncode == 0, out.stderr[-3000:]
+            runs, params, points = count_back(uri)
+            assert runs == 1 and params > 50 and points == 9 * 2 + 2 + 8
+            client = MlflowClient(uri)
+            (run,) = client.search_runs([client.get_experiment_by_name("gaitbench").experiment_id])
+            assert run.info.status == "FINISHED"
+            assert "evaluations.csv" in {a.path for a in client.list_artifacts(run.info.run_id)}
+        finally:
+            server.terminate()
+            server.wait(timeout=30)
