@@ -57,9 +57,11 @@ class TestSameNumbersEverywhere:
 
 @pytest.mark.slow
 class TestWorkerFaults:
-    def test_killed_worker_is_replaced_and_its_episode_retried(self, population, serial_results):
+    def test_killed_worker_is_replaced_and_its_episode_retried(self, population):
         """SIGKILL of a busy worker: the pool is rebuilt and every result arrives unchanged."""
-        cfg = compose([*SHORT, "evaluator=process", "evaluator.workers=2"])
+        longer = ["sim.max_seconds=8.0"]
+        expected = evaluate("serial", population, *longer)
+        cfg = compose([*SHORT, *longer, "evaluator=process", "evaluator.workers=2"])
         evaluator = plugins.get("evaluator", "process")(cfg)
         try:
             evaluator.evaluate(population[:2])  # workers up and warm
@@ -69,10 +71,10 @@ class TestWorkerFaults:
                 target=lambda: results.update(out=evaluator.evaluate(population))
             )
             worker.start()
-            time.sleep(0.5)
+            time.sleep(0.2)
             os.kill(victims[0], signal.SIGKILL)
             worker.join(timeout=300)
-            assert numbers(results["out"]) == numbers(serial_results)
+            assert numbers(results["out"]) == numbers(expected)
             assert victims[0] not in evaluator.pool._processes
         finally:
             evaluator.close()
