@@ -1,4 +1,5 @@
-"""Command line: ``python -m gaitbench [overrides]``, ``... plugins``, ``... report <run>``.
+"""Command line: ``python -m gaitbench [overrides]``, and ``plugins``, ``report``, ``replay``,
+``crosscheck`` sub-commands.
 
 The Hydra entry point is thin: it hands the composed config to
 :func:`gaitbench.run.run`. Heavy modules (pydrake, mlflow, pymoo) are imported
@@ -7,6 +8,7 @@ only once a command needs them, so ``--help`` stays fast.
 
 from __future__ import annotations
 
+import importlib
 import os
 import signal
 import sys
@@ -15,6 +17,13 @@ import hydra
 from omegaconf import DictConfig
 
 from gaitbench.config import CONFIG_MODULE, CONFIG_NAME, register_schemas
+
+#: ``python -m gaitbench <command> ...``: modules whose ``main(argv)`` runs the command.
+SUBCOMMANDS = {
+    "report": "gaitbench.report",
+    "replay": "gaitbench.replay",
+    "crosscheck": "gaitbench.crosscheck",
+}
 
 
 def _user_error(message: str) -> None:
@@ -60,10 +69,10 @@ def main() -> None:
     if len(sys.argv) > 1 and sys.argv[1] == "plugins":
         plugins_command()
         return
-    if len(sys.argv) > 1 and sys.argv[1] == "report":
-        from gaitbench.report import main as report_main
-
-        report_main(sys.argv[2:])
+    command = sys.argv[1] if len(sys.argv) > 1 else ""
+    if command in SUBCOMMANDS:
+        module = importlib.import_module(SUBCOMMANDS[command])
+        module.main(sys.argv[2:])
         return
     # One BLAS thread per process: each evaluator worker already owns a core, and CMA-ES's
     # 87x87 linear algebra was ~100x slower with threads fighting over 2 cores.

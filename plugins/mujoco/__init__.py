@@ -1,0 +1,1 @@
+"""Built-in plugin: the MuJoCo simulator (``sim=mujoco``)."""
