@@ -106,6 +106,9 @@ class GaitProblem(Problem):
 
 def distinct_share(chromosomes: np.ndarray) -> float:
     """Share of distinct genomes in a population (clones count once)."""
+    chromosomes = np.asarray(chromosomes)
+    if chromosomes.ndim != 2 or len(chromosomes) == 0:
+        raise ValueError(f"distinct_share needs a non-empty 2-D array, got {chromosomes.shape}")
     return len(np.unique(chromosomes, axis=0)) / len(chromosomes)
 
 

@@ -17,7 +17,6 @@ from gaitbench_plugins.genetic import (
     BaselineConfig,
     GeneticConfig,
     check_optimizer_config,
-    distinct_share,
 )
 from gaitbench_plugins.genetic.algorithms import run_ask_tell
 from gaitbench_plugins.genetic.operators import (
@@ -35,6 +34,7 @@ from pymoo.problems.single import Rastrigin, Sphere
 from scipy.stats import chisquare
 
 from gaitbench.genome import GeneLayout
+from gaitbench.run import distinct_share
 
 CONF = Path(__file__).resolve().parents[1] / "conf" / "optimizer"
 GAS = ("ga1", "ga2", "ga3", "ga4")

@@ -152,18 +152,6 @@ def check_optimizer_config(cfg: Any) -> None:
         _require(ok, key, value, "a number >= 0 (fraction of the bound width)")
 
 
-def distinct_share(X: np.ndarray) -> float:
-    """Share of exactly distinct genomes (rows) in ``X``: 1.0 means no clones.
-
-    An elitist GA fills with clones within a few generations; logging this per generation shows
-    when a run stopped exploring.
-    """
-    X = np.asarray(X)
-    if X.ndim != 2 or len(X) == 0:
-        raise ValueError(f"distinct_share needs a non-empty 2-D array of genomes, got {X.shape}")
-    return len(np.unique(X, axis=0)) / len(X)
-
-
 def make_genetic(
     cfg: Any, layout: GeneLayout, initial_population: np.ndarray, seed: int
 ) -> Algorithm:
