@@ -217,7 +217,10 @@ def run(cfg: DictConfig, extra_plugins: list[object] = ()) -> RunResult:
     _prepare_output_dir(output_dir)
 
     seed = int(cfg.seed)
-    gait = plugins.get("gait_model", cfg.gait.plugin)(cfg.gait)
+    try:
+        gait = plugins.get("gait_model", cfg.gait.plugin)(cfg.gait)
+    except (ValueError, OSError) as error:  # e.g. a reference chromosome file that is wrong
+        raise ConfigError(f"gait: {error}") from None
     layout = gait.layout
     info = RunInfo(cfg, layout, seed, output_dir, gait, resumed=bool(resumed))
     if progress is None:

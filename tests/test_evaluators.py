@@ -78,3 +78,19 @@ class TestWorkerFaults:
             assert victims[0] not in evaluator.pool._processes
         finally:
             evaluator.close()
+
+
+@pytest.mark.slow
+def test_episode_over_the_wall_clock_limit_fails_alone(population):
+    """An episode past `episode_timeout` fails with its reason; the pool lives on."""
+    cfg = compose([*SHORT, "evaluator=process", "evaluator.workers=2", "sim.max_seconds=15"])
+    evaluator = plugins.get("evaluator", "process")(cfg)
+    try:
+        evaluator.evaluate(population[:2])  # warm: the limit is about episodes, not start-up
+        evaluator.timeout = 0.01
+        hung = evaluator.evaluate(population[:1])
+        assert hung[0].failed and "wall clock" in hung[0].failure
+        evaluator.timeout = 300.0
+        assert not any(e.failed for e in evaluator.evaluate(population[:2]))
+    finally:
+        evaluator.close()

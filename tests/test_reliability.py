@@ -197,3 +197,27 @@ class TestConcurrentRuns:
         finally:
             server.terminate()
             server.wait(timeout=30)
+
+
+class TestBadChromosomeFiles:
+    @pytest.mark.parametrize("problem", ["short", "nan", "missing"])
+    def test_bad_reference_file_is_named(self, cli, tmp_path, store, problem):
+        """A reference chromosome file of the wrong length, with NaN, or absent: exit 2, named."""
+        from gaitbench import plugins
+        from gaitbench.config import compose
+
+        cfg = compose([])
+        gait = plugins.get("gait_model", cfg.gait.plugin)(cfg.gait)
+        names, values = list(gait.layout.names), [float(v) for v in gait.reference()]
+        if problem == "short":
+            names, values = names[:-1], values[:-1]
+        elif problem == "nan":
+            values[3] = float("nan")
+        path = tmp_path / "reference.json"
+        if problem != "missing":
+            path.write_text(json.dumps({"names": names, "values": values}))
+        out = cli([f"gait.reference={path}", f"tracker.tracking_uri={store}"], tmp_path)
+        assert out.returncode == 2, out.stderr[-2000:]
+        assert str(path) in out.stderr or "reference" in out.stderr
+        assert "Traceback" not in out.stderr
+        assert not (tmp_path / "mlflow.db").exists()

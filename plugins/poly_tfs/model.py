@@ -192,7 +192,11 @@ class PolyTfsModel:
         missing = [n for n in self.names if n not in by_name]
         if missing:
             raise ValueError(f"reference {path} lacks genes {missing[:5]} for layout {self.key}")
-        return np.array([by_name[n] for n in self.names], dtype=float)
+        values = np.array([by_name[n] for n in self.names], dtype=float)
+        bad = [n for n, v in zip(self.names, values, strict=True) if not np.isfinite(v)]
+        if bad:
+            raise ValueError(f"reference {path} has non-finite genes: {', '.join(bad[:5])}")
+        return values
 
     def reference(self) -> np.ndarray:
         """The reference chromosome: the fit of the hand-designed walk (a copy)."""
