@@ -1,0 +1,279 @@
+"""The MuJoCo episode runner: the Drake plugin's robot, servo law and episode rules in MuJoCo.
+
+The model is generated from the Drake plugin's URDF (the one description of the robot): MuJoCo
+compiles it, and :func:`build_model` adds what a URDF cannot say (floating base, ground,
+servos, contact softness). It is compiled once per process; an episode is ``mj_resetData``
+plus a posture, so repeated episodes are bit-identical.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from importlib import resources
+from typing import Any
+
+import mujoco
+import numpy as np
+from gaitbench_plugins.drake import START_POSTURES
+from gaitbench_plugins.mujoco import check_sim_config
+from gaitbench_plugins.poly_tfs.model import WALK_READY
+
+from gaitbench.episode import Episode
+from gaitbench.trajectory import LEG_JOINTS, JointTrajectory
+
+MODEL_PACKAGE, MODEL_FILE = "gaitbench_plugins.drake", "darwin_op.urdf"
+TORSO = "torso"
+FEET = ("l_foot", "r_foot")
+INTEGRATORS = {
+    "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+    "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
+    "euler": mujoco.mjtIntegrator.mjINT_EULER,
+}
+CONES = {"pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL, "elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC}
+#: MuJoCo replaces a non-finite acceleration by a reset and counts this warning: a failed episode.
+BAD_NUMERICS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS)
+
+
+def urdf_text() -> str:
+    """The URDF that the Drake plugin loads, unchanged."""
+    return resources.files(MODEL_PACKAGE).joinpath(MODEL_FILE).read_text()
+
+
+def build_spec(sim_cfg: Any) -> mujoco.MjSpec:
+    """The URDF as an MjSpec, with mass scale, floating torso, ground, servos and contact.
+
+    Masses and inertias are scaled as the Drake plugin scales them; fixed links stay separate
+    bodies (``fusestatic`` off) so that every link can be compared with Drake's by name.
+    """
+    spec = mujoco.MjSpec.from_string(urdf_text())
+    spec.compiler.fusestatic = False
+    scale = float(sim_cfg.mass_scale)
+    for body in spec.bodies:
+        if body.name != "world":
+            body.mass *= scale
+            body.fullinertia = [value * scale for value in body.fullinertia]
+    spec.body(TORSO).add_freejoint()
+
+    spec.option.timestep = float(sim_cfg.time_step)
+    spec.option.integrator = INTEGRATORS[str(sim_cfg.integrator)]
+    spec.option.cone = CONES[str(sim_cfg.cone)]
+    solref = [float(sim_cfg.solref_timeconst), float(sim_cfg.solref_dampratio)]
+    friction = float(sim_cfg.friction)
+    spec.worldbody.add_geom(name="ground", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 1])
+    # Equal values on both sides of every contact, so MuJoCo's mixing (max friction, mean
+    # solref) yields exactly the configured values; condim 3 is sliding friction only, as in
+    # Drake's point contact.
+    for geom in spec.geoms:
+        geom.friction = [friction, 0.0, 0.0]
+        geom.condim = 3
+        geom.solref = solref
+
+    kp, kd, effort = float(sim_cfg.kp), float(sim_cfg.kd), float(sim_cfg.effort_limit)
+    for name in LEG_JOINTS:
+        # force = kp * ctrl - kp * q - kd * v with ctrl = q_d + (kd / kp) v_d, clamped: Drake's
+        # servo law kp (q_d - q) + kd (v_d - v) exactly.
+        spec.add_actuator(
+            name=name,
+            target=name,
+            trntype=mujoco.mjtTrn.mjTRN_JOINT,
+            gaintype=mujoco.mjtGain.mjGAIN_FIXED,
+            gainprm=[kp] + [0.0] * 9,
+            biastype=mujoco.mjtBias.mjBIAS_AFFINE,
+            biasprm=[0.0, -kp, -kd] + [0.0] * 7,
+            forcelimited=mujoco.mjtLimited.mjLIMITED_TRUE,
+            forcerange=[-effort, effort],
+        )
+    return spec
+
+
+def build_model(sim_cfg: Any) -> mujoco.MjModel:
+    """The compiled MuJoCo model for ``sim_cfg``."""
+    return build_spec(sim_cfg).compile()
+
+
+def stop_times(max_seconds: float, path_rate: float, cycle_seconds: float) -> np.ndarray:
+    """Where the episode stops to check: every half cycle, every path sample, the end.
+
+    The same rule as the Drake plugin's ``_stop_times`` (a test compares their episodes).
+    """
+    chunk = cycle_seconds / 2
+    candidates = np.concatenate(
+        [
+            np.arange(1, math.floor(max_seconds / chunk + 1e-9) + 1) * chunk,
+            np.arange(1, math.floor(max_seconds * path_rate + 1e-9) + 1) / path_rate,
+            [max_seconds],
+        ]
+    )
+    return np.unique(np.round(candidates[candidates <= max_seconds + 1e-9], 9))
+
+
+def trajectory_problem(trajectory: JointTrajectory) -> str | None:
+    """Why a trajectory cannot be simulated, or None (the Drake plugin's checks)."""
+    missing = sorted(set(LEG_JOINTS) - set(trajectory.joints))
+    if missing:
+        return f"trajectory lacks joints {missing}"
+    if trajectory.times.size < 2 or not np.all(np.diff(trajectory.times) > 0):
+        return "trajectory knot times must be at least two and strictly increasing"
+    for name in ("times", "positions", "velocities"):
+        if not np.all(np.isfinite(getattr(trajectory, name))):
+            return f"trajectory {name} contain NaN or infinity"
+    if not trajectory.cycle_seconds > 0:
+        return f"trajectory cycle_seconds must be > 0, got {trajectory.cycle_seconds}"
+    return None
+
+
+def hold(times: np.ndarray, values: np.ndarray, at: np.ndarray) -> np.ndarray:
+    """First-order hold of ``values`` (knots x joints) at times ``at``, held beyond the ends."""
+    return np.stack([np.interp(at, times, values[:, j]) for j in range(values.shape[1])], axis=1)
+
+
+class MujocoSimulator:
+    """One compiled model per process; ``run_episode`` resets it and replays a trajectory."""
+
+    def __init__(self, sim_cfg: Any) -> None:
+        check_sim_config(sim_cfg)
+        self.cfg = sim_cfg
+        build_start = time.perf_counter()
+        self.model = build_model(sim_cfg)
+        self.data = mujoco.MjData(self.model)
+        self.build_seconds = time.perf_counter() - build_start
+        model = self.model
+        self.torso = model.body(TORSO).id
+        self.joint_qpos = np.array([model.jnt_qposadr[model.joint(n).id] for n in LEG_JOINTS])
+        self.actuator_columns = np.array([LEG_JOINTS.index(model.actuator(i).name) for i in
+                                          range(model.nu)])
+        self.foot_geoms = [
+            np.flatnonzero(
+                (model.geom_bodyid == model.body(foot).id)
+                & (model.geom_type == mujoco.mjtGeom.mjGEOM_SPHERE)
+            )
+            for foot in FEET
+        ]
+        self.foot_bodies = [model.body(foot).id for foot in FEET]
+        (self.foot_sphere_radius,) = set(model.geom_size[np.concatenate(self.foot_geoms), 0])
+
+    def start_positions(self, trajectory: JointTrajectory) -> np.ndarray:
+        """Leg joint angles (LEG_JOINTS order) the episode starts from."""
+        if self.cfg.start_posture == START_POSTURES[1]:
+            return WALK_READY.copy()
+        return trajectory.positions[0, [trajectory.joints.index(n) for n in LEG_JOINTS]]
+
+    def reset(self, leg_positions: np.ndarray) -> None:
+        """Reset the data, then stand the robot on its soles over x = y = 0, as Drake does.
+
+        The torso is oriented so that the lower foot is flat and lowered until the lowest foot
+        sphere touches the ground: no drop, no penetration.
+        """
+        model, data = self.model, self.data
+        mujoco.mj_resetData(model, data)
+        data.qpos[self.joint_qpos] = leg_positions
+        data.qpos[:7] = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]
+        mujoco.mj_kinematics(model, data)
+        # With the torso at the world origin, world coordinates are torso coordinates.
+        centres = [data.geom_xpos[geoms] for geoms in self.foot_geoms]
+        for foot in self.foot_bodies:
+            R_WB = data.xmat[foot].reshape(3, 3).T
+            heights = [(centre @ R_WB.T)[:, 2].min() for centre in centres]
+            if heights[self.foot_bodies.index(foot)] <= min(heights) + 1e-9:
+                break
+        quaternion = np.zeros(4)
+        mujoco.mju_mat2Quat(quaternion, R_WB.flatten())
+        data.qpos[:3] = [0.0, 0.0, self.foot_sphere_radius - min(heights)]
+        data.qpos[3:7] = quaternion
+        mujoco.mj_forward(model, data)
+
+    def run_episode(self, trajectory: JointTrajectory) -> Episode:
+        """Simulate one episode; a gait that cannot be simulated gives a failed Episode."""
+        wall_start = time.perf_counter()
+        problem = trajectory_problem(trajectory)
+        if problem is not None:
+            return Episode.failed(problem, time.perf_counter() - wall_start)
+        try:
+            return self._simulate(trajectory, wall_start)
+        except (mujoco.FatalError, ValueError) as error:
+            return Episode.failed(f"mujoco: {error}", time.perf_counter() - wall_start)
+
+    def _controls(self, trajectory: JointTrajectory, times: np.ndarray) -> np.ndarray:
+        """Per-step actuator inputs q_d + (kd / kp) v_d, speeds clipped to the servo's."""
+        columns = [trajectory.joints.index(name) for name in LEG_JOINTS]
+        limit = float(self.cfg.velocity_limit)
+        q_desired = hold(trajectory.times, trajectory.positions[:, columns], times)
+        v_desired = np.clip(
+            hold(trajectory.times, trajectory.velocities[:, columns], times), -limit, limit
+        )
+        controls = q_desired + float(self.cfg.kd) / float(self.cfg.kp) * v_desired
+        return np.ascontiguousarray(controls[:, self.actuator_columns])
+
+    def _simulate(self, trajectory: JointTrajectory, wall_start: float) -> Episode:
+        cfg, model, data = self.cfg, self.model, self.data
+        self.reset(self.start_positions(trajectory))
+        dt = model.opt.timestep
+        stops = stop_times(float(cfg.max_seconds), float(cfg.path_rate), trajectory.cycle_seconds)
+        stop_steps = np.round(stops / dt).astype(int)
+        controls = self._controls(trajectory, np.arange(stop_steps[-1]) * dt)
+        columns = [trajectory.joints.index(name) for name in LEG_JOINTS]
+        q_desired_at_stops = hold(trajectory.times, trajectory.positions[:, columns], stops)
+
+        cos_fall_tilt = math.cos(math.radians(float(cfg.fall_tilt_deg)))
+        fall_height, goal_distance = float(cfg.fall_height), float(cfg.goal_distance)
+        start = data.xpos[self.torso].copy()
+        path = [(0.0, *start)]
+        interval_xy, interval_times = [start[:2].copy()], [0.0]
+        squared_errors = []
+        termination, fall_time, goal_time = "timeout", None, None
+        previous_time, previous_x = 0.0, start[0]
+        lowest_height, least_cos_tilt = start[2], 1.0
+        step, end_time = 0, 0.0
+        ctrl = data.ctrl
+        for stop_index, (stop, stop_step) in enumerate(zip(stops, stop_steps, strict=True)):
+            for step in range(step, stop_step):
+                ctrl[:] = controls[step]
+                mujoco.mj_step(model, data)
+            step, end_time = stop_step, float(stop)
+            if any(data.warning[w].number for w in BAD_NUMERICS) or not (
+                np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel))
+            ):
+                return Episode.failed(
+                    f"state became NaN before t = {stop:.3f} s", time.perf_counter() - wall_start
+                )
+            base = data.xpos[self.torso].copy()
+            path.append((end_time, *base))
+            cycles = end_time / trajectory.cycle_seconds
+            if abs(cycles - round(cycles)) < 1e-7:
+                interval_xy.append(base[:2].copy())
+                interval_times.append(end_time)
+            q_error = data.qpos[self.joint_qpos] - q_desired_at_stops[stop_index]
+            squared_errors.append(float(np.mean(q_error**2)))
+
+            cos_tilt = data.xmat[self.torso][8]
+            lowest_height = min(lowest_height, base[2])
+            least_cos_tilt = min(least_cos_tilt, cos_tilt)
+            if base[2] < fall_height or cos_tilt < cos_fall_tilt:
+                termination, fall_time = "fell", end_time
+                break
+            if base[0] - start[0] >= goal_distance:
+                termination = "goal"
+                fraction = (goal_distance - (previous_x - start[0])) / (base[0] - previous_x)
+                goal_time = previous_time + fraction * (end_time - previous_time)
+                break
+            previous_time, previous_x = end_time, base[0]
+
+        if interval_times[-1] != end_time:
+            interval_xy.append(np.array(path[-1][1:3]))
+            interval_times.append(end_time)
+        return Episode(
+            interval_xy=np.array(interval_xy),
+            interval_times=np.array(interval_times),
+            base_path=np.array(path),
+            termination=termination,
+            sim_seconds=end_time,
+            wall_seconds=time.perf_counter() - wall_start,
+            fall_time=fall_time,
+            goal_time=goal_time,
+            tracking_rms=math.sqrt(float(np.mean(squared_errors))),
+            extra={
+                "min_torso_height": float(lowest_height),
+                "max_torso_tilt_deg": math.degrees(math.acos(min(1.0, least_cos_tilt))),
+            },
+        )
