@@ -10,7 +10,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-from gaitbench_plugins.drake import START_POSTURES, STANDING_TORSO_HEIGHT
+from gaitbench_plugins.drake import STANDING_TORSO_HEIGHT, START_POSTURES
 
 from gaitbench.hookspecs import hookimpl
 
