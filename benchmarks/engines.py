@@ -1,0 +1,72 @@
+"""Drake against MuJoCo on the same episode: cost and outcome, each at its fastest faithful step.
+
+The gait model's reference walk for 15 s (no goal stop) in Drake at its default 8 ms and in
+MuJoCo at its default 1 ms, each also against itself at a 4x smaller step. Prints µs per step
+and the real-time factor (median wall and CPU over ``--repeats``; the machine is shared, so
+wall time is noisy and CPU time is given beside it), distance, lateral drift and fall.
+
+    python benchmarks/engines.py [--cpu 1] [--repeats 3] [--seconds 15]
+"""
+
+import argparse
+import os
+import statistics
+import time
+
+from gaitbench_plugins.drake import default_sim_config as drake_config
+from gaitbench_plugins.drake.simulator import DrakeSimulator
+from gaitbench_plugins.mujoco import default_sim_config as mujoco_config
+from gaitbench_plugins.mujoco.simulator import MujocoSimulator
+from gaitbench_plugins.poly_tfs import default_gait_config, make_gait_model
+
+#: (label, simulator class, config factory, time step): each engine's default, then 4x smaller.
+SETTINGS = (
+    ("drake 8 ms (default)", DrakeSimulator, drake_config, 0.008),
+    ("drake 2 ms", DrakeSimulator, drake_config, 0.002),
+    ("mujoco 1 ms (default)", MujocoSimulator, mujoco_config, 0.001),
+    ("mujoco 0.25 ms", MujocoSimulator, mujoco_config, 0.00025),
+)
+
+
+def measure(simulator, trajectory, repeats: int) -> tuple[object, float, float]:
+    """The last episode, median wall seconds and median CPU seconds over ``repeats``."""
+    walls, cpus = [], []
+    for _ in range(repeats):
+        cpu_start = time.process_time()
+        episode = simulator.run_episode(trajectory)
+        cpus.append(time.process_time() - cpu_start)
+        walls.append(episode.wall_seconds)
+    return episode, statistics.median(walls), statistics.median(cpus)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--cpu", type=int, help="pin this process to one core")
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--seconds", type=float, default=15.0)
+    args = parser.parse_args()
+    if args.cpu is not None:
+        os.sched_setaffinity(0, {args.cpu})
+    gait = make_gait_model(default_gait_config())
+    trajectory = gait.trajectory(gait.reference(), args.seconds)
+    print(
+        "| setting | µs per step (wall / CPU) | × real time (wall / CPU) "
+        "| distance | lateral drift | fell |"
+    )
+    print("|---|---|---|---|---|---|")
+    for label, simulator_class, config, time_step in SETTINGS:
+        simulator = simulator_class(
+            config(time_step=time_step, max_seconds=args.seconds, goal_distance=100.0)
+        )
+        episode, wall, cpu = measure(simulator, trajectory, args.repeats)
+        steps = episode.sim_seconds / time_step
+        print(
+            f"| {label} | {wall / steps * 1e6:.0f} / {cpu / steps * 1e6:.0f} "
+            f"| {episode.sim_seconds / wall:.0f} / {episode.sim_seconds / cpu:.0f} "
+            f"| {episode.distance:.3f} m | {episode.lateral_drift * 100:+.1f} cm "
+            f"| {'yes' if episode.fell else 'no'} |"
+        )
+
+
+if __name__ == "__main__":
+    main()
