@@ -11,6 +11,7 @@ from __future__ import annotations
 import csv
 import json
 import os
+import sys
 import time
 import urllib.error
 import urllib.request
@@ -37,6 +38,9 @@ class MlflowTrackerConfig:
     tracking_uri: str | None = None
     experiment: str = "gaitbench"
     run_name: str | None = None
+    #: Replay the best individual at the end (Meshcat HTML, filmstrip, torso path; ~2.5 s for
+    #: a 15-s walk, docs/replay.md) and log it under ``replay/``; needs sim=drake.
+    log_replay: bool = True
 
 
 def resolve_tracking_uri(uri: str | None) -> str:
@@ -259,6 +263,18 @@ class MlflowTracker:
                 self.run_id, str(plot_step(result.best_chromosome, out / "best_step.png"))
             )
         client.log_artifact(self.run_id, str(out / "checkpoint.pkl"))
+        if self.cfg.get("log_replay", True) and run.cfg.sim.plugin == "drake":
+            from gaitbench.replay import ARTIFACT_PATH, differences, render
+
+            try:
+                replay = render(run.cfg, result.best_chromosome, out / ARTIFACT_PATH, joints=False)
+            except Exception as error:  # noqa: BLE001 - pictures must never fail a finished run
+                print(f"gaitbench: replay not logged: {error}", file=sys.stderr)
+                return
+            for path in replay.files:
+                client.log_artifact(self.run_id, str(path), ARTIFACT_PATH)
+            for line in differences(best.as_row(), replay.evaluation):
+                print(f"gaitbench: replay differs from the run's best: {line}", file=sys.stderr)
 
     @hookimpl
     def gaitbench_find_checkpoint(self, run_id: str) -> str | None:

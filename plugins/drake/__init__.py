@@ -119,11 +119,14 @@ def default_sim_config(**overrides: Any) -> Any:
     return cfg
 
 
-def make_simulator(sim_cfg: Any) -> DrakeSimulator:
-    """Build the Drake diagram once for this process (imports pydrake here, not at load)."""
+def make_simulator(sim_cfg: Any, meshcat: Any = None) -> DrakeSimulator:
+    """Build the Drake diagram once for this process (imports pydrake here, not at load).
+
+    ``meshcat`` is for replays only (``gaitbench replay``): it adds a visualizer to the diagram.
+    """
     from gaitbench_plugins.drake.simulator import DrakeSimulator
 
-    return DrakeSimulator(sim_cfg)
+    return DrakeSimulator(sim_cfg, meshcat=meshcat)
 
 
 @hookimpl

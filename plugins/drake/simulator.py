@@ -2,7 +2,8 @@
 
 The diagram (plant, scene graph, trajectory source) is built once per process; each episode
 swaps the trajectory into the source and resets a Context, which is far cheaper than a
-rebuild (docs/simulator.md has the measured costs).
+rebuild (docs/simulator.md has the measured costs). A replay may pass a Meshcat: the diagram then
+also publishes to it and logs the robot's state, at ``frame_rate``; optimisation never does.
 """
 
 from __future__ import annotations
@@ -19,6 +20,8 @@ from pydrake.geometry import (
     AddContactMaterial,
     AddRigidHydroelasticProperties,
     HalfSpace,
+    MeshcatVisualizer,
+    MeshcatVisualizerParams,
     ProximityProperties,
     Sphere,
 )
@@ -28,7 +31,7 @@ from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction, Multibod
 from pydrake.multibody.tree import PdControllerGains
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import TrajectorySource
+from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
 from gaitbench.episode import Episode
@@ -87,9 +90,18 @@ def model_text(mass_scale: float, friction: float) -> str:
 class DrakeSimulator:
     """One diagram per process; ``run_episode`` resets it and replays a trajectory."""
 
-    def __init__(self, sim_cfg: Any) -> None:
+    def __init__(self, sim_cfg: Any, meshcat: Any = None, frame_rate: float = 30.0) -> None:
+        """``meshcat`` (a pydrake Meshcat, for replays only) adds a visualizer and a state log.
+
+        Both only publish (no state of their own), so episodes stay bit-identical to the plain
+        diagram's; without ``meshcat`` the diagram is exactly the optimisation one.
+        """
         check_sim_config(sim_cfg)
         self.cfg = sim_cfg
+        self.meshcat = meshcat
+        self.frame_rate = float(frame_rate)
+        self.visualizer = None
+        self.state_log = None
         build_start = time.perf_counter()
         self._build()
         self.build_seconds = time.perf_counter() - build_start
@@ -147,6 +159,8 @@ class DrakeSimulator:
             self.trajectory_source.get_output_port(),
             plant.get_desired_state_input_port(self.model),
         )
+        if self.meshcat is not None:
+            self._add_replay_outputs(builder, plant, scene_graph)
         self.diagram = builder.Build()
         self.simulator = Simulator(self.diagram)
         self.context = self.simulator.get_mutable_context()
@@ -154,6 +168,19 @@ class DrakeSimulator:
         self.default_context = self.context.Clone()
         self.scene_graph = scene_graph
         self._collect_foot_spheres(scene_graph)
+
+    def _add_replay_outputs(self, builder: DiagramBuilder, plant: Any, scene_graph: Any) -> None:
+        """The Meshcat visualizer and a log of [q; v] of the robot, both at ``frame_rate``."""
+        period = 1.0 / self.frame_rate
+        self.visualizer = MeshcatVisualizer.AddToBuilder(
+            builder, scene_graph, self.meshcat, MeshcatVisualizerParams(publish_period=period)
+        )
+        self.state_log = LogVectorOutput(plant.get_state_output_port(self.model), builder, period)
+
+    def logged_states(self) -> tuple[np.ndarray, np.ndarray]:
+        """Times and robot positions q (one row per frame) of the last episode (replays only)."""
+        log = self.state_log.FindLog(self.context)
+        return log.sample_times().copy(), log.data()[: self.plant.num_positions(self.model)].T
 
     def _register_ground(self, plant: Any) -> None:
         """A half-space at z = 0 with the configured friction (rigid if hydroelastic)."""
@@ -210,6 +237,8 @@ class DrakeSimulator:
         lowered until the lowest foot sphere touches the ground: no drop, no penetration.
         """
         self.context.SetTimeStateAndParametersFrom(self.default_context)
+        if self.state_log is not None:
+            self.state_log.FindMutableLog(self.context).Clear()
         q = self.plant.GetPositions(self.plant_context)
         q[self.joint_position_indices] = leg_positions
         self.plant.SetPositions(self.plant_context, q)

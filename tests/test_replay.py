@@ -1,0 +1,164 @@
+"""Replay: a real run's best gait simulated again, its HTML animation in real Chromium."""
+
+import re
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+CHROMIUM = Path("/usr/bin/chromium")
+#: Headless Chromium with every network path closed: the HTML must need none.
+CHROMIUM_FLAGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--enable-unsafe-swiftshader",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--host-resolver-rules=MAP * ~NOTFOUND",
+    "--proxy-server=http://127.0.0.1:9",
+    "--enable-logging=stderr",
+    "--v=0",
+    "--window-size=1000,700",
+    "--timeout=4000",
+]
+#: Chromium's own note on software WebGL reading pixels back, not a message of the page.
+GPU_NOTE = "GL Driver Message"
+QUICK_RUN = [
+    "optimizer.pop_size=4",
+    "optimizer.generations=1",
+    "sim.max_seconds=2.0",
+    "evaluator=serial",
+]
+
+
+def _only_run_id(store: str) -> str:
+    from mlflow.tracking import MlflowClient
+
+    client = MlflowClient(tracking_uri=store)
+    experiment = client.get_experiment_by_name("gaitbench")
+    (run,) = client.search_runs([experiment.experiment_id])
+    return run.info.run_id
+
+
+def _artifacts(store: str, run_id: str, folder: str) -> set[str]:
+    from mlflow.tracking import MlflowClient
+
+    listed = MlflowClient(tracking_uri=store).list_artifacts(run_id, folder)
+    return {Path(entry.path).name for entry in listed}
+
+
+def _assert_picture(path: Path) -> None:
+    """A PNG with content: not one flat colour."""
+    import matplotlib.image
+
+    pixels = matplotlib.image.imread(path)[..., :3]
+    assert pixels.shape[0] > 100 and pixels.shape[1] > 100
+    assert pixels.mean(axis=2).std() > 0.05, f"{path} looks blank"
+
+
+@pytest.mark.slow
+def test_replay_reproduces_the_logged_best_and_logs_the_pictures(cli, store, tmp_path):
+    """A real run logs replay/; ``gaitbench replay`` gets the logged distance and fitness."""
+    from mlflow.tracking import MlflowClient
+
+    overrides = [*QUICK_RUN, f"tracker.tracking_uri={store}", f"output_dir={tmp_path}/run"]
+    done = cli(overrides, tmp_path)
+    assert done.returncode == 0, done.stderr[-2000:]
+    run_id = _only_run_id(store)
+    assert {"replay.html", "filmstrip.png", "torso_path.png"} <= _artifacts(store, run_id, "replay")
+
+    out = tmp_path / "replay"
+    replayed = cli(["replay", run_id, "--tracking-uri", store, "--out", str(out)], tmp_path)
+    assert replayed.returncode == 0, replayed.stderr[-2000:]
+    assert "Outcome identical to the logged evaluation" in replayed.stdout
+    metrics = MlflowClient(tracking_uri=store).get_run(run_id).data.metrics
+    printed = re.search(r"distance (\S+) m, fitness (\S+)", replayed.stdout)
+    assert float(printed[1]) == metrics["best_distance"]
+    assert float(printed[2]) == metrics["final_best_fitness"]
+    for name in ("filmstrip.png", "torso_path.png", "joints.png"):
+        _assert_picture(out / name)
+    assert (out / "replay.html").stat().st_size > 100_000
+    assert "joints.png" in _artifacts(store, run_id, "replay")
+
+
+def test_an_unknown_run_id_is_one_line_and_exit_2(cli, store, tmp_path):
+    """A mistyped run id: one line naming it, exit status 2, no traceback."""
+    from mlflow.tracking import MlflowClient
+
+    MlflowClient(tracking_uri=store).search_experiments()  # creates the store's tables
+    done = cli(["replay", "0123456789abcdef", "--tracking-uri", store], tmp_path)
+    assert done.returncode == 2
+    assert done.stderr.strip().splitlines() == [
+        "gaitbench replay: error: no run '0123456789abcdef' in this store"
+    ]
+
+
+def test_a_missing_store_is_not_created(cli, tmp_path):
+    """A mistyped sqlite path is an error, not a new empty store."""
+    done = cli(["replay", "abc", "--tracking-uri", f"sqlite:///{tmp_path}/none.db"], tmp_path)
+    assert done.returncode == 2 and "no MLflow store" in done.stderr
+    assert not (tmp_path / "none.db").exists()
+
+
+@pytest.fixture(scope="module")
+def rendered(tmp_path_factory):
+    """The reference gait replayed in this process for 2 s, beside the plain episode."""
+    from gaitbench import replay
+    from gaitbench.config import compose
+    from gaitbench.evaluation import EvaluationPipeline
+
+    cfg = compose(["sim.max_seconds=2.0"])
+    pipeline = EvaluationPipeline(cfg)
+    chromosome = pipeline.gait.reference()
+    plain = pipeline.evaluate(chromosome)
+    result = replay.render(cfg, chromosome, tmp_path_factory.mktemp("replay"), joints=False)
+    return plain, result
+
+
+@pytest.mark.slow
+def test_the_meshcat_diagram_simulates_exactly_the_plain_one(rendered):
+    """The visualizer only publishes: the episode is bit-identical to the optimisation's."""
+    from gaitbench.replay import differences
+
+    plain, result = rendered
+    assert differences(plain.as_row(), result.evaluation) == []
+    assert result.joints is None and len(result.files) == 3
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(
+    not CHROMIUM.is_file(), reason="/usr/bin/chromium is absent (Debian package chromium)"
+)
+def test_the_html_renders_offline_in_headless_chromium(rendered, tmp_path):
+    """Self-contained: no external resource, no console message, a robot on the screenshot."""
+    html = rendered[1].html
+    text = html.read_text()
+    assert re.search(r"<(script|link|img)[^>]*(src|href)=[\"']?https?:", text) is None
+    screenshot = tmp_path / "replay.png"
+    done = subprocess.run(
+        [
+            str(CHROMIUM),
+            *CHROMIUM_FLAGS,
+            f"--user-data-dir={tmp_path / 'profile'}",
+            f"--screenshot={screenshot}",
+            html.as_uri(),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=180,
+    )
+    assert done.returncode == 0, done.stderr[-2000:]
+    console = [
+        line for line in done.stderr.splitlines() if ":CONSOLE" in line and GPU_NOTE not in line
+    ]
+    assert console == []
+    _assert_picture(screenshot)
+    import matplotlib.image
+
+    luminance = matplotlib.image.imread(screenshot)[..., :3].mean(axis=2)
+    assert np.mean(luminance < 0.25) > 0.002, "no dark robot pixels on the light scene"
