@@ -19,8 +19,9 @@ gait:
     kind: around_reference
     # Gaussian noise, share of each gene's bound width: wide enough that most of generation 1
     # falls (Eq. 3 saturates near 1 at 170 cm, so a population of walkers leaves nothing to
-    # optimise), narrow enough that a few still walk (measured: docs/report.md, "Presets").
-    sigma: 0.10
+    # optimise; at 0.10 every GA still ended near 1), narrow enough that a few still walk
+    # (measured: docs/report.md, "Presets").
+    sigma: 0.20
     # The reference itself walks to 170 cm: seeding it would put fitness ~1 in generation 1.
     include_reference: false
 

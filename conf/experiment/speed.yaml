@@ -19,7 +19,7 @@ optimizer:
 gait:
   init:
     kind: around_reference
-    sigma: 0.10
+    sigma: 0.20
     include_reference: false
 
 hydra:
