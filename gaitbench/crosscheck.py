@@ -59,6 +59,9 @@ def other_sim_config(run_cfg: DictConfig, overrides: list[str]) -> DictConfig:
     """
     from gaitbench.config import compose
 
+    for override in overrides:
+        if not override.startswith(("sim=", "sim.")) or "=" not in override:
+            raise CrosscheckError(f"{override!r}: only sim=<name> and sim.<key>=<value> allowed")
     chosen = [o for o in overrides if o.startswith("sim=")]
     target = chosen[-1].split("=", 1)[1] if chosen else OTHER_SIM.get(run_cfg.sim.plugin)
     if target is None:
@@ -68,9 +71,6 @@ def other_sim_config(run_cfg: DictConfig, overrides: list[str]) -> DictConfig:
     if target == run_cfg.sim.plugin:
         raise CrosscheckError(f"sim={target} is the run's own simulator; pass another")
     explicit = {o.split("=", 1)[0] for o in overrides}
-    for override in overrides:
-        if not override.startswith("sim") or "=" not in override:
-            raise CrosscheckError(f"{override!r}: only sim=<name> and sim.<key>=<value> allowed")
     try:
         defaults = compose([f"sim={target}"]).sim
         shared = [

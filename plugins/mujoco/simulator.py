@@ -15,7 +15,6 @@ from typing import Any
 
 import mujoco
 import numpy as np
-from gaitbench_plugins.drake import START_POSTURES
 from gaitbench_plugins.mujoco import check_sim_config
 from gaitbench_plugins.poly_tfs.model import WALK_READY
 
@@ -156,7 +155,7 @@ class MujocoSimulator:
 
     def start_positions(self, trajectory: JointTrajectory) -> np.ndarray:
         """Leg joint angles (LEG_JOINTS order) the episode starts from."""
-        if self.cfg.start_posture == START_POSTURES[1]:
+        if self.cfg.start_posture == "walk_ready":
             return WALK_READY.copy()
         return trajectory.positions[0, [trajectory.joints.index(n) for n in LEG_JOINTS]]
 
