@@ -17,6 +17,7 @@ of every run. Heavy modules (pydrake, mlflow, matplotlib) are imported only when
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import sys
 import tempfile
@@ -88,24 +89,12 @@ def render(cfg: DictConfig, chromosome: np.ndarray, out_dir: Path, joints: bool 
     """
     if cfg.sim.plugin != "drake":
         raise ReplayError(f"replay needs sim=drake (Meshcat); this run used sim={cfg.sim.plugin}")
-    from gaitbench_plugins.drake import make_simulator
-    from pydrake.geometry import Meshcat, MeshcatParams
-
     out_dir.mkdir(parents=True, exist_ok=True)
-    # The pipeline is the optimisation's own (same gait, fitness and failure handling); only
-    # its simulator is swapped for one that also drives Meshcat, bound to loopback.
-    pipeline = EvaluationPipeline(cfg)
-    meshcat = Meshcat(MeshcatParams(host="localhost"))
-    simulator = pipeline.simulator = make_simulator(cfg.sim, meshcat=meshcat)
-    simulator.visualizer.StartRecording(set_transforms_while_recording=False)
-    evaluation = pipeline.evaluate(np.asarray(chromosome, dtype=float))
-    simulator.visualizer.StopRecording()
-    simulator.visualizer.PublishRecording()
-    _decorate_scene(meshcat, float(cfg.sim.goal_distance))
     html = out_dir / "replay.html"
-    html.write_text(meshcat.StaticHtml())
-
-    frames = stick_frames(simulator)
+    evaluation, frames, gait = _record(cfg, np.asarray(chromosome, dtype=float), html)
+    # The diagram and Meshcat sit in reference cycles: collect them now, so the server's port
+    # and thread go with this replay rather than pile up over a multirun's jobs.
+    gc.collect()
     title = (
         f"{cfg.optimizer.get('name', cfg.optimizer.plugin)}: {evaluation.termination}, "
         f"{evaluation.distance:.3f} m in {evaluation.sim_seconds:.2f} s, "
@@ -115,9 +104,28 @@ def render(cfg: DictConfig, chromosome: np.ndarray, out_dir: Path, joints: bool 
     torso_path = plot_torso_path(
         frames, float(cfg.sim.goal_distance), out_dir / "torso_path.png", title
     )
-    plot_step = getattr(pipeline.gait, "plot_step", None) if joints else None
+    plot_step = getattr(gait, "plot_step", None) if joints else None
     figure = plot_step(chromosome, out_dir / "joints.png") if plot_step else None
     return Replay(evaluation, html, filmstrip, torso_path, figure)
+
+
+def _record(cfg: DictConfig, chromosome: np.ndarray, html: Path) -> tuple[Evaluation, Frames, Any]:
+    """Simulate with Meshcat recording; write the HTML; return the outcome, frames and gait."""
+    from gaitbench_plugins.drake import make_simulator
+    from pydrake.geometry import Meshcat, MeshcatParams
+
+    # The pipeline is the optimisation's own (same gait, fitness and failure handling); only
+    # its simulator is swapped for one that also drives Meshcat, bound to loopback.
+    pipeline = EvaluationPipeline(cfg)
+    meshcat = Meshcat(MeshcatParams(host="localhost"))
+    simulator = pipeline.simulator = make_simulator(cfg.sim, meshcat=meshcat)
+    simulator.visualizer.StartRecording(set_transforms_while_recording=False)
+    evaluation = pipeline.evaluate(chromosome)
+    simulator.visualizer.StopRecording()
+    simulator.visualizer.PublishRecording()
+    _decorate_scene(meshcat, float(cfg.sim.goal_distance))
+    html.write_text(meshcat.StaticHtml())
+    return evaluation, stick_frames(simulator), pipeline.gait
 
 
 def _decorate_scene(meshcat: Any, goal_distance: float) -> None:

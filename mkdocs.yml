@@ -1,0 +1,33 @@
+site_name: gaitbench
+site_description: Which optimiser really finds the better walking gait? A biped benchmark on Drake, pymoo, Hydra and MLflow.
+docs_dir: docs
+site_dir: site
+strict: true
+theme:
+  name: material
+  features:
+    - navigation.sections
+    - content.code.copy
+markdown_extensions:
+  - admonition
+  - tables
+  - toc:
+      permalink: true
+  - pymdownx.superfences
+  - pymdownx.highlight
+nav:
+  - Getting started: index.md
+  - Concepts: architecture.md
+  - The paper's model and our readings:
+      - Gait model: gait-model.md
+      - Fitness: fitness.md
+      - Drake simulator: simulator.md
+      - MuJoCo and the cross-check: mujoco.md
+  - Optimisers: optimizers.md
+  - Writing a plugin: plugins.md
+  - Watching a gait (replay): replay.md
+  - Comparing runs in the MLflow UI: mlflow-ui.md
+  - The comparison report: report.md
+  - Running on a Ray cluster: ray.md
+  - Results:
+      - Paper protocol (salehi2018): results/salehi2018/report.md
