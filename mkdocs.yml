@@ -30,4 +30,5 @@ nav:
   - The comparison report: report.md
   - Running on a Ray cluster: ray.md
   - Results:
+      - Overview: results/README.md
       - Paper protocol (salehi2018): results/salehi2018/report.md
