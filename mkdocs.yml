@@ -29,6 +29,8 @@ nav:
   - Comparing runs in the MLflow UI: mlflow-ui.md
   - The comparison report: report.md
   - Running on a Ray cluster: ray.md
+  - Performance: performance.md
   - Results:
       - Overview: results/README.md
       - Paper protocol (salehi2018): results/salehi2018/report.md
+      - Speed preset: results/speed/report.md
