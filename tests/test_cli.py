@@ -5,6 +5,8 @@ import json
 import pytest
 from mlflow.tracking import MlflowClient
 
+from gaitbench.report import confidence_interval
+
 
 class TestComposition:
     def test_help_lists_the_groups(self, cli, tmp_path):
@@ -78,14 +80,14 @@ class TestRunLogsToMlflow:
         assert len(best["genes"]) == 87
 
     def test_multirun_nests_every_job_under_one_parent(self, cli, quick, tmp_path, store):
-        """A 4-job multirun makes one parent run and four children pointing at it."""
+        """A tiny protocol (2 optimisers x 2 seeds): one parent, four children, and a report
+        whose Table 3 equals Eq. 4 recomputed from the children's MLflow metrics."""
         out = cli(
             [
                 "--multirun",
                 "optimizer=ga1,ga4",
                 "seed=0,1",
                 *quick,
-                "optimizer.generations=1",
                 f"tracker.tracking_uri={store}",
                 f"hydra.sweep.dir={tmp_path}/sweep",
             ],
@@ -107,3 +109,31 @@ class TestRunLogsToMlflow:
             ("ga4", "1"),
         }
         assert all(r.info.status == "FINISHED" for r in runs)
+
+        parent = parents[0].info.run_id
+        report = cli(
+            ["report", parent, "--tracking-uri", store, "--out", str(tmp_path / "report")],
+            tmp_path,
+        )
+        assert report.returncode == 0, report.stderr[-3000:]
+        text = (tmp_path / "report" / "report.md").read_text()
+        section = text.split("## Table 3")[1].split("\n## ")[0]
+        table3 = {
+            cells[0]: cells
+            for line in section.splitlines()
+            if line.startswith("| ga")
+            for cells in [[c.strip() for c in line.strip("|").split("|")]]
+        }
+        for optimizer in ("ga1", "ga4"):
+            finals = [
+                c.data.metrics["final_best_fitness"]
+                for c in children
+                if c.data.tags["optimizer"] == optimizer
+            ]
+            mean, half_width = confidence_interval(finals)
+            row = table3[optimizer]
+            assert row[1:4] == ["4", "2", "2"]  # chromosomes, generations, repetitions
+            assert float(row[4]) == pytest.approx(mean, abs=1e-6)
+            assert float(row[5]) == pytest.approx(half_width, abs=1e-6)
+        logged = {a.path for a in client.list_artifacts(parent, "report")}
+        assert "report/report.md" in logged and "report/report.html" in logged
