@@ -11,26 +11,23 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 from gaitbench.hookspecs import hookimpl
+from gaitbench.supervisor import (
+    SharedSimConfig,
+    check_choices,
+    check_positive,
+    check_shared_sim_config,
+)
 
 if TYPE_CHECKING:
     from gaitbench_plugins.drake.simulator import DrakeSimulator
 
-#: Torso-origin height above the soles with straight legs (darwin-op.md): no fall threshold
-#: can lie above it.
-STANDING_TORSO_HEIGHT = 0.3417
-
 CONTACT_MODELS = ("point", "hydroelastic")
 DISCRETE_SOLVERS = ("sap",)
-START_POSTURES = ("first_knot", "walk_ready")
 
 
 @dataclass
-class DrakeSimConfig:
-    """Settings of the Drake simulator; the defaults were chosen by measurement (docs/simulator.md).
-
-    ``time_step`` 8 ms (SAP, ``near_rigid_threshold`` 0): against a 4x smaller step it agrees
-    on fall/no-fall for 19 of 21 gaits and on distance within 1.2 %; 6 ms was no better.
-    """
+class DrakeEngineConfig:
+    """Drake's own settings, apart from the shared ones so that they come first in the config."""
 
     plugin: str = "drake"
     #: Discrete plant period (s).
@@ -40,73 +37,32 @@ class DrakeSimConfig:
     discrete_solver: str = "sap"
     #: MultibodyPlantConfig.sap_near_rigid_threshold; 0 keeps large steps from softening contact.
     near_rigid_threshold: float = 0.0
-    #: Coulomb friction of foot on ground (static = dynamic).
-    friction: float = 1.0
-    #: Forward base displacement (m) that ends the episode with "goal" (the paper's 1.70 m).
-    goal_distance: float = 1.70
-    max_seconds: float = 15.0
-    #: The episode ends with "fell" when the torso origin drops below this height (m) ...
-    fall_height: float = 0.20
-    #: ... or the torso's z axis tilts more than this from vertical (deg).
-    fall_tilt_deg: float = 45.0
-    #: Servo position gain (N·m/rad) and velocity gain (N·m·s/rad), Drake's built-in PD.
-    kp: float = 20.0
-    kd: float = 0.5
-    #: Servo torque clamp (N·m): MX-28 stall torque at 12 V.
-    effort_limit: float = 2.5
-    #: Commanded joint speeds are clipped to this (rad/s): MX-28 no-load speed at 12 V.
-    velocity_limit: float = 5.76
-    #: Every link mass and inertia is multiplied by this: the source URDF totals 3.11 kg, the
-    #: robot is usually quoted at 2.9 kg.
-    mass_scale: float = 2.9 / 3.11
-    #: "first_knot": start in the trajectory's first commanded posture, so the robot starts
-    #: exactly where the gait begins; "walk_ready": the walking engine's ready posture.
-    start_posture: str = "first_knot"
-    #: Base path samples per second (the Episode's coarse ``base_path``).
-    path_rate: float = 4.0
+
+
+@dataclass
+class DrakeSimConfig(SharedSimConfig, DrakeEngineConfig):
+    """Settings of the Drake simulator; the defaults were chosen by measurement (docs/simulator.md).
+
+    ``time_step`` 8 ms (SAP, ``near_rigid_threshold`` 0): against a 4x smaller step it agrees
+    on fall/no-fall for 19 of 21 gaits and on distance within 1.2 %; 6 ms was no better.
+    The servo gains are Drake's built-in PD. Dataclass fields follow the bases from right to
+    left: Drake's keys, then the shared ones, the order of conf/sim/drake.yaml.
+    """
 
 
 def check_sim_config(cfg: Any) -> None:
     """Reject settings that would make episodes meaningless, naming the key and what is allowed."""
-    positive = (
-        "time_step",
-        "max_seconds",
-        "goal_distance",
-        "kp",
-        "effort_limit",
-        "velocity_limit",
-        "mass_scale",
-        "path_rate",
-        "friction",
-        "fall_height",
-    )
-    for key in positive:
-        if not float(cfg[key]) > 0.0:
-            raise ValueError(f"sim.{key} must be > 0, got {cfg[key]}")
-    for key in ("kd", "near_rigid_threshold"):
-        if not float(cfg[key]) >= 0.0:
-            raise ValueError(f"sim.{key} must be >= 0, got {cfg[key]}")
+    check_shared_sim_config(cfg)
+    check_positive(cfg, ("time_step",))
+    if not float(cfg.near_rigid_threshold) >= 0.0:
+        raise ValueError(f"sim.near_rigid_threshold must be >= 0, got {cfg.near_rigid_threshold}")
     if float(cfg.time_step) > 0.02:
         raise ValueError(f"sim.time_step must be in (0, 0.02] s, got {cfg.time_step}")
     if float(cfg.near_rigid_threshold) > 1.0:
         raise ValueError(
             f"sim.near_rigid_threshold must be in [0, 1], got {cfg.near_rigid_threshold}"
         )
-    if float(cfg.fall_height) >= STANDING_TORSO_HEIGHT:
-        raise ValueError(
-            f"sim.fall_height must be in (0, {STANDING_TORSO_HEIGHT}) m (below the standing "
-            f"torso height), got {cfg.fall_height}"
-        )
-    if not 0.0 < float(cfg.fall_tilt_deg) <= 90.0:
-        raise ValueError(f"sim.fall_tilt_deg must be in (0, 90], got {cfg.fall_tilt_deg}")
-    choices = {
-        "contact_model": CONTACT_MODELS,
-        "discrete_solver": DISCRETE_SOLVERS,
-        "start_posture": START_POSTURES,
-    }
-    for key, allowed in choices.items():
-        if cfg[key] not in allowed:
-            raise ValueError(f"sim.{key} must be one of {', '.join(allowed)}; got {cfg[key]!r}")
+    check_choices(cfg, {"contact_model": CONTACT_MODELS, "discrete_solver": DISCRETE_SOLVERS})
 
 
 def default_sim_config(**overrides: Any) -> Any:
