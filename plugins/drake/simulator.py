@@ -8,7 +8,6 @@ also publishes to it and logs the robot's state, at ``frame_rate``; optimisation
 
 from __future__ import annotations
 
-import math
 import time
 import xml.etree.ElementTree as ElementTree
 from importlib import resources
@@ -16,6 +15,7 @@ from typing import Any
 
 import numpy as np
 from gaitbench_plugins.drake import check_sim_config
+from gaitbench_plugins.poly_tfs.model import WALK_READY
 from pydrake.geometry import (
     AddContactMaterial,
     AddRigidHydroelasticProperties,
@@ -35,6 +35,7 @@ from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
 from gaitbench.episode import Episode
+from gaitbench.supervisor import Supervisor, stop_times, trajectory_problem
 from gaitbench.trajectory import LEG_JOINTS, JointTrajectory
 
 MODEL_FILE = "darwin_op.urdf"
@@ -42,27 +43,10 @@ TORSO = "torso"
 FEET = ("l_foot", "r_foot")
 DRAKE_NAMESPACE = "http://drake.mit.edu"
 
-#: The walking engine's ready posture (darwin-op.md): knees bent, torso leaning 13° forward
-#: with flat soles.
-WALK_READY: dict[str, float] = {
-    "l_hip_yaw": 0.0,
-    "l_hip_roll": 0.015,
-    "l_hip_pitch": -0.631,
-    "l_knee": 0.928,
-    "l_ankle_pitch": -0.524,
-    "l_ankle_roll": -0.015,
-    "r_hip_yaw": 0.0,
-    "r_hip_roll": -0.015,
-    "r_hip_pitch": -0.631,
-    "r_knee": 0.928,
-    "r_ankle_pitch": -0.524,
-    "r_ankle_roll": 0.015,
-}
-
 
 def walk_ready_positions() -> np.ndarray:
-    """The ready posture in LEG_JOINTS order."""
-    return np.array([WALK_READY[name] for name in LEG_JOINTS])
+    """The ready posture in LEG_JOINTS order (the gait model's, the one definition)."""
+    return WALK_READY.copy()
 
 
 def model_text(mass_scale: float, friction: float) -> str:
@@ -259,44 +243,10 @@ class DrakeSimulator:
         )
         self.simulator.Initialize()
 
-    def _trajectory_problem(self, trajectory: JointTrajectory) -> str | None:
-        """Why a trajectory cannot be simulated, or None."""
-        missing = sorted(set(LEG_JOINTS) - set(trajectory.joints))
-        if missing:
-            return f"trajectory lacks joints {missing}"
-        if trajectory.times.size < 2 or not np.all(np.diff(trajectory.times) > 0):
-            return "trajectory knot times must be at least two and strictly increasing"
-        for name in ("times", "positions", "velocities"):
-            if not np.all(np.isfinite(getattr(trajectory, name))):
-                return f"trajectory {name} contain NaN or infinity"
-        if not trajectory.cycle_seconds > 0:
-            return f"trajectory cycle_seconds must be > 0, got {trajectory.cycle_seconds}"
-        return None
-
-    def _stop_times(self, cycle_seconds: float) -> tuple[np.ndarray, set[int]]:
-        """Where AdvanceTo stops: every half cycle, every path sample, every cycle, the end.
-
-        Returns the times and the indices of those that are cycle boundaries.
-        """
-        end = float(self.cfg.max_seconds)
-        chunk = cycle_seconds / 2
-        candidates = np.concatenate(
-            [
-                np.arange(1, math.floor(end / chunk + 1e-9) + 1) * chunk,
-                np.arange(1, math.floor(end * float(self.cfg.path_rate) + 1e-9) + 1)
-                / float(self.cfg.path_rate),
-                [end],
-            ]
-        )
-        stops = np.unique(np.round(candidates[candidates <= end + 1e-9], 9))
-        cycles = stops / cycle_seconds
-        boundaries = {i for i, c in enumerate(cycles) if abs(c - round(c)) < 1e-7}
-        return stops, boundaries
-
     def run_episode(self, trajectory: JointTrajectory) -> Episode:
         """Simulate one episode; a gait that cannot be simulated gives a failed Episode."""
         wall_start = time.perf_counter()
-        problem = self._trajectory_problem(trajectory)
+        problem = trajectory_problem(trajectory)
         if problem is not None:
             return Episode.failed(problem, time.perf_counter() - wall_start)
         try:
@@ -318,25 +268,16 @@ class DrakeSimulator:
     def _simulate(self, trajectory: JointTrajectory, wall_start: float) -> Episode:
         desired = self.set_trajectory(trajectory)
         self.reset(self.start_positions(trajectory))
-
-        cos_fall_tilt = math.cos(math.radians(float(self.cfg.fall_tilt_deg)))
-        fall_height = float(self.cfg.fall_height)
-        goal_distance = float(self.cfg.goal_distance)
-        num_joints = len(LEG_JOINTS)
-        q_desired_rows = slice(0, num_joints)
-
-        X_WB = self.torso.EvalPoseInWorld(self.plant_context)
-        start = X_WB.translation().copy()
-        path = [(0.0, *start)]
-        interval_xy = [start[:2].copy()]
-        interval_times = [0.0]
-        squared_errors = []
-        termination, fall_time, goal_time = "timeout", None, None
-        previous_time, previous_x = 0.0, start[0]
-        lowest_height, least_cos_tilt = start[2], 1.0
-
-        stops, cycle_boundaries = self._stop_times(trajectory.cycle_seconds)
-        for stop_index, stop in enumerate(stops):
+        q_desired_rows = slice(0, len(LEG_JOINTS))
+        supervisor = Supervisor(
+            self.cfg,
+            trajectory.cycle_seconds,
+            self.torso.EvalPoseInWorld(self.plant_context).translation(),
+        )
+        stops = stop_times(
+            float(self.cfg.max_seconds), float(self.cfg.path_rate), trajectory.cycle_seconds
+        )
+        for stop in stops:
             self.simulator.AdvanceTo(stop)
             state = self.plant.GetPositionsAndVelocities(self.plant_context)
             if not np.all(np.isfinite(state)):
@@ -344,51 +285,15 @@ class DrakeSimulator:
                     f"state became NaN before t = {stop:.3f} s", time.perf_counter() - wall_start
                 )
             X_WB = self.torso.EvalPoseInWorld(self.plant_context)
-            base = X_WB.translation()
-            path.append((stop, *base))
-            if stop_index in cycle_boundaries:
-                interval_xy.append(base[:2].copy())
-                interval_times.append(stop)
             q_error = (
                 state[self.joint_position_indices]
                 - desired.value(stop)[q_desired_rows, 0][self._inverse_actuator_columns]
             )
-            squared_errors.append(float(np.mean(q_error**2)))
-
-            cos_tilt = X_WB.rotation().matrix()[2, 2]
-            lowest_height, least_cos_tilt = (
-                min(lowest_height, base[2]),
-                min(least_cos_tilt, cos_tilt),
-            )
-            if base[2] < fall_height or cos_tilt < cos_fall_tilt:
-                termination, fall_time = "fell", stop
+            if supervisor.observe(
+                stop, X_WB.translation(), X_WB.rotation().matrix()[2, 2], q_error
+            ):
                 break
-            if base[0] - start[0] >= goal_distance:
-                termination = "goal"
-                fraction = (goal_distance - (previous_x - start[0])) / (base[0] - previous_x)
-                goal_time = previous_time + fraction * (stop - previous_time)
-                break
-            previous_time, previous_x = stop, base[0]
-
-        end_time = float(self.context.get_time())
-        if interval_times[-1] != end_time:
-            interval_xy.append(np.array(path[-1][1:3]))
-            interval_times.append(end_time)
-        return Episode(
-            interval_xy=np.array(interval_xy),
-            interval_times=np.array(interval_times),
-            base_path=np.array(path),
-            termination=termination,
-            sim_seconds=end_time,
-            wall_seconds=time.perf_counter() - wall_start,
-            fall_time=fall_time,
-            goal_time=goal_time,
-            tracking_rms=math.sqrt(float(np.mean(squared_errors))),
-            extra={
-                "min_torso_height": float(lowest_height),
-                "max_torso_tilt_deg": math.degrees(math.acos(min(1.0, least_cos_tilt))),
-            },
-        )
+        return supervisor.episode(time.perf_counter() - wall_start)
 
     @property
     def _inverse_actuator_columns(self) -> np.ndarray:

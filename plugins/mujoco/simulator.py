@@ -1,4 +1,4 @@
-"""The MuJoCo episode runner: the Drake plugin's robot, servo law and episode rules in MuJoCo.
+"""The MuJoCo episode runner: the Drake plugin's robot and servo law, the shared episode rules.
 
 The model is generated from the Drake plugin's URDF (the one description of the robot): MuJoCo
 compiles it, and :func:`build_model` adds what a URDF cannot say (floating base, ground,
@@ -8,7 +8,6 @@ plus a posture, so repeated episodes are bit-identical.
 
 from __future__ import annotations
 
-import math
 import time
 from importlib import resources
 from typing import Any
@@ -19,6 +18,7 @@ from gaitbench_plugins.mujoco import check_sim_config
 from gaitbench_plugins.poly_tfs.model import WALK_READY
 
 from gaitbench.episode import Episode
+from gaitbench.supervisor import Supervisor, stop_times, trajectory_problem
 from gaitbench.trajectory import LEG_JOINTS, JointTrajectory
 
 MODEL_PACKAGE, MODEL_FILE = "gaitbench_plugins.drake", "darwin_op.urdf"
@@ -89,37 +89,6 @@ def build_spec(sim_cfg: Any) -> mujoco.MjSpec:
 def build_model(sim_cfg: Any) -> mujoco.MjModel:
     """The compiled MuJoCo model for ``sim_cfg``."""
     return build_spec(sim_cfg).compile()
-
-
-def stop_times(max_seconds: float, path_rate: float, cycle_seconds: float) -> np.ndarray:
-    """Where the episode stops to check: every half cycle, every path sample, the end.
-
-    The same rule as the Drake plugin's ``_stop_times`` (a test compares their episodes).
-    """
-    chunk = cycle_seconds / 2
-    candidates = np.concatenate(
-        [
-            np.arange(1, math.floor(max_seconds / chunk + 1e-9) + 1) * chunk,
-            np.arange(1, math.floor(max_seconds * path_rate + 1e-9) + 1) / path_rate,
-            [max_seconds],
-        ]
-    )
-    return np.unique(np.round(candidates[candidates <= max_seconds + 1e-9], 9))
-
-
-def trajectory_problem(trajectory: JointTrajectory) -> str | None:
-    """Why a trajectory cannot be simulated, or None (the Drake plugin's checks)."""
-    missing = sorted(set(LEG_JOINTS) - set(trajectory.joints))
-    if missing:
-        return f"trajectory lacks joints {missing}"
-    if trajectory.times.size < 2 or not np.all(np.diff(trajectory.times) > 0):
-        return "trajectory knot times must be at least two and strictly increasing"
-    for name in ("times", "positions", "velocities"):
-        if not np.all(np.isfinite(getattr(trajectory, name))):
-            return f"trajectory {name} contain NaN or infinity"
-    if not trajectory.cycle_seconds > 0:
-        return f"trajectory cycle_seconds must be > 0, got {trajectory.cycle_seconds}"
-    return None
 
 
 def hold(times: np.ndarray, values: np.ndarray, at: np.ndarray) -> np.ndarray:
@@ -215,65 +184,23 @@ class MujocoSimulator:
         columns = [trajectory.joints.index(name) for name in LEG_JOINTS]
         q_desired_at_stops = hold(trajectory.times, trajectory.positions[:, columns], stops)
 
-        cos_fall_tilt = math.cos(math.radians(float(cfg.fall_tilt_deg)))
-        fall_height, goal_distance = float(cfg.fall_height), float(cfg.goal_distance)
-        start = data.xpos[self.torso].copy()
-        path = [(0.0, *start)]
-        interval_xy, interval_times = [start[:2].copy()], [0.0]
-        squared_errors = []
-        termination, fall_time, goal_time = "timeout", None, None
-        previous_time, previous_x = 0.0, start[0]
-        lowest_height, least_cos_tilt = start[2], 1.0
-        first_step, end_time = 0, 0.0
+        supervisor = Supervisor(cfg, trajectory.cycle_seconds, data.xpos[self.torso].copy())
+        first_step = 0
         ctrl = data.ctrl
         for stop_index, (stop, stop_step) in enumerate(zip(stops, stop_steps, strict=True)):
             for step in range(first_step, stop_step):
                 ctrl[:] = controls[step]
                 mujoco.mj_step(model, data)
-            first_step, end_time = stop_step, float(stop)
+            first_step = stop_step
             if any(data.warning[w].number for w in BAD_NUMERICS) or not (
                 np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel))
             ):
                 return Episode.failed(
                     f"state became NaN before t = {stop:.3f} s", time.perf_counter() - wall_start
                 )
-            base = data.xpos[self.torso].copy()
-            path.append((end_time, *base))
-            cycles = end_time / trajectory.cycle_seconds
-            if abs(cycles - round(cycles)) < 1e-7:
-                interval_xy.append(base[:2].copy())
-                interval_times.append(end_time)
             q_error = data.qpos[self.joint_qpos] - q_desired_at_stops[stop_index]
-            squared_errors.append(float(np.mean(q_error**2)))
-
-            cos_tilt = data.xmat[self.torso][8]
-            lowest_height = min(lowest_height, base[2])
-            least_cos_tilt = min(least_cos_tilt, cos_tilt)
-            if base[2] < fall_height or cos_tilt < cos_fall_tilt:
-                termination, fall_time = "fell", end_time
+            if supervisor.observe(
+                float(stop), data.xpos[self.torso].copy(), data.xmat[self.torso][8], q_error
+            ):
                 break
-            if base[0] - start[0] >= goal_distance:
-                termination = "goal"
-                fraction = (goal_distance - (previous_x - start[0])) / (base[0] - previous_x)
-                goal_time = previous_time + fraction * (end_time - previous_time)
-                break
-            previous_time, previous_x = end_time, base[0]
-
-        if interval_times[-1] != end_time:
-            interval_xy.append(np.array(path[-1][1:3]))
-            interval_times.append(end_time)
-        return Episode(
-            interval_xy=np.array(interval_xy),
-            interval_times=np.array(interval_times),
-            base_path=np.array(path),
-            termination=termination,
-            sim_seconds=end_time,
-            wall_seconds=time.perf_counter() - wall_start,
-            fall_time=fall_time,
-            goal_time=goal_time,
-            tracking_rms=math.sqrt(float(np.mean(squared_errors))),
-            extra={
-                "min_torso_height": float(lowest_height),
-                "max_torso_tilt_deg": math.degrees(math.acos(min(1.0, least_cos_tilt))),
-            },
-        )
+        return supervisor.episode(time.perf_counter() - wall_start)
