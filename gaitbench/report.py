@@ -865,6 +865,52 @@ def _speed_table(data: ReportData) -> Table:
     )
 
 
+def _other_simulator(record: RunRecord) -> str | None:
+    """The simulator a run's best gait was cross-checked in (``gaitbench crosscheck``), if any."""
+    for key in record.final:
+        if key.startswith("crosscheck_") and key.endswith("_fitness"):
+            sim = key[len("crosscheck_") : -len("_fitness")]
+            if sim != record.sim:
+                return sim
+    return None
+
+
+def _crosscheck_table(data: ReportData) -> Table:
+    rows = []
+    for name, records in data.groups().items():
+        checked = [(r, _other_simulator(r)) for r in records]
+        checked = [(r, sim) for r, sim in checked if sim]
+        if not checked:
+            rows.append([name, f"0/{len(records)}", "–", "–", "–", "–", "–"])
+            continue
+        own = [r.metric(f"crosscheck_{r.sim}_fitness") for r, _ in checked]
+        other = [r.metric(f"crosscheck_{sim}_fitness") for r, sim in checked]
+        stays_up = sum(r.metric(f"crosscheck_{sim}_fell") == 0 for r, sim in checked)
+        rows.append(
+            [
+                name,
+                f"{len(checked)}/{len(records)}",
+                ", ".join(sorted({sim for _, sim in checked})),
+                _pm(*confidence_interval(own)),
+                _pm(*confidence_interval(other)),
+                _pm(*confidence_interval([r.metric("crosscheck_fitness_gap") for r, _ in checked])),
+                f"{stays_up}/{len(checked)}",
+            ]
+        )
+    return Table(
+        [
+            "Optimiser",
+            "Runs cross-checked",
+            "Other simulator",
+            "Best fitness, own simulator (mean ± CI)",
+            "Best fitness, other simulator (mean ± CI)",
+            "Fitness gap, other − own (mean ± CI)",
+            "Best gait stays up in the other simulator",
+        ],
+        rows,
+    )
+
+
 def _wall_table(data: ReportData) -> Table:
     rows = []
     for name, records in data.groups().items():
@@ -1010,6 +1056,17 @@ def _blocks(data: ReportData, figures: dict[str, Path]) -> list[Block]:
             ("h2", "Best walking speed (speed preset)"),
             ("p", "Forward speed of each run's best gait over its full episode."),
             ("table", _speed_table(data)),
+        ]
+    if any(_other_simulator(r) for r in data.runs):
+        blocks += [
+            ("h2", "Cross-simulator check"),
+            (
+                "p",
+                "Each run's best chromosome re-evaluated in the other physics engine "
+                "(`python -m gaitbench crosscheck <run id>`): a gait that only walks in one "
+                "engine learned that engine's quirks. Runs never cross-checked count as –.",
+            ),
+            ("table", _crosscheck_table(data)),
         ]
     blocks += [
         ("h2", "Wall time"),

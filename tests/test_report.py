@@ -386,6 +386,31 @@ def test_speed_preset_adds_best_speeds(sweep, tmp_path):
     assert "not comparable" in markdown
 
 
+def test_crosscheck_gap_per_optimiser(sweep, tmp_path):
+    """Cross-checked runs get a table of the transfer gap per optimiser, from their metrics."""
+    _, uri, client, parent, _ = sweep
+    data = collect(client, parent, uri)
+    assert "Cross-simulator check" not in write_report(data, tmp_path)["markdown"].read_text()
+    ga4 = data.groups()["ga4"]
+    for index, record in enumerate(ga4):
+        record.final.update(
+            {
+                f"crosscheck_{record.sim}_fitness": 0.9,
+                "crosscheck_mujoco_fitness": 0.5 + 0.2 * index,
+                "crosscheck_mujoco_fell": float(index == 0),
+                "crosscheck_fitness_gap": -0.4 + 0.2 * index,
+            }
+        )
+    markdown = write_report(data, tmp_path)["markdown"].read_text()
+    rows = _table_rows(markdown, "## Cross-simulator check")
+    gaps = [-0.4 + 0.2 * i for i in range(len(ga4))]
+    mean, half = confidence_interval(gaps)
+    assert rows["ga4"][1] == f"{len(ga4)}/{len(ga4)}" and rows["ga4"][2] == "mujoco"
+    assert rows["ga4"][5].startswith(f"{mean:.3f}")
+    assert rows["ga4"][6] == f"{len(ga4) - 1}/{len(ga4)}"
+    assert rows["ga1"][1] == f"0/{len(data.groups()['ga1'])}"
+
+
 def test_experiment_of_sweeps_names_their_parents(sweep):
     _, uri, client, parent, _ = sweep
     with pytest.raises(ReportError, match=parent):
