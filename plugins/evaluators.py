@@ -124,6 +124,10 @@ class ProcessEvaluator:
         )
 
     def _replace_pool(self) -> None:
+        """Kill every worker (a hung one would never return) and start a fresh pool.
+
+        ProcessPoolExecutor offers no public way to kill its workers, hence ``_processes``.
+        """
         for process in list(getattr(self.pool, "_processes", {}).values()):
             process.kill()
         self.pool.shutdown(wait=False, cancel_futures=True)
