@@ -10,7 +10,8 @@ An engine only builds its model, resets it, advances it to the next stop and rea
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Mapping
+import time
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -130,6 +131,24 @@ def trajectory_problem(trajectory: JointTrajectory) -> str | None:
     if not trajectory.cycle_seconds > 0:
         return f"trajectory cycle_seconds must be > 0, got {trajectory.cycle_seconds}"
     return None
+
+
+def guarded_episode(
+    trajectory: JointTrajectory,
+    simulate: Callable[[JointTrajectory, float], Episode],
+    engine_errors: tuple[type[BaseException], ...],
+    engine: str,
+) -> Episode:
+    """Run ``simulate(trajectory, wall_start)``; a bad trajectory or an engine error (solver
+    failure, bad numerics) becomes a failed Episode, so a bad gait scores instead of crashing."""
+    wall_start = time.perf_counter()
+    problem = trajectory_problem(trajectory)
+    if problem is not None:
+        return Episode.failed(problem, time.perf_counter() - wall_start)
+    try:
+        return simulate(trajectory, wall_start)
+    except engine_errors as error:
+        return Episode.failed(f"{engine}: {error}", time.perf_counter() - wall_start)
 
 
 class Supervisor:

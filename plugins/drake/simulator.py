@@ -35,7 +35,7 @@ from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
 from gaitbench.episode import Episode
-from gaitbench.supervisor import Supervisor, stop_times, trajectory_problem
+from gaitbench.supervisor import Supervisor, guarded_episode, stop_times
 from gaitbench.trajectory import LEG_JOINTS, JointTrajectory
 
 MODEL_FILE = "darwin_op.urdf"
@@ -245,16 +245,8 @@ class DrakeSimulator:
 
     def run_episode(self, trajectory: JointTrajectory) -> Episode:
         """Simulate one episode; a gait that cannot be simulated gives a failed Episode."""
-        wall_start = time.perf_counter()
-        problem = trajectory_problem(trajectory)
-        if problem is not None:
-            return Episode.failed(problem, time.perf_counter() - wall_start)
-        try:
-            return self._simulate(trajectory, wall_start)
-        # Drake reports solver failures and bad numerics as RuntimeError or ValueError: a bad
-        # gait must score, not crash an optimisation run.
-        except (RuntimeError, ValueError) as error:
-            return Episode.failed(f"drake: {error}", time.perf_counter() - wall_start)
+        # Drake reports solver failures and bad numerics as RuntimeError or ValueError.
+        return guarded_episode(trajectory, self._simulate, (RuntimeError, ValueError), "drake")
 
     def set_trajectory(self, trajectory: JointTrajectory) -> PiecewisePolynomial:
         """Swap the trajectory into the source (no rebuild); returns the desired-state spline."""

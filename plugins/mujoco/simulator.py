@@ -18,7 +18,7 @@ from gaitbench_plugins.mujoco import check_sim_config
 from gaitbench_plugins.poly_tfs.model import WALK_READY
 
 from gaitbench.episode import Episode
-from gaitbench.supervisor import Supervisor, stop_times, trajectory_problem
+from gaitbench.supervisor import Supervisor, guarded_episode, stop_times
 from gaitbench.trajectory import LEG_JOINTS, JointTrajectory
 
 MODEL_PACKAGE, MODEL_FILE = "gaitbench_plugins.drake", "darwin_op.urdf"
@@ -154,14 +154,9 @@ class MujocoSimulator:
 
     def run_episode(self, trajectory: JointTrajectory) -> Episode:
         """Simulate one episode; a gait that cannot be simulated gives a failed Episode."""
-        wall_start = time.perf_counter()
-        problem = trajectory_problem(trajectory)
-        if problem is not None:
-            return Episode.failed(problem, time.perf_counter() - wall_start)
-        try:
-            return self._simulate(trajectory, wall_start)
-        except (mujoco.FatalError, ValueError) as error:
-            return Episode.failed(f"mujoco: {error}", time.perf_counter() - wall_start)
+        return guarded_episode(
+            trajectory, self._simulate, (mujoco.FatalError, ValueError), "mujoco"
+        )
 
     def _controls(self, trajectory: JointTrajectory, times: np.ndarray) -> np.ndarray:
         """Per-step actuator inputs q_d + (kd / kp) v_d, speeds clipped to the servo's."""
