@@ -50,6 +50,10 @@ class SharedSimConfig:
     effort_limit: float = 2.5
     #: Commanded joint speeds are clipped to this (rad/s): MX-28 no-load speed at 12 V.
     velocity_limit: float = 5.76
+    #: Reflected rotor inertia of each leg servo (kg·m²): rotor inertia × gear ratio² (193:1),
+    #: added to the joint's inertia. An estimate for the MX-28 (docs/simulator.md); without it
+    #: the PD acts on the bare, tiny distal-link inertias and episodes depend on the time step.
+    armature: float = 0.0033
     #: Every link mass and inertia is multiplied by this: the source URDF totals 3.11 kg, the
     #: robot is usually quoted at 2.9 kg.
     mass_scale: float = 2.9 / 3.11
@@ -90,8 +94,9 @@ def check_shared_sim_config(cfg: Any) -> None:
             "fall_height",
         ),
     )
-    if not float(cfg.kd) >= 0.0:
-        raise ValueError(f"sim.kd must be >= 0, got {cfg.kd}")
+    for key in ("kd", "armature"):
+        if not float(cfg[key]) >= 0.0:
+            raise ValueError(f"sim.{key} must be >= 0, got {cfg[key]}")
     if float(cfg.fall_height) >= STANDING_TORSO_HEIGHT:
         raise ValueError(
             f"sim.fall_height must be in (0, {STANDING_TORSO_HEIGHT}) m (below the standing "

@@ -44,6 +44,8 @@ class TestConfig:
             ("contact_model", "soft", "point, hydroelastic"),
             ("start_posture", "crouch", "first_knot, walk_ready"),
             ("near_rigid_threshold", 2.0, "[0, 1]"),
+            ("armature", -0.001, ">= 0"),
+            ("servo_discretization", "rk4", "symplectic, backward_euler"),
         ],
     )
     def test_out_of_range_values_name_the_key_and_the_allowed_values(self, key, value, allowed):
@@ -51,6 +53,17 @@ class TestConfig:
         with pytest.raises(ValueError, match=rf"sim\.{key}.*") as error:
             check_sim_config(default_sim_config(**{key: value}))
         assert allowed in str(error.value)
+
+    def test_the_symplectic_servo_refuses_a_negative_stepped_damping(self):
+        """kd - kp * time_step < 0 cannot be stepped symplectically: the error says what to do."""
+        with pytest.raises(ValueError, match=r"sim\.kd must be >= sim\.kp \* sim\.time_step"):
+            check_sim_config(default_sim_config(kd=0.1))
+        check_sim_config(default_sim_config(kd=0.1, servo_discretization="backward_euler"))
+
+    def test_the_symplectic_servo_refuses_an_unstable_step(self):
+        """Beyond 2 sqrt(armature / kp) the servo's explicit position term would blow up."""
+        with pytest.raises(ValueError, match=r"sim\.time_step must be < 2 \* sqrt"):
+            check_sim_config(default_sim_config(armature=0.0))
 
     def test_the_plugin_registers_the_simulator_and_its_schema(self):
         """Loading entry points provides sim=drake and the drake_schema config node."""
@@ -75,6 +88,29 @@ class TestModel:
         actuators = [plant.get_joint_actuator(i) for i in plant.GetJointActuatorIndices()]
         assert all(actuator.has_controller() for actuator in actuators)
         assert all(actuator.effort_limit() == pytest.approx(2.5) for actuator in actuators)
+
+    def test_each_leg_joint_carries_the_servo_armature(self, simulator):
+        """The reflected rotor inertia adds exactly ``armature`` to each leg joint's entry on the
+        mass matrix diagonal."""
+        plant, context = simulator.plant, simulator.plant.CreateDefaultContext()
+        bare = DrakeSimulator(
+            default_sim_config(armature=0.0, servo_discretization="backward_euler")
+        )
+        diagonal = plant.CalcMassMatrix(context).diagonal()
+        bare_diagonal = bare.plant.CalcMassMatrix(bare.plant.CreateDefaultContext()).diagonal()
+        for name in LEG_JOINTS:
+            index = plant.GetJointByName(name).velocity_start()
+            assert diagonal[index] - bare_diagonal[index] == pytest.approx(0.0033)
+
+    @pytest.mark.parametrize(
+        "discretization,damping", [("symplectic", 0.34), ("backward_euler", 0.5)]
+    )
+    def test_the_servo_gains_sap_gets(self, discretization, damping):
+        """The symplectic servo hands SAP kd - kp * time_step (0.5 - 20 * 0.008 = 0.34)."""
+        sim = DrakeSimulator(default_sim_config(servo_discretization=discretization))
+        for index in sim.plant.GetJointActuatorIndices():
+            gains = sim.plant.get_joint_actuator(index).get_controller_gains()
+            assert (gains.p, gains.d) == pytest.approx((20.0, damping))
 
     def test_total_mass_is_scaled_to_2_9_kg(self, simulator):
         """All masses scaled by 2.9/3.11: the robot weighs 2.9 kg."""
@@ -193,6 +229,22 @@ class TestEpisodes:
         np.testing.assert_array_equal(again.base_path, first.base_path)
         np.testing.assert_array_equal(again.interval_xy, first.interval_xy)
         assert again.tracking_rms == first.tracking_rms
+
+    def test_the_symplectic_servo_walks_the_same_distance_at_any_step(self):
+        """Stepped symplectically, the reference walk's distance does not depend on the time
+        step (docs/simulator.md): 8 ms and 2 ms agree within 0.5 % over four gait cycles."""
+        from gaitbench_plugins.poly_tfs import default_gait_config, make_gait_model
+
+        gait = make_gait_model(default_gait_config())
+        trajectory = gait.trajectory(gait.reference(), 3.84)
+        distances = [
+            DrakeSimulator(default_sim_config(time_step=step, max_seconds=3.84))
+            .run_episode(trajectory)
+            .distance
+            for step in (0.008, 0.002)
+        ]
+        assert distances[0] > 0.3
+        assert distances[0] == pytest.approx(distances[1], rel=0.005)
 
     def test_the_reference_walk_reaches_the_goal(self, simulator):
         """The gait model's reference chromosome walks 1.70 m inside 15 s without falling."""

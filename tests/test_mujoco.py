@@ -90,6 +90,13 @@ class TestSameModel:
         np.testing.assert_allclose(ranges[:, 0], drake_sim.joint_lower)
         np.testing.assert_allclose(ranges[:, 1], drake_sim.joint_upper)
 
+    def test_every_leg_joint_has_the_servo_armature(self, mujoco_sim):
+        """The reflected rotor inertia, as in Drake, on each of the 12 leg joints only."""
+        model = mujoco_sim.model
+        for name in LEG_JOINTS:
+            assert model.dof_armature[model.joint(name).dofadr[0]] == pytest.approx(0.0033)
+        assert model.dof_armature.sum() == pytest.approx(12 * 0.0033)
+
     def test_masses_and_inertias_equal_drakes(self, mujoco_sim, drake_sim):
         """Every moving link's mass and principal inertia match; the fixed links are in the
         torso; the totals agree within 1e-6 kg."""

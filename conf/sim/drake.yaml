@@ -10,6 +10,7 @@ time_step: 0.008            # s; SAP, near_rigid_threshold 0 (docs/simulator.md)
 contact_model: point        # point | hydroelastic
 discrete_solver: sap
 near_rigid_threshold: 0.0
+servo_discretization: symplectic  # symplectic | backward_euler (docs/simulator.md)
 friction: 1.0
 goal_distance: 1.70         # m, the paper's sprint distance
 max_seconds: 15.0
@@ -19,6 +20,7 @@ kp: 20.0                    # N·m/rad
 kd: 0.5                     # N·m·s/rad
 effort_limit: 2.5           # N·m, MX-28 stall torque at 12 V
 velocity_limit: 5.76        # rad/s, MX-28 no-load speed at 12 V
+armature: 0.0033            # kg·m², reflected rotor inertia per leg servo (estimate)
 mass_scale: 0.932476        # 2.9 kg quoted / 3.11 kg in the source URDF
 start_posture: first_knot   # first_knot | walk_ready
 path_rate: 4.0              # base path samples per second

@@ -6,7 +6,7 @@ defaults:
   - _self_
 
 plugin: mujoco
-time_step: 0.001            # s; at 2 ms the reference walk falls (docs/mujoco.md)
+time_step: 0.002            # s; faithful against 0.5 ms (docs/mujoco.md)
 solref_timeconst: 0.005     # s; MuJoCo's default 0.02 falls
 solref_dampratio: 1.0
 cone: elliptic              # elliptic | pyramidal
@@ -20,6 +20,7 @@ kp: 20.0                    # N·m/rad
 kd: 0.5                     # N·m·s/rad
 effort_limit: 2.5           # N·m, MX-28 stall torque at 12 V
 velocity_limit: 5.76        # rad/s, MX-28 no-load speed at 12 V
+armature: 0.0033            # kg·m², reflected rotor inertia per leg servo (estimate)
 mass_scale: 0.932476        # 2.9 kg quoted / 3.11 kg in the source URDF
 start_posture: first_knot   # first_knot | walk_ready
 path_rate: 4.0              # base path samples per second

@@ -6,6 +6,7 @@ config composition do not pay for Drake; :func:`make_simulator` imports it lazil
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -23,6 +24,7 @@ if TYPE_CHECKING:
 
 CONTACT_MODELS = ("point", "hydroelastic")
 DISCRETE_SOLVERS = ("sap",)
+SERVO_DISCRETIZATIONS = ("symplectic", "backward_euler")
 
 
 @dataclass
@@ -37,6 +39,11 @@ class DrakeEngineConfig:
     discrete_solver: str = "sap"
     #: MultibodyPlantConfig.sap_near_rigid_threshold; 0 keeps large steps from softening contact.
     near_rigid_threshold: float = 0.0
+    #: How the servo law is stepped. "symplectic": SAP gets kd - kp * time_step and targets one
+    #: step ahead, so its implicit PD is the continuous law with position at the step's start
+    #: and velocity at its end (MuJoCo's implicitfast does the same). "backward_euler": Drake's
+    #: PD as is, which adds kp * time_step of numerical damping (+32 % at 8 ms).
+    servo_discretization: str = "symplectic"
 
 
 @dataclass
@@ -62,7 +69,36 @@ def check_sim_config(cfg: Any) -> None:
         raise ValueError(
             f"sim.near_rigid_threshold must be in [0, 1], got {cfg.near_rigid_threshold}"
         )
-    check_choices(cfg, {"contact_model": CONTACT_MODELS, "discrete_solver": DISCRETE_SOLVERS})
+    check_choices(
+        cfg,
+        {
+            "contact_model": CONTACT_MODELS,
+            "discrete_solver": DISCRETE_SOLVERS,
+            "servo_discretization": SERVO_DISCRETIZATIONS,
+        },
+    )
+    if cfg.servo_discretization == "symplectic":
+        check_symplectic_servo(cfg)
+
+
+def check_symplectic_servo(cfg: Any) -> None:
+    """The symplectic servo needs a non-negative stepped damping and a stable position term."""
+    time_step, kp, kd = float(cfg.time_step), float(cfg.kp), float(cfg.kd)
+    if kd < kp * time_step:
+        raise ValueError(
+            f"sim.kd must be >= sim.kp * sim.time_step = {kp * time_step:g} with "
+            f"sim.servo_discretization=symplectic, got {kd}; lower sim.time_step or use "
+            "sim.servo_discretization=backward_euler"
+        )
+    # Semi-implicit Euler on the servo spring is stable below 2 / omega; the joint's own
+    # inertia only raises the bound, so armature alone gives a safe limit.
+    stable_step = 2.0 * math.sqrt(float(cfg.armature) / kp)
+    if not time_step < stable_step:
+        raise ValueError(
+            f"sim.time_step must be < 2 * sqrt(sim.armature / sim.kp) = {stable_step:g} s with "
+            f"sim.servo_discretization=symplectic, got {time_step}; raise sim.armature or use "
+            "sim.servo_discretization=backward_euler"
+        )
 
 
 def default_sim_config(**overrides: Any) -> Any:

@@ -82,6 +82,10 @@ class DrakeSimulator:
         """
         check_sim_config(sim_cfg)
         self.cfg = sim_cfg
+        #: How far ahead (s) the servo targets are read: one step for the symplectic servo.
+        self.target_lead = (
+            float(sim_cfg.time_step) if sim_cfg.servo_discretization == "symplectic" else 0.0
+        )
         self.meshcat = meshcat
         self.frame_rate = float(frame_rate)
         self.visualizer = None
@@ -109,10 +113,19 @@ class DrakeSimulator:
         self._register_ground(plant)
         # Without a model-instance argument: before Finalize() the per-instance overload can
         # return an empty list, which would silently leave every servo without gains.
+        # The stepped PD damps kp * time_step more than the continuous law; the symplectic
+        # servo takes it off again (docs/simulator.md, "Servos").
+        kp, kd = float(cfg.kp), float(cfg.kd)
+        if cfg.servo_discretization == "symplectic":
+            kd -= kp * float(cfg.time_step)
+        gains = PdControllerGains(p=kp, d=kd)
         for actuator_index in plant.GetJointActuatorIndices():
             actuator = plant.get_joint_actuator(actuator_index)
-            actuator.set_controller_gains(PdControllerGains(p=float(cfg.kp), d=float(cfg.kd)))
+            actuator.set_controller_gains(gains)
             actuator.set_effort_limit(float(cfg.effort_limit))
+            # armature is already the reflected inertia, so the gear ratio stays 1.
+            actuator.set_default_rotor_inertia(float(cfg.armature))
+            actuator.set_default_gear_ratio(1.0)
         plant.Finalize()
 
         self.plant = plant
@@ -196,11 +209,14 @@ class DrakeSimulator:
     def _desired_state_trajectory(
         self, times: np.ndarray, positions: np.ndarray, velocities: np.ndarray
     ) -> PiecewisePolynomial:
-        """First-order hold on [q_d; v_d] in actuator order, speeds clipped to the servo's."""
+        """First-order hold on [q_d; v_d] in actuator order, speeds clipped to the servo's,
+        ``target_lead`` ahead (the source's value at t is the target at t + lead)."""
         limit = float(self.cfg.velocity_limit)
         q_desired = positions[:, self.actuator_columns]
         v_desired = np.clip(velocities[:, self.actuator_columns], -limit, limit)
-        return PiecewisePolynomial.FirstOrderHold(times, np.hstack([q_desired, v_desired]).T)
+        return PiecewisePolynomial.FirstOrderHold(
+            times - self.target_lead, np.hstack([q_desired, v_desired]).T
+        )
 
     # --- episode --------------------------------------------------------------------
 
@@ -279,7 +295,9 @@ class DrakeSimulator:
             X_WB = self.torso.EvalPoseInWorld(self.plant_context)
             q_error = (
                 state[self.joint_position_indices]
-                - desired.value(stop)[q_desired_rows, 0][self._inverse_actuator_columns]
+                - desired.value(stop - self.target_lead)[q_desired_rows, 0][
+                    self._inverse_actuator_columns
+                ]
             )
             if supervisor.observe(
                 stop, X_WB.translation(), X_WB.rotation().matrix()[2, 2], q_error

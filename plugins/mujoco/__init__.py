@@ -30,9 +30,9 @@ class MujocoEngineConfig:
     """MuJoCo's own settings, apart from the shared ones so that they come first in the config."""
 
     plugin: str = "mujoco"
-    #: Integration step (s); MuJoCo's PD is explicit in position, so it cannot be as large as
-    #: Drake's implicit 8 ms.
-    time_step: float = 0.001
+    #: Integration step (s). MuJoCo's PD is explicit in position: stable only while the step is
+    #: below 2 sqrt(joint inertia / kp), which the servo armature alone puts at 26 ms.
+    time_step: float = 0.002
     #: Contact softness: time constant (s) and damping ratio of MuJoCo's ``solref``.
     solref_timeconst: float = 0.005
     solref_dampratio: float = 1.0

@@ -70,6 +70,7 @@ def build_spec(sim_cfg: Any) -> mujoco.MjSpec:
 
     kp, kd, effort = float(sim_cfg.kp), float(sim_cfg.kd), float(sim_cfg.effort_limit)
     for name in LEG_JOINTS:
+        spec.joint(name).armature = float(sim_cfg.armature)
         # force = kp * ctrl - kp * q - kd * v with ctrl = q_d + (kd / kp) v_d, clamped: Drake's
         # servo law kp (q_d - q) + kd (v_d - v) exactly.
         spec.add_actuator(
