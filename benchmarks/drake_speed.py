@@ -2,10 +2,10 @@
 
 Prints the real-time factor of 15-s episodes (standing in the walk-ready posture, and the
 gait model's reference walk, run to 15 s without the goal stop), the diagram build time, the
-Context reset time, the trajectory update time (first-order hold + UpdateTrajectory) and the
-resident memory of the process. Episode timings are medians and bests over ``--repeats``;
-CPU time is reported beside wall time because other processes on a shared 2-core machine
-slow the wall clock.
+Context reset time, the trajectory update time (first-order-hold B-spline and
+UpdateTrajectory) and the resident memory of the process. Episode timings are medians and
+bests over ``--repeats``; CPU time is reported beside wall time because other processes on a
+shared 2-core machine slow the wall clock.
 
     python benchmarks/drake_speed.py [--cpu 1] [--repeats 5] [sim overrides, e.g. time_step=0.01]
 """

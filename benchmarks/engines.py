@@ -1,12 +1,13 @@
-"""Drake against MuJoCo on the same episode: cost and outcome, each at its fastest faithful step.
+"""Drake against MuJoCo on the same episode: cost and outcome, each at its default step.
 
-The gait model's reference walk for 15 s (no goal stop) in Drake at its default 8 ms and in
-MuJoCo at its default 1 ms, each also against itself at a 4x smaller step. Prints µs per step
+The gait model's reference walk for 15 s (no goal stop) in Drake and in MuJoCo at their
+default time steps (8 ms, 2 ms), each also against itself at a 4x smaller step. Prints µs per step
 and the real-time factor (median wall and CPU over ``--repeats``; the machine is shared, so
 wall time is noisy and CPU time is given beside it), distance, lateral drift and fall.
 With ``--perturbed N``, also N copies of the reference with Gaussian noise (``--sigma`` of each
-gene's bound width, seed 0) in Drake 8 ms, MuJoCo 1 ms and MuJoCo 0.25 ms: how often the
-engines agree on falling, and how far apart the walkers' distances are.
+gene's bound width, seed 0) in Drake and MuJoCo at their defaults and in MuJoCo at a 4x
+smaller step: how often the engines agree on falling, and how far apart the walkers'
+distances are.
 
     python benchmarks/engines.py [--cpu 1] [--repeats 3] [--seconds 15] [--perturbed 10]
 """
@@ -23,13 +24,19 @@ from gaitbench_plugins.mujoco import default_sim_config as mujoco_config
 from gaitbench_plugins.mujoco.simulator import MujocoSimulator
 from gaitbench_plugins.poly_tfs import default_gait_config, make_gait_model
 
-#: (label, simulator class, config factory, time step): each engine's default, then 4x smaller.
-SETTINGS = (
-    ("drake 8 ms (default)", DrakeSimulator, drake_config, 0.008),
-    ("drake 2 ms", DrakeSimulator, drake_config, 0.002),
-    ("mujoco 1 ms (default)", MujocoSimulator, mujoco_config, 0.001),
-    ("mujoco 0.25 ms", MujocoSimulator, mujoco_config, 0.00025),
-)
+
+def settings() -> list[tuple]:
+    """(label, simulator class, config factory, time step): each engine's default step, then
+    4x smaller."""
+    rows = []
+    for engine, simulator_class, config in (
+        ("drake", DrakeSimulator, drake_config),
+        ("mujoco", MujocoSimulator, mujoco_config),
+    ):
+        step = float(config().time_step)
+        rows.append((f"{engine} {step * 1e3:g} ms (default)", simulator_class, config, step))
+        rows.append((f"{engine} {step * 250:g} ms", simulator_class, config, step / 4))
+    return rows
 
 
 def measure(simulator, trajectory, repeats: int) -> tuple[object, float, float]:
@@ -49,10 +56,11 @@ def perturbed(gait, seconds: float, count: int, sigma: float) -> None:
     layout = gait.layout
     noise = rng.normal(0.0, sigma, (count, layout.lower.size)) * (layout.upper - layout.lower)
     chromosomes = np.clip(gait.reference() + noise, layout.lower, layout.upper)
+    drake_default, _, mujoco_default, mujoco_fine = (row[0] for row in settings())
     simulators = {
         label: simulator_class(config(time_step=step, max_seconds=seconds, goal_distance=100.0))
-        for label, simulator_class, config, step in SETTINGS
-        if label != "drake 2 ms"
+        for label, simulator_class, config, step in settings()
+        if label in (drake_default, mujoco_default, mujoco_fine)
     }
     outcomes = {label: [] for label in simulators}
     for x in chromosomes:
@@ -60,11 +68,11 @@ def perturbed(gait, seconds: float, count: int, sigma: float) -> None:
         for label, simulator in simulators.items():
             episode = simulator.run_episode(trajectory)
             outcomes[label].append((episode.fell, episode.distance))
-    mujoco = outcomes["mujoco 1 ms (default)"]
-    print(f"\n{count} perturbed gaits (sigma {sigma}), mujoco 1 ms against:")
+    mujoco = outcomes[mujoco_default]
+    print(f"\n{count} perturbed gaits (sigma {sigma}), {mujoco_default} against:")
     print("| against | fall/no-fall agree | walkers' distance difference (median, max abs) |")
     print("|---|---|---|")
-    for label in ("drake 8 ms (default)", "mujoco 0.25 ms"):
+    for label in (drake_default, mujoco_fine):
         pairs = list(zip(mujoco, outcomes[label], strict=True))
         agree = sum(a[0] == b[0] for a, b in pairs)
         walkers = [(a[1] - b[1]) / b[1] for a, b in pairs if not (a[0] or b[0]) and b[1] > 0.1]
@@ -93,7 +101,7 @@ def main() -> None:
         "| distance | lateral drift | fell |"
     )
     print("|---|---|---|---|---|---|")
-    for label, simulator_class, config, time_step in SETTINGS:
+    for label, simulator_class, config, time_step in settings():
         simulator = simulator_class(
             config(time_step=time_step, max_seconds=args.seconds, goal_distance=100.0)
         )

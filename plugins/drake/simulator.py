@@ -25,14 +25,14 @@ from pydrake.geometry import (
     ProximityProperties,
     Sphere,
 )
-from pydrake.math import RigidTransform
+from pydrake.math import BsplineBasis, RigidTransform
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction, MultibodyPlantConfig
 from pydrake.multibody.tree import PdControllerGains
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
-from pydrake.trajectories import PiecewisePolynomial
+from pydrake.trajectories import BsplineTrajectory
 
 from gaitbench.episode import Episode
 from gaitbench.supervisor import Supervisor, guarded_episode, stop_times
@@ -208,14 +208,21 @@ class DrakeSimulator:
 
     def _desired_state_trajectory(
         self, times: np.ndarray, positions: np.ndarray, velocities: np.ndarray
-    ) -> PiecewisePolynomial:
+    ) -> BsplineTrajectory:
         """First-order hold on [q_d; v_d] in actuator order, speeds clipped to the servo's,
-        ``target_lead`` ahead (the source's value at t is the target at t + lead)."""
+        ``target_lead`` ahead (the source's value at t is the target at t + lead).
+
+        An order-2 B-spline with the knots doubled at the ends is exactly that hold, and
+        builds about 9x faster than PiecewisePolynomial.FirstOrderHold (docs/performance.md).
+        """
         limit = float(self.cfg.velocity_limit)
         q_desired = positions[:, self.actuator_columns]
         v_desired = np.clip(velocities[:, self.actuator_columns], -limit, limit)
-        return PiecewisePolynomial.FirstOrderHold(
-            times - self.target_lead, np.hstack([q_desired, v_desired]).T
+        knots = times - self.target_lead
+        values = np.hstack([q_desired, v_desired])
+        return BsplineTrajectory(
+            BsplineBasis(2, np.concatenate([knots[:1], knots, knots[-1:]])),
+            [row[:, np.newaxis] for row in values],
         )
 
     # --- episode --------------------------------------------------------------------
@@ -264,7 +271,7 @@ class DrakeSimulator:
         # Drake reports solver failures and bad numerics as RuntimeError or ValueError.
         return guarded_episode(trajectory, self._simulate, (RuntimeError, ValueError), "drake")
 
-    def set_trajectory(self, trajectory: JointTrajectory) -> PiecewisePolynomial:
+    def set_trajectory(self, trajectory: JointTrajectory) -> BsplineTrajectory:
         """Swap the trajectory into the source (no rebuild); returns the desired-state spline."""
         columns = self._trajectory_columns(trajectory)
         desired = self._desired_state_trajectory(
