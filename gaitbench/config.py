@@ -56,3 +56,12 @@ def compose(overrides: list[str] | None = None) -> DictConfig:
     GlobalHydra.instance().clear()
     with initialize_config_module(config_module=CONFIG_MODULE, version_base="1.3"):
         return hydra_compose(config_name=CONFIG_NAME, overrides=list(overrides or []))
+
+
+def upgraded_run_config(cfg: DictConfig) -> DictConfig:
+    """A logged run's config with the keys it predates filled in as it ran (each plugin's
+    ``gaitbench_upgrade_run_config``), so that replaying an old run simulates what it did."""
+    from gaitbench.plugins import plugin_manager
+
+    plugin_manager().hook.gaitbench_upgrade_run_config(cfg=cfg)
+    return cfg

@@ -24,6 +24,8 @@ from typing import Any
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
+from gaitbench.config import upgraded_run_config
+
 #: Default partner of each simulator.
 OTHER_SIM = {"drake": "mujoco", "mujoco": "drake"}
 #: Keys both simulators have but which each engine needs at its own value.
@@ -158,7 +160,7 @@ def _load_run(client: Any, run_id: str, folder: Path) -> tuple[DictConfig, dict]
             files[name] = Path(client.download_artifacts(run_id, name, str(folder)))
         except (MlflowException, OSError):
             raise CrosscheckError(f"run {run_id} has no {name} artifact (did it finish?)") from None
-    return OmegaConf.load(files["config.yaml"]), json.loads(
+    return upgraded_run_config(OmegaConf.load(files["config.yaml"])), json.loads(
         files["best_chromosome.json"].read_text()
     )
 

@@ -113,6 +113,18 @@ def gaitbench_check_config(cfg: Any) -> None:
 
 
 @hookspec
+def gaitbench_upgrade_run_config(cfg: Any) -> None:
+    """Give a logged run config, in place, the keys it predates, with the values it ran with.
+
+    :param cfg: a run's whole config as read back from its ``config.yaml`` (a DictConfig).
+
+    Called by ``replay`` and ``crosscheck`` before they simulate a stored run. A plugin that
+    adds a setting which changes results fills it in for older runs with the value that
+    reproduces them, so that those commands simulate what the run simulated.
+    """
+
+
+@hookspec
 def gaitbench_find_checkpoint(run_id: str) -> str | None:
     """Return the checkpoint path a tracked run recorded, for ``resume=<run id>``.
 

@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
+from gaitbench.config import upgraded_run_config
 from gaitbench.evaluation import Evaluation, EvaluationPipeline
 
 #: Where the replay's files go among the run's artifacts.
@@ -313,7 +314,7 @@ def load_run(client: Any, run_id: str) -> tuple[DictConfig, np.ndarray, dict]:
             raise ReplayError(
                 f"run {run_id} has no config.yaml and best_chromosome.json (did it finish?)"
             ) from None
-        cfg = OmegaConf.load(config)
+        cfg = upgraded_run_config(OmegaConf.load(config))
         saved = json.loads(Path(best).read_text())
     return cfg, np.array(list(saved["genes"].values()), dtype=float), saved["evaluation"]
 

@@ -67,3 +67,35 @@ def test_schema_rejects_a_wrong_type():
     with pytest.raises(ConfigCompositionException, match="pop_size") as raised:
         compose(["optimizer.pop_size=abc"])
     assert isinstance(raised.value.__cause__, ValidationError)
+
+
+class TestUpgradeRunConfig:
+    @pytest.mark.parametrize(
+        "sim,legacy",
+        [
+            ("drake", {"armature": 0.0, "servo_discretization": "backward_euler"}),
+            ("mujoco", {"armature": 0.0}),
+        ],
+    )
+    def test_keys_a_logged_run_predates_get_the_values_it_ran_with(self, sim, legacy):
+        """A stored config without the newer sim keys gets the values those runs simulated."""
+        from omegaconf import OmegaConf
+
+        from gaitbench.config import upgraded_run_config
+
+        stored = OmegaConf.to_container(compose([f"sim={sim}"]))
+        for key in legacy:
+            del stored["sim"][key]
+        upgraded = upgraded_run_config(OmegaConf.create(stored))
+        assert {key: upgraded.sim[key] for key in legacy} == legacy
+
+    def test_keys_a_run_logged_are_kept(self):
+        """A run that logged the keys keeps its own values."""
+        from omegaconf import OmegaConf
+
+        from gaitbench.config import upgraded_run_config
+
+        stored = compose(["sim=drake", "sim.armature=0.002"])
+        upgraded = upgraded_run_config(OmegaConf.create(OmegaConf.to_container(stored)))
+        assert upgraded.sim.armature == 0.002
+        assert upgraded.sim.servo_discretization == "symplectic"

@@ -71,6 +71,7 @@ class TestConfig:
             ("solref_timeconst", 0.001, ">= 2 * sim.time_step"),
             ("cone", "round", "pyramidal, elliptic"),
             ("start_posture", "crouch", "first_knot, walk_ready"),
+            ("armature", 0.0, "<= 0.001 s with sim.armature=0"),
         ],
     )
     def test_bad_values_name_the_key_and_the_allowed_values(self, key, value, allowed):

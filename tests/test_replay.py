@@ -162,3 +162,29 @@ def test_the_html_renders_offline_in_headless_chromium(rendered, tmp_path):
 
     luminance = matplotlib.image.imread(screenshot)[..., :3].mean(axis=2)
     assert np.mean(luminance < 0.25) > 0.002, "no dark robot pixels on the light scene"
+
+
+@pytest.mark.slow
+def test_a_run_logged_before_the_servo_armature_replays_as_it_ran(cli, store, tmp_path):
+    """An older run's config.yaml lacks ``armature`` and ``servo_discretization``; replay fills
+    them with what such runs simulated (no armature, Drake's own PD) and gets the logged
+    outcome, instead of failing or simulating today's defaults."""
+    import yaml
+    from mlflow.tracking import MlflowClient
+
+    old_physics = ["sim.armature=0.0", "sim.servo_discretization=backward_euler"]
+    overrides = [*QUICK_RUN, *old_physics, f"tracker.tracking_uri={store}"]
+    done = cli([*overrides, f"output_dir={tmp_path}/run"], tmp_path)
+    assert done.returncode == 0, done.stderr[-2000:]
+    run_id = _only_run_id(store)
+    artifact_uri = MlflowClient(tracking_uri=store).get_run(run_id).info.artifact_uri
+    logged = Path(artifact_uri.removeprefix("file://")) / "config.yaml"
+    config = yaml.safe_load(logged.read_text())
+    del config["sim"]["armature"], config["sim"]["servo_discretization"]
+    logged.write_text(yaml.safe_dump(config))
+
+    replayed = cli(
+        ["replay", run_id, "--tracking-uri", store, "--out", str(tmp_path / "r")], tmp_path
+    )
+    assert replayed.returncode == 0, replayed.stderr[-2000:]
+    assert "Outcome identical to the logged evaluation" in replayed.stdout

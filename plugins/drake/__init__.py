@@ -25,6 +25,8 @@ if TYPE_CHECKING:
 CONTACT_MODELS = ("point", "hydroelastic")
 DISCRETE_SOLVERS = ("sap",)
 SERVO_DISCRETIZATIONS = ("symplectic", "backward_euler")
+#: What runs logged before these keys existed simulated with.
+LEGACY_VALUES = {"armature": 0.0, "servo_discretization": "backward_euler"}
 
 
 @dataclass
@@ -130,6 +132,14 @@ def gaitbench_register_simulators(register: Callable[..., None]) -> None:
 @hookimpl
 def gaitbench_register_configs(register: Callable[..., None]) -> None:
     register("sim", "drake_schema", DrakeSimConfig)
+
+
+@hookimpl
+def gaitbench_upgrade_run_config(cfg: Any) -> None:
+    """A Drake run logged before the servo armature and step existed ran without them."""
+    if cfg.sim.plugin == "drake":
+        for key, value in LEGACY_VALUES.items():
+            cfg.sim.setdefault(key, value)
 
 
 @hookimpl

@@ -23,6 +23,11 @@ if TYPE_CHECKING:
 
 INTEGRATORS = ("implicitfast", "implicit", "euler")
 CONES = ("pyramidal", "elliptic")
+#: What runs logged before these keys existed simulated with.
+LEGACY_VALUES = {"armature": 0.0}
+#: Without the servo armature MuJoCo's explicit servo spring on the light distal links is
+#: unstable beyond this step (s): the reference walk falls at 2 ms (docs/mujoco.md).
+BARE_SERVO_MAX_STEP = 0.001
 
 
 @dataclass
@@ -66,6 +71,11 @@ def check_sim_config(cfg: Any) -> None:
             f"got {cfg.solref_timeconst}"
         )
     check_choices(cfg, {"integrator": INTEGRATORS, "cone": CONES})
+    if float(cfg.armature) == 0.0 and float(cfg.time_step) > BARE_SERVO_MAX_STEP:
+        raise ValueError(
+            f"sim.time_step must be <= {BARE_SERVO_MAX_STEP} s with sim.armature=0 (the bare "
+            f"servo is unstable at larger steps), got {cfg.time_step}"
+        )
 
 
 def default_sim_config(**overrides: Any) -> Any:
@@ -93,6 +103,14 @@ def gaitbench_register_simulators(register: Callable[..., None]) -> None:
 @hookimpl
 def gaitbench_register_configs(register: Callable[..., None]) -> None:
     register("sim", "mujoco_schema", MujocoSimConfig)
+
+
+@hookimpl
+def gaitbench_upgrade_run_config(cfg: Any) -> None:
+    """A MuJoCo run logged before the servo armature existed ran without it."""
+    if cfg.sim.plugin == "mujoco":
+        for key, value in LEGACY_VALUES.items():
+            cfg.sim.setdefault(key, value)
 
 
 @hookimpl
