@@ -89,22 +89,25 @@ def is_sensitive(fine, nudged) -> bool:
 
 
 def summary(rows: list[tuple], label: str) -> str:
-    """The criterion over ``rows`` of (same_fall, walked, relative error, lateral, faithful)."""
+    """The criterion over ``rows`` of (same_fall, walked, signed distance error, lateral
+    difference, faithful)."""
     if not rows:
         return f"{label}: none"
-    errors = np.array([100 * r[2] for r in rows if r[1]]) if any(r[1] for r in rows) else None
-    walkers = 0 if errors is None else errors.size
+    walked = [row for row in rows if row[1]]
     text = (
-        f"{label}: fall/no-fall agree {sum(r[0] for r in rows)}/{len(rows)}; {walkers} walk 15 s "
-        f"in both"
+        f"{label}: fall/no-fall agree {sum(row[0] for row in rows)}/{len(rows)}; "
+        f"{len(walked)} walk 15 s in both"
     )
-    if walkers:
+    if walked:
+        errors = 100 * np.array([row[2] for row in walked])
+        within = int(np.sum(np.abs(errors) <= 100 * DISTANCE_TOLERANCE))
+        lateral = 100 * np.median([row[3] for row in walked])
         text += (
-            f", distance error median {np.median(errors):+.2f} %, max {np.max(np.abs(errors)):.2f}"
-            f" %, within 2 %: {int(np.sum(np.abs(errors) <= 100 * DISTANCE_TOLERANCE))}/{walkers}"
-            f"; lateral difference median {100 * np.median([r[3] for r in rows if r[1]]):.1f} cm"
+            f", distance error median {np.median(errors):+.2f} %, max "
+            f"{np.abs(errors).max():.2f} %, within 2 %: {within}/{len(walked)}; "
+            f"lateral difference median {lateral:.1f} cm"
         )
-    return text + f"; faithful {sum(r[4] for r in rows)}/{len(rows)}"
+    return text + f"; faithful {sum(row[4] for row in rows)}/{len(rows)}"
 
 
 def main() -> None:
@@ -140,12 +143,13 @@ def main() -> None:
     rows, robust_rows = [], []
     for index, (a, b, nudged) in enumerate(results):
         same_fall = a.fell == b.fell and "failed" not in (a.termination, b.termination)
-        relative = abs(a.distance - b.distance) / max(abs(b.distance), 1e-3)
+        signed = (a.distance - b.distance) / max(abs(b.distance), 1e-3)
+        relative = abs(signed)
         lateral = abs(a.lateral_drift - b.lateral_drift)
         walked = same_fall and not b.fell
         faithful = same_fall and (not walked or relative <= DISTANCE_TOLERANCE)
         sensitive = is_sensitive(b, nudged)
-        row = (same_fall, walked, relative, lateral, faithful)
+        row = (same_fall, walked, signed, lateral, faithful)
         rows.append(row)
         if not sensitive:
             robust_rows.append(row)

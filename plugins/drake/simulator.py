@@ -111,14 +111,14 @@ class DrakeSimulator:
             model_text(float(cfg.mass_scale), float(cfg.friction)), "urdf"
         )
         self._register_ground(plant)
-        # Without a model-instance argument: before Finalize() the per-instance overload can
-        # return an empty list, which would silently leave every servo without gains.
         # The stepped PD damps kp * time_step more than the continuous law; the symplectic
         # servo takes it off again (docs/simulator.md, "Servos").
         kp, kd = float(cfg.kp), float(cfg.kd)
         if cfg.servo_discretization == "symplectic":
             kd -= kp * float(cfg.time_step)
         gains = PdControllerGains(p=kp, d=kd)
+        # Without a model-instance argument: before Finalize() the per-instance overload can
+        # return an empty list, which would silently leave every servo without gains.
         for actuator_index in plant.GetJointActuatorIndices():
             actuator = plant.get_joint_actuator(actuator_index)
             actuator.set_controller_gains(gains)
