@@ -33,4 +33,5 @@ nav:
   - Results:
       - Overview: results/README.md
       - Paper protocol (salehi2018): results/salehi2018/report.md
+      - Paper protocol, 10 seeds: results/salehi2018_10seeds/report.md
       - Speed preset: results/speed/report.md
