@@ -71,6 +71,13 @@ def check_positive(cfg: Any, keys: Iterable[str]) -> None:
             raise ValueError(f"sim.{key} must be > 0, got {cfg[key]}")
 
 
+def fill_legacy_sim_keys(cfg: Any, plugin: str, legacy: Mapping[str, Any]) -> None:
+    """Give a logged run of simulator ``plugin`` the ``legacy`` values of keys it predates."""
+    if cfg.sim.plugin == plugin:
+        for key, value in legacy.items():
+            cfg.sim.setdefault(key, value)
+
+
 def check_choices(cfg: Any, choices: Mapping[str, Iterable[str]]) -> None:
     """Reject a key whose value is not one of the allowed, naming them."""
     for key, allowed in choices.items():

@@ -17,6 +17,7 @@ from gaitbench.supervisor import (
     check_choices,
     check_positive,
     check_shared_sim_config,
+    fill_legacy_sim_keys,
 )
 
 if TYPE_CHECKING:
@@ -137,9 +138,7 @@ def gaitbench_register_configs(register: Callable[..., None]) -> None:
 @hookimpl
 def gaitbench_upgrade_run_config(cfg: Any) -> None:
     """A Drake run logged before the servo armature and step existed ran without them."""
-    if cfg.sim.plugin == "drake":
-        for key, value in LEGACY_VALUES.items():
-            cfg.sim.setdefault(key, value)
+    fill_legacy_sim_keys(cfg, "drake", LEGACY_VALUES)
 
 
 @hookimpl

@@ -16,6 +16,7 @@ from gaitbench.supervisor import (
     check_choices,
     check_positive,
     check_shared_sim_config,
+    fill_legacy_sim_keys,
 )
 
 if TYPE_CHECKING:
@@ -108,9 +109,7 @@ def gaitbench_register_configs(register: Callable[..., None]) -> None:
 @hookimpl
 def gaitbench_upgrade_run_config(cfg: Any) -> None:
     """A MuJoCo run logged before the servo armature existed ran without it."""
-    if cfg.sim.plugin == "mujoco":
-        for key, value in LEGACY_VALUES.items():
-            cfg.sim.setdefault(key, value)
+    fill_legacy_sim_keys(cfg, "mujoco", LEGACY_VALUES)
 
 
 @hookimpl
