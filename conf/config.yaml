@@ -15,6 +15,12 @@ defaults:
 seed: 0
 
 hydra:
+  # Hydra's folders, plus this launch's token: runs (and sweeps) started in the same second
+  # never share a folder. The run's folder is in its summary and its `gaitbench.output_dir` tag.
+  run:
+    dir: outputs/${now:%Y-%m-%d}/${now:%H-%M-%S}-${oc.env:GAITBENCH_LAUNCH_ID,0}
+  sweep:
+    dir: multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}-${oc.env:GAITBENCH_LAUNCH_ID,0}
   callbacks:
     # One parent MLflow run per multirun; every job becomes its nested child.
     mlflow_sweep:

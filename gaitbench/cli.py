@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import importlib
 import os
+import secrets
 import signal
 import sys
 
@@ -17,6 +18,10 @@ import hydra
 from omegaconf import DictConfig
 
 from gaitbench.config import CONFIG_MODULE, CONFIG_NAME, register_schemas
+
+#: Named in every run and sweep folder (conf/config.yaml), fresh for every launch, so that runs
+#: started in the same second never share a folder; a joblib launcher's workers inherit it.
+LAUNCH_ID_ENV = "GAITBENCH_LAUNCH_ID"
 
 #: ``python -m gaitbench <command> ...``: modules whose ``main(argv)`` runs the command.
 SUBCOMMANDS = {
@@ -33,6 +38,7 @@ def _user_error(message: str) -> None:
 
 @hydra.main(config_path=f"pkg://{CONFIG_MODULE}", config_name=CONFIG_NAME, version_base="1.3")
 def _hydra_main(cfg: DictConfig) -> float:
+    from gaitbench.hookspecs import TrackerUnavailable
     from gaitbench.progress import ProgressReporter
     from gaitbench.run import ConfigError, run
 
@@ -40,6 +46,9 @@ def _hydra_main(cfg: DictConfig) -> float:
         result = run(cfg, extra_plugins=[ProgressReporter()])
     except ConfigError as error:
         _user_error(str(error))
+    except TrackerUnavailable as error:
+        print(f"gaitbench: error: {error}", file=sys.stderr)
+        sys.exit(1)
     return result.best_fitness
 
 
@@ -78,5 +87,6 @@ def main() -> None:
     # 87x87 linear algebra was ~100x slower with threads fighting over 2 cores.
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     signal.signal(signal.SIGTERM, _raise_interrupt)
+    os.environ[LAUNCH_ID_ENV] = secrets.token_hex(3)
     register_schemas()
     _hydra_main()

@@ -16,6 +16,7 @@ imports light: import pydrake, mlflow or ray inside the factories you register.
 from __future__ import annotations
 
 from collections.abc import Callable
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import pluggy
@@ -125,11 +126,30 @@ def gaitbench_upgrade_run_config(cfg: Any) -> None:
 
 
 @hookspec
-def gaitbench_find_checkpoint(run_id: str) -> str | None:
-    """Return the checkpoint path a tracked run recorded, for ``resume=<run id>``.
+def gaitbench_resolve_config(cfg: Any) -> None:
+    """Make, in place, the values of this plugin's section that depend on where the run was
+    launched absolute (a relative store path, say), so that the config saved with the run
+    and its checkpoint means the same from any directory. Called once, after the checks.
+    """
+
+
+@hookspec
+def gaitbench_find_checkpoint(run_id: str, cfg: Any, workdir: Path) -> str | None:
+    """Return the checkpoint of a tracked run, for ``resume=<run id>``.
 
     :param run_id: what the user passed as ``resume=``; a tracker that does not
         know it returns ``None``.
+    :param cfg: the config of the resuming command: its ``tracker`` section names the store.
+    :param workdir: where to put a copy if the checkpoint has to be downloaded.
+    :raises ValueError: the store cannot be reached (one line, naming it).
+    """
+
+
+class TrackerUnavailable(RuntimeError):
+    """Raise from a lifecycle hook when the tracker's store stopped answering.
+
+    The run stops at once, keeping the checkpoint of the last generation that was fully
+    tracked; the message says how to resume once the store is back.
     """
 
 

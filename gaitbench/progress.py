@@ -56,7 +56,7 @@ class ProgressReporter:
         best = result.best_evaluation
         table = Table(title=f"gaitbench run {status}")
         table.add_column("")
-        table.add_column("")
+        table.add_column("", overflow="fold")  # the artifacts path in full, wrapped
         for label, value in (
             ("best fitness", f"{result.best_fitness:.4f}"),
             ("distance / speed", f"{best.distance:.3f} m / {best.speed:.3f} m/s"),

@@ -8,8 +8,7 @@ duplicate cache, honest counting), tracking hooks and checkpoints.
 
 from __future__ import annotations
 
-import os
-import pickle
+import secrets
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -19,6 +18,7 @@ import numpy as np
 from omegaconf import DictConfig, OmegaConf
 from pymoo.core.problem import Problem
 
+from gaitbench import checkpoint as checkpoints
 from gaitbench import plugins
 from gaitbench.evaluation import Evaluation
 from gaitbench.genome import GeneLayout
@@ -41,6 +41,8 @@ class RunInfo:
     gait: Any
     resumed: bool = False
     state: dict = field(default_factory=dict)
+    #: The evaluations made before this start: a resumed run's checkpoint holds them.
+    evaluations: list[Evaluation] = field(default_factory=list)
 
 
 @dataclass
@@ -150,32 +152,43 @@ class _Progress:
 
 
 def _write_checkpoint(path: Path, cfg: DictConfig, progress: _Progress) -> None:
-    """Atomically: write beside, then rename over, so a kill never leaves half a file."""
-    tmp = path.with_suffix(".tmp")
-    with open(tmp, "wb") as handle:
-        pickle.dump({"cfg": OmegaConf.to_container(cfg), "progress": progress}, handle)
-        handle.flush()
-        os.fsync(handle.fileno())
-    os.replace(tmp, path)
+    checkpoints.dump({"cfg": OmegaConf.to_container(cfg), "progress": progress}, path)
 
 
 def load_checkpoint(path: Path) -> tuple[DictConfig, _Progress]:
-    with open(path, "rb") as handle:
-        saved = pickle.load(handle)
-    return OmegaConf.create(saved["cfg"]), saved["progress"]
+    """The config and progress a checkpoint holds; a refused or broken file is a ConfigError."""
+    try:
+        saved = checkpoints.load(path)
+        return OmegaConf.create(saved["cfg"]), saved["progress"]
+    except checkpoints.CheckpointError as error:
+        raise ConfigError(f"resume: {error}") from None
+    except (KeyError, TypeError, AttributeError, EOFError, ImportError) as error:
+        raise ConfigError(f"resume: checkpoint {path} cannot be loaded ({error})") from None
 
 
-def resolve_resume(target: str) -> Path:
-    """A checkpoint path, or an MLflow run id whose run recorded where its checkpoint is."""
+def resolve_resume(target: str, cfg: DictConfig, workdir: Path) -> tuple[Path, bool]:
+    """A checkpoint path, or the run id of a tracked run, as ``(checkpoint, found_by_run_id)``.
+
+    A run id is looked up in the store this command's config names (``tracker.*``); a
+    tracker that has to download the checkpoint puts it in ``workdir``.
+    """
     path = Path(target)
     if path.is_dir():
         path = path / CHECKPOINT_NAME
     if path.is_file():
-        return path
-    for found in plugins.plugin_manager().hook.gaitbench_find_checkpoint(run_id=target):
-        if found and Path(found).is_file():
-            return Path(found)
-    raise ConfigError(f"resume={target!r}: no checkpoint file, and no tracked run with that id")
+        return path, False
+    hook = plugins.plugin_manager().hook.gaitbench_find_checkpoint
+    try:
+        found = hook(run_id=target, cfg=cfg, workdir=workdir)
+    except ValueError as error:  # the store is unreachable, say
+        raise ConfigError(f"resume={target!r}: {error}") from None
+    for candidate in found:
+        if candidate and Path(candidate).is_file():
+            return Path(candidate), True
+    raise ConfigError(
+        f"resume={target!r}: no checkpoint file of that name, and no run with that id and a "
+        "checkpoint in the tracker's store (set tracker.tracking_uri=... to the store it ran in)"
+    )
 
 
 def output_dir_of(cfg: DictConfig) -> Path:
@@ -186,7 +199,9 @@ def output_dir_of(cfg: DictConfig) -> Path:
 
         return Path(HydraConfig.get().runtime.output_dir)
     except ValueError:  # not inside a Hydra app (tests, scripts)
-        return Path.cwd() / "outputs" / time.strftime("%Y-%m-%d/%H-%M-%S")
+        return (
+            Path.cwd() / "outputs" / f"{time.strftime('%Y-%m-%d/%H-%M-%S')}-{secrets.token_hex(3)}"
+        )
 
 
 def _prepare_output_dir(path: Path) -> None:
@@ -208,12 +223,21 @@ def run(cfg: DictConfig, extra_plugins: list[object] = ()) -> RunResult:
     resumed = cfg.get("resume")
     progress: _Progress | None = None
     if resumed:
-        checkpoint = resolve_resume(str(resumed))
-        cfg, progress = load_checkpoint(checkpoint)
+        checkpoint, by_run_id = resolve_resume(str(resumed), cfg, output_dir_of(cfg))
+        saved, progress = load_checkpoint(checkpoint)
+        if by_run_id:  # the run continues in the store it was found in
+            saved.tracker = cfg.tracker
+        cfg = saved
         output_dir = checkpoint.parent
     else:
         check_config(cfg)
+        plugins.plugin_manager().hook.gaitbench_resolve_config(cfg=cfg)
         output_dir = output_dir_of(cfg)
+        if (output_dir / CHECKPOINT_NAME).exists():
+            raise ConfigError(
+                f"output_dir={str(output_dir)!r} already holds a run's checkpoint: "
+                f"continue it with resume={output_dir}, or choose another folder"
+            )
     _prepare_output_dir(output_dir)
 
     seed = int(cfg.seed)
@@ -232,6 +256,7 @@ def run(cfg: DictConfig, extra_plugins: list[object] = ()) -> RunResult:
         progress = _Progress(algorithm=algorithm)
     else:
         info.state.update(progress.tracker_state)
+        info.evaluations = list(progress.evaluations)
 
     pm = plugins.plugin_manager()
     tracker = plugins.get("tracker", cfg.tracker.plugin)(cfg.tracker)

@@ -23,11 +23,21 @@ from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
 from gaitbench import __version__
-from gaitbench.hookspecs import hookimpl
+from gaitbench.hookspecs import TrackerUnavailable, hookimpl
 
 PARENT_ID_FILE = "mlflow_parent_run_id"
 CHECKPOINT_TAG = "gaitbench.checkpoint"
+OUTPUT_DIR_TAG = "gaitbench.output_dir"
+CHECKPOINT_ARTIFACT = "checkpoint.pkl"
 STATE_RUN_ID = "mlflow_run_id"
+#: MLflow's HTTP client retries for ~8 minutes by default. With these, a request to a server
+#: that stopped answering fails within 3 attempts x 5 s + 1 s + 2 s of backoff (+ jitter):
+#: under 20 s (docs/failures.md). Values set in the environment win.
+HTTP_LIMITS = {
+    "MLFLOW_HTTP_REQUEST_MAX_RETRIES": "2",
+    "MLFLOW_HTTP_REQUEST_BACKOFF_FACTOR": "1",
+    "MLFLOW_HTTP_REQUEST_TIMEOUT": "5",
+}
 
 
 @dataclass
@@ -67,7 +77,32 @@ def check_reachable(uri: str) -> None:
 def _client(uri: str):
     from mlflow.tracking import MlflowClient
 
+    for name, value in HTTP_LIMITS.items():
+        os.environ.setdefault(name, value)
     return MlflowClient(tracking_uri=uri)
+
+
+def _sqlite_path(uri: str) -> Path | None:
+    return Path(uri[len("sqlite:///") :]) if uri.startswith("sqlite:///") else None
+
+
+def open_store(uri: str, experiment: str):
+    """A client of the store and the experiment's id, creating both if they do not exist.
+
+    MLflow creates a sqlite store by running its schema migrations, which race when several
+    jobs start on a fresh file (``table alembic_version already exists``) and leave it broken;
+    so the first use of a sqlite store, and the experiment's creation, happen under a file
+    lock beside it.
+    """
+    from filelock import FileLock
+
+    database = _sqlite_path(uri)
+    if database is None:
+        client = _client(uri)
+        return client, experiment_id(client, experiment, uri)
+    with FileLock(f"{database}.lock", timeout=300):
+        client = _client(uri)
+        return client, experiment_id(client, experiment, uri)
 
 
 def experiment_id(client, name: str, uri: str) -> str:
@@ -76,11 +111,12 @@ def experiment_id(client, name: str, uri: str) -> str:
     if found is not None:
         return found.experiment_id
     location = None
-    if uri.startswith("sqlite:///"):
-        location = (Path(uri[len("sqlite:///") :]).parent / "mlartifacts").as_uri()
+    database = _sqlite_path(uri)
+    if database is not None:
+        location = (database.parent / "mlartifacts").as_uri()
     try:
         return client.create_experiment(name, artifact_location=location)
-    except Exception:  # noqa: BLE001 - another job created it first
+    except Exception:  # noqa: BLE001 - another job created it first (a tracking server)
         return client.get_experiment_by_name(name).experiment_id
 
 
@@ -134,17 +170,25 @@ class MlflowTracker:
         self.uri = resolve_tracking_uri(cfg.tracking_uri)
         self.rows: list[dict] = []
         self.run_id: str | None = None
+        #: Generations whose metrics a killed run already logged: not logged again on resume.
+        self.logged_steps: set[int] = set()
+        #: Why the store stopped answering, once it did: nothing more is sent to it.
+        self.lost: str | None = None
 
     @hookimpl
     def gaitbench_run_start(self, run) -> None:
         from mlflow.utils.mlflow_tags import MLFLOW_PARENT_RUN_ID, MLFLOW_RUN_NAME
 
         check_reachable(self.uri)
-        client = self.client = _client(self.uri)
         if STATE_RUN_ID in run.state:
+            self.client = _client(self.uri)
             self.run_id = run.state[STATE_RUN_ID]
-            client.update_run(self.run_id, status="RUNNING")
-            self._load_rows(run)
+            if self.client.get_run(self.run_id).info.status == "FINISHED":
+                raise ValueError(f"resume: MLflow run {self.run_id} has already FINISHED")
+            self.client.update_run(self.run_id, status="RUNNING")
+            history = self.client.get_metric_history(self.run_id, "best_fitness")
+            self.logged_steps = {metric.step for metric in history}
+            self.rows = [evaluation.as_row() for evaluation in run.evaluations]
             return
         cfg = run.cfg
         tags = {
@@ -155,14 +199,16 @@ class MlflowTracker:
             "seed": str(run.seed),
             "gaitbench.version": __version__,
             "git.commit": _git_commit(),
-            CHECKPOINT_TAG: str(run.output_dir / "checkpoint.pkl"),
+            CHECKPOINT_TAG: str(run.output_dir / CHECKPOINT_ARTIFACT),
+            OUTPUT_DIR_TAG: str(run.output_dir),
         }
         name = self.cfg.run_name or f"{tags['optimizer']}-seed{run.seed}"
         tags[MLFLOW_RUN_NAME] = name
         parent = _sweep_parent_id()
         if parent:
             tags[MLFLOW_PARENT_RUN_ID] = parent
-        experiment = experiment_id(client, self.cfg.experiment, self.uri)
+        client, experiment = open_store(self.uri, self.cfg.experiment)
+        self.client = client
         self.run_id = client.create_run(experiment, tags=tags, run_name=name).info.run_id
         run.state[STATE_RUN_ID] = self.run_id
         self._log_params(OmegaConf.to_container(cfg, resolve=True))
@@ -176,12 +222,6 @@ class MlflowTracker:
         params = [Param(key, value[:6000]) for key, value in flatten(cfg).items()]
         for start in range(0, len(params), 100):
             self.client.log_batch(self.run_id, params=params[start : start + 100])
-
-    def _load_rows(self, run) -> None:
-        table = run.output_dir / "evaluations.csv"
-        if table.is_file():
-            with open(table) as handle:
-                self.rows = list(csv.DictReader(handle))
 
     @hookimpl
     def gaitbench_evaluation_end(self, run, evaluation) -> None:
@@ -202,8 +242,22 @@ class MlflowTracker:
                 generation.evaluations_requested,
             )
         )
-        self.client.log_batch(self.run_id, metrics=metrics)
+        if step not in self.logged_steps:
+            self._send(lambda: self.client.log_batch(self.run_id, metrics=metrics), run, step)
         self._write_rows(run)
+
+    def _send(self, request, run, generation: int) -> None:
+        """Make one request to the store; a store that stopped answering stops the run."""
+        try:
+            request()
+        except Exception as error:  # noqa: BLE001 - MLflow raises many kinds; all mean "lost"
+            self.lost = f"{type(error).__name__}: {error}".splitlines()[0][:300]
+            raise TrackerUnavailable(
+                f"the MLflow store {self.uri} stopped answering at generation {generation} "
+                f"({self.lost}); the run stopped, its checkpoint up to generation "
+                f"{generation - 1} is in {run.output_dir}; once the store is back: "
+                f"python -m gaitbench resume={self.run_id} tracker.tracking_uri={self.uri}"
+            ) from None
 
     def _write_rows(self, run) -> Path:
         table = run.output_dir / "evaluations.csv"
@@ -216,11 +270,15 @@ class MlflowTracker:
 
     @hookimpl
     def gaitbench_run_end(self, run, status, result) -> None:
-        if self.run_id is None:
+        if self.run_id is None or self.lost is not None:
             return
         try:
             if result is not None:
                 self._log_result(run, result)
+            checkpoint = run.output_dir / CHECKPOINT_ARTIFACT
+            if checkpoint.is_file():  # so that resume=<run id> works from another machine
+                self.client.log_artifact(self.run_id, str(checkpoint))
+                self.client.log_artifact(self.run_id, str(self._write_rows(run)))
         finally:
             self.client.set_terminated(self.run_id, status=status)
 
@@ -241,7 +299,6 @@ class MlflowTracker:
         }
         now = int(time.time() * 1000)
         client.log_batch(self.run_id, metrics=[Metric(k, v, now, 0) for k, v in summary.items()])
-        client.log_artifact(self.run_id, str(self._write_rows(run)))
         best_file = out / "best_chromosome.json"
         best_file.write_text(
             json.dumps(
@@ -262,7 +319,6 @@ class MlflowTracker:
             client.log_artifact(
                 self.run_id, str(plot_step(result.best_chromosome, out / "best_step.png"))
             )
-        client.log_artifact(self.run_id, str(out / "checkpoint.pkl"))
         if self.cfg.get("log_replay", True) and run.cfg.sim.plugin == "drake":
             from gaitbench.replay import ARTIFACT_PATH, differences, render
 
@@ -275,13 +331,6 @@ class MlflowTracker:
                 client.log_artifact(self.run_id, str(path), ARTIFACT_PATH)
             for line in differences(best.as_row(), replay.evaluation):
                 print(f"gaitbench: replay differs from the run's best: {line}", file=sys.stderr)
-
-    @hookimpl
-    def gaitbench_find_checkpoint(self, run_id: str) -> str | None:
-        try:
-            return _client(self.uri).get_run(run_id).data.tags.get(CHECKPOINT_TAG)
-        except Exception:  # noqa: BLE001 - not a run id this store knows
-            return None
 
 
 def plot_convergence(result, path: Path) -> Path:
@@ -315,8 +364,7 @@ class MlflowSweepCallback(Callback):
             return
         uri = resolve_tracking_uri(config.tracker.tracking_uri)
         check_reachable(uri)
-        client = _client(uri)
-        experiment = experiment_id(client, config.tracker.experiment, uri)
+        client, experiment = open_store(uri, config.tracker.experiment)
         sweep_dir = Path(config.hydra.sweep.dir)
         sweep_dir.mkdir(parents=True, exist_ok=True)
         name = f"sweep-{sweep_dir.name}"
@@ -353,6 +401,42 @@ def runs_table_link(uri: str, experiment: str) -> str:
         f"Compare runs: mlflow ui --backend-store-uri {uri} --host 127.0.0.1 --port 5000\n"
         f"  then open http://127.0.0.1:5000/#/experiments/{experiment}/runs"
     )
+
+
+@hookimpl
+def gaitbench_resolve_config(cfg) -> None:
+    """The store as an absolute URI: a run resumed from elsewhere goes on in the same store."""
+    if cfg.tracker.plugin == "mlflow":
+        cfg.tracker.tracking_uri = resolve_tracking_uri(cfg.tracker.tracking_uri)
+
+
+@hookimpl
+def gaitbench_find_checkpoint(run_id: str, cfg, workdir: Path) -> str | None:
+    """The checkpoint of run ``run_id`` in the store ``cfg.tracker`` names: the file the run
+    wrote if it is on this machine, else the copy logged to the run (downloaded to ``workdir``).
+    """
+    from mlflow.exceptions import MlflowException
+
+    if cfg.tracker.plugin != "mlflow":
+        return None
+    uri = resolve_tracking_uri(cfg.tracker.tracking_uri)
+    check_reachable(uri)
+    database = _sqlite_path(uri)
+    if database is not None and not database.is_file():
+        return None
+    client = _client(uri)
+    try:
+        run = client.get_run(run_id)
+    except MlflowException:
+        return None
+    local = run.data.tags.get(CHECKPOINT_TAG)
+    if local and Path(local).is_file():
+        return local
+    names = {artifact.path for artifact in client.list_artifacts(run_id)}
+    if CHECKPOINT_ARTIFACT not in names:
+        return None
+    workdir.mkdir(parents=True, exist_ok=True)
+    return client.download_artifacts(run_id, CHECKPOINT_ARTIFACT, str(workdir))
 
 
 @hookimpl

@@ -35,6 +35,14 @@ def run_cli(args, cwd: Path, timeout: float = 300, env: dict | None = None):
     )
 
 
+@pytest.fixture(scope="session", autouse=True)
+def signing_key_dir(tmp_path_factory) -> Path:
+    """The checkpoint signing key of this test session's "user", never the real user's."""
+    folder = tmp_path_factory.mktemp("gaitbench-config")
+    os.environ["GAITBENCH_CONFIG_DIR"] = str(folder)
+    return folder
+
+
 @pytest.fixture
 def cli():
     """The CLI runner, as a fixture (test modules are not importable from each other)."""

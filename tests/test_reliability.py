@@ -6,6 +6,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import pytest
 from mlflow.tracking import MlflowClient
@@ -49,10 +50,42 @@ class TestBadInput:
         assert "Traceback" not in out.stderr
 
 
+def start_cli(args, cwd: Path, **kwargs) -> subprocess.Popen:
+    """``python -m gaitbench *args`` started in the background, as a user would in a shell."""
+    env = {k: v for k, v in os.environ.items() if not k.startswith("MLFLOW_")}
+    return subprocess.Popen(
+        [sys.executable, "-m", "gaitbench", *args],
+        cwd=cwd,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        **kwargs,
+    )
+
+
+def wait_for(condition, timeout: float = 300, what: str = "") -> None:
+    deadline = time.monotonic() + timeout
+    while not condition():
+        assert time.monotonic() < deadline, f"timed out waiting for {what}"
+        time.sleep(0.05)
+
+
+def runs_of(uri: str) -> list:
+    client = MlflowClient(uri)
+    experiment = client.get_experiment_by_name("gaitbench").experiment_id
+    return client.search_runs([experiment])
+
+
+def steps_of(uri: str, run_id: str, key: str = "best_fitness") -> list[int]:
+    return [m.step for m in MlflowClient(uri).get_metric_history(run_id, key)]
+
+
 @pytest.mark.slow
 class TestResume:
-    def test_killed_run_resumes_to_the_uninterrupted_result(self, cli, quick, tmp_path, store):
-        """SIGKILL after generation 1, then resume: same best chromosome as a run never killed."""
+    def test_killed_run_resumes_by_run_id_from_another_directory(self, cli, quick, tmp_path, store):
+        """kill -9 after generation 1, then ``resume=<run id>`` elsewhere: the same best
+        chromosome as a run never killed, one MLflow run FINISHED, every step logged once."""
         args = [*quick, "optimizer.generations=3", "sim.max_seconds=1.5", "seed=7"]
         whole = cli(
             [*args, f"output_dir={tmp_path}/whole", f"tracker.tracking_uri={store}"], tmp_path
@@ -60,45 +93,154 @@ class TestResume:
         assert whole.returncode == 0, whole.stderr[-3000:]
 
         out_dir = tmp_path / "killed"
-        env = {k: v for k, v in os.environ.items() if not k.startswith("MLFLOW_")}
-        process = subprocess.Popen(
-            [
-                sys.executable,
-                "-m",
-                "gaitbench",
-                *args,
-                f"output_dir={out_dir}",
-                f"tracker.tracking_uri={store}",
-            ],
-            cwd=tmp_path,
-            env=env,
-            stdout=subprocess.DEVNULL,
-            stderr=subprocess.DEVNULL,
+        process = start_cli(
+            [*args, f"output_dir={out_dir}", f"tracker.tracking_uri={store}"], tmp_path
         )
         checkpoint = out_dir / "checkpoint.pkl"
-        deadline = time.monotonic() + 300
-        while not checkpoint.exists() and process.poll() is None and time.monotonic() < deadline:
-            time.sleep(0.05)
+        wait_for(lambda: checkpoint.exists() or process.poll() is not None, what="a checkpoint")
         process.send_signal(signal.SIGKILL)
-        process.wait()
+        process.communicate()
         assert checkpoint.exists()
         assert not (out_dir / "best_chromosome.json").exists(), "the run finished before the kill"
+        (killed,) = [
+            r for r in runs_of(store) if r.data.tags["gaitbench.output_dir"] == str(out_dir)
+        ]
+        assert killed.info.status == "RUNNING"
 
-        resumed = cli([f"resume={checkpoint}"], tmp_path)
+        elsewhere = tmp_path / "elsewhere"
+        elsewhere.mkdir()
+        resumed = cli([f"resume={killed.info.run_id}", f"tracker.tracking_uri={store}"], elsewhere)
         assert resumed.returncode == 0, resumed.stderr[-3000:]
         expected = json.loads((tmp_path / "whole" / "best_chromosome.json").read_text())
         got = json.loads((out_dir / "best_chromosome.json").read_text())
         assert got["genes"] == expected["genes"]
         assert got["fitness"] == expected["fitness"]
 
-        client = MlflowClient(store)
-        experiment = client.get_experiment_by_name("gaitbench").experiment_id
-        runs = client.search_runs([experiment])
+        runs = runs_of(store)
         assert len(runs) == 2, "resume continues the killed run instead of starting another"
         assert all(r.info.status == "FINISHED" for r in runs)
         for r in runs:
-            steps = [m.step for m in client.get_metric_history(r.info.run_id, "best_fitness")]
-            assert steps == [1, 2, 3]
+            assert steps_of(store, r.info.run_id) == [1, 2, 3]
+        assert not (elsewhere / "mlflow.db").exists()
+
+    def test_resume_of_a_run_interrupted_after_logging_never_logs_a_step_twice(
+        self, quick, tmp_path, store
+    ):
+        """Stopped between a generation's metrics and its checkpoint (the window a kill can
+        hit), the resumed run redoes that generation but logs it once."""
+        from gaitbench.config import compose
+        from gaitbench.hookspecs import hookimpl
+        from gaitbench.run import run
+
+        class StopAfterLogging:
+            @hookimpl(trylast=True)  # after the tracker has logged the generation
+            def gaitbench_generation_end(self, run, generation):
+                if generation.generation == 2:
+                    raise KeyboardInterrupt
+
+        overrides = [*quick, "optimizer.generations=3", f"tracker.tracking_uri={store}"]
+        cfg = compose([*overrides, f"output_dir={tmp_path}/run"])
+        with pytest.raises(KeyboardInterrupt):
+            run(cfg, extra_plugins=[StopAfterLogging()])
+        (interrupted,) = runs_of(store)
+        assert interrupted.info.status == "KILLED"
+        assert steps_of(store, interrupted.info.run_id) == [1, 2]
+
+        result = run(
+            compose([f"resume={interrupted.info.run_id}", f"tracker.tracking_uri={store}"])
+        )
+        whole = run(compose([*overrides, f"output_dir={tmp_path}/whole"]))
+        assert result.best_chromosome.tobytes() == whole.best_chromosome.tobytes()
+        assert steps_of(store, interrupted.info.run_id) == [1, 2, 3]
+        rows = (tmp_path / "run" / "evaluations.csv").read_text().splitlines()
+        assert len(rows) == 1 + 3 * 4
+        assert MlflowClient(store).get_run(interrupted.info.run_id).info.status == "FINISHED"
+
+    def test_finished_run_is_not_resumed(self, cli, quick, tmp_path, store):
+        first = cli(
+            [*quick, f"output_dir={tmp_path}/run", f"tracker.tracking_uri={store}"], tmp_path
+        )
+        assert first.returncode == 0, first.stderr[-3000:]
+        (finished,) = runs_of(store)
+        again = cli([f"resume={finished.info.run_id}", f"tracker.tracking_uri={store}"], tmp_path)
+        assert again.returncode == 2
+        assert "already FINISHED" in again.stderr and "Traceback" not in again.stderr
+        assert steps_of(store, finished.info.run_id) == [1, 2]
+
+    def test_a_run_never_writes_over_another_runs_folder(self, cli, quick, tmp_path, store):
+        args = [*quick, f"output_dir={tmp_path}/run", f"tracker.tracking_uri={store}"]
+        assert cli(args, tmp_path).returncode == 0
+        again = cli(args, tmp_path)
+        assert again.returncode == 2
+        assert "already holds a run's checkpoint" in again.stderr
+        assert "Traceback" not in again.stderr
+        assert len(runs_of(store)) == 1
+
+    @pytest.mark.parametrize("content", [b"", b"gaitbench-checkpoint 1 abc", "half"])
+    def test_broken_checkpoint_is_one_line(self, cli, quick, tmp_path, store, content):
+        args = [*quick, f"output_dir={tmp_path}/run", f"tracker.tracking_uri={store}"]
+        assert cli(args, tmp_path).returncode == 0
+        path = tmp_path / "run" / "checkpoint.pkl"
+        data = path.read_bytes()
+        path.write_bytes(data[: len(data) // 2] if content == "half" else content)
+        out = cli([f"resume={path}"], tmp_path)
+        assert out.returncode == 2, out.stderr[-2000:]
+        assert str(path) in out.stderr and "Traceback" not in out.stderr
+        assert len(out.stderr.strip().splitlines()) == 1, out.stderr
+
+
+class CreatesFile:
+    """A pickle that creates a file when loaded: what someone with write access to a shared
+    artifact store could plant as a run's checkpoint."""
+
+    def __init__(self, target: str) -> None:
+        self.target = target
+
+    def __reduce__(self):
+        return (os.mknod, (self.target,))
+
+
+@pytest.mark.slow
+class TestTamperedCheckpoint:
+    @pytest.mark.parametrize("where", ["local file", "store artifact"])
+    def test_planted_pickle_is_refused_by_resume(self, cli, quick, tmp_path, store, where):
+        """A malicious ``checkpoint.pkl`` in a real store is refused by ``resume=<run id>``,
+        and the file it would create is never created."""
+        import pickle
+
+        out_dir = tmp_path / "run"
+        process = start_cli(
+            [
+                *quick,
+                "optimizer.generations=50",
+                f"output_dir={out_dir}",
+                f"tracker.tracking_uri={store}",
+            ],
+            tmp_path,
+        )
+        wait_for(lambda: (out_dir / "checkpoint.pkl").exists(), what="a checkpoint")
+        process.send_signal(signal.SIGINT)  # an interrupted run logs its checkpoint to the store
+        process.communicate(timeout=120)
+        (interrupted,) = runs_of(store)
+        client = MlflowClient(store)
+        assert "checkpoint.pkl" in {a.path for a in client.list_artifacts(interrupted.info.run_id)}
+
+        marker = tmp_path / "pwned"
+        planted = tmp_path / "planted" / "checkpoint.pkl"
+        planted.parent.mkdir()
+        planted.write_bytes(pickle.dumps(CreatesFile(str(marker))))
+        if where == "local file":
+            (out_dir / "checkpoint.pkl").write_bytes(planted.read_bytes())
+        else:
+            (out_dir / "checkpoint.pkl").unlink()
+            client.log_artifact(interrupted.info.run_id, str(planted))
+        elsewhere = tmp_path / "elsewhere"
+        elsewhere.mkdir()
+        out = cli([f"resume={interrupted.info.run_id}", f"tracker.tracking_uri={store}"], elsewhere)
+        assert out.returncode == 2, out.stderr[-3000:]
+        assert "unsigned pickle" in out.stderr and "Traceback" not in out.stderr
+        assert not marker.exists()
+        assert client.get_run(interrupted.info.run_id).info.status == "KILLED"
 
 
 def count_back(uri: str) -> tuple[int, int, int]:
