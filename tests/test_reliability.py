@@ -287,6 +287,60 @@ class TestConcurrentRuns:
         assert {len(c.data.metrics) for c in children} == {18}
         assert points == 4 * (9 * 2 + 2 + 8)
 
+    def test_four_runs_started_together_in_one_directory(self, quick, tmp_path):
+        """Four runs at once into one fresh store (./mlflow.db): all FINISHED, each with its own
+        folder, config, checkpoint and complete metrics; the store works afterwards."""
+        seeds = [11, 12, 13, 14]
+        processes = [start_cli([*quick, f"seed={seed}"], tmp_path) for seed in seeds]
+        for process in processes:
+            _, stderr = process.communicate(timeout=600)
+            assert process.returncode == 0, stderr[-3000:]
+        store = f"sqlite:///{tmp_path}/mlflow.db"
+        runs = runs_of(store)
+        assert sorted(int(r.data.tags["seed"]) for r in runs) == seeds
+        folders = {r.data.tags["gaitbench.output_dir"] for r in runs}
+        checkpoints = {r.data.tags["gaitbench.checkpoint"] for r in runs}
+        assert len(folders) == 4 and len(checkpoints) == 4
+        client = MlflowClient(store)
+        for r in runs:
+            assert r.info.status == "FINISHED"
+            assert steps_of(store, r.info.run_id) == [1, 2]
+            folder = Path(r.data.tags["gaitbench.output_dir"])
+            assert (folder / "checkpoint.pkl").is_file()
+            logged = client.download_artifacts(
+                r.info.run_id, "config.yaml", str(tmp_path / r.info.run_id)
+            )
+            assert f"seed: {r.data.tags['seed']}" in Path(logged).read_text()
+        later = start_cli([*quick, "seed=15"], tmp_path)
+        _, stderr = later.communicate(timeout=300)
+        assert later.returncode == 0, stderr[-3000:]
+        assert len(runs_of(store)) == 5
+
+    def test_two_multiruns_started_in_the_same_second(self, quick, tmp_path):
+        """Two sweeps launched together get their own sweep folders and parent runs."""
+        sweeps = [
+            start_cli(["--multirun", f"seed={a},{b}", *quick], tmp_path)
+            for a, b in ((0, 1), (2, 3))
+        ]
+        for process in sweeps:
+            _, stderr = process.communicate(timeout=600)
+            assert process.returncode == 0, stderr[-3000:]
+        runs = runs_of(f"sqlite:///{tmp_path}/mlflow.db")
+        parents = [r for r in runs if "gaitbench.sweep_dir" in r.data.tags]
+        assert len(parents) == 2
+        assert len({p.data.tags["gaitbench.sweep_dir"] for p in parents}) == 2
+        for parent in parents:
+            children = [
+                r for r in runs if r.data.tags.get("mlflow.parentRunId") == parent.info.run_id
+            ]
+            assert len(children) == 2 and parent.info.status == "FINISHED"
+            seeds = {int(c.data.tags["seed"]) for c in children}
+            assert seeds in ({0, 1}, {2, 3})
+            for child in children:
+                folder = Path(child.data.tags["gaitbench.output_dir"])
+                assert folder.parent == Path(parent.data.tags["gaitbench.sweep_dir"])
+        assert len({r.data.tags.get("gaitbench.output_dir") for r in runs} - {None}) == 4
+
     def test_run_logs_to_a_real_tracking_server(self, cli, quick, tmp_path):
         """Team use: a job logs over HTTP to `mlflow server` on localhost, and reads back whole."""
         import socket
