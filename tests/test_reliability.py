@@ -343,12 +343,38 @@ class TestConcurrentRuns:
 
     def test_run_logs_to_a_real_tracking_server(self, cli, quick, tmp_path):
         """Team use: a job logs over HTTP to `mlflow server` on localhost, and reads back whole."""
+        with MlflowServer(tmp_path) as server:
+            out = cli(
+                [*quick, f"tracker.tracking_uri={server.uri}", f"output_dir={tmp_path}/out"],
+                tmp_path,
+            )
+            assert out.returncode == 0, out.stderr[-3000:]
+            runs, params, points = count_back(server.uri)
+            assert runs == 1 and params > 50 and points == 9 * 2 + 2 + 8
+            (run,) = runs_of(server.uri)
+            assert run.info.status == "FINISHED"
+            artifacts = {a.path for a in MlflowClient(server.uri).list_artifacts(run.info.run_id)}
+            assert "evaluations.csv" in artifacts
+
+
+class MlflowServer:
+    """A real ``mlflow server`` on 127.0.0.1 that can be stopped and started again on the
+    same port and store, as a lab's server goes down and comes back."""
+
+    def __init__(self, folder: Path) -> None:
         import socket
 
         with socket.socket() as probe:
             probe.bind(("127.0.0.1", 0))
-            port = probe.getsockname()[1]
-        server = subprocess.Popen(
+            self.port = probe.getsockname()[1]
+        self.folder = folder
+        self.uri = f"http://127.0.0.1:{self.port}"
+        self.process: subprocess.Popen | None = None
+
+    def start(self) -> None:
+        import urllib.request
+
+        self.process = subprocess.Popen(
             [
                 sys.executable,
                 "-m",
@@ -357,42 +383,82 @@ class TestConcurrentRuns:
                 "--host",
                 "127.0.0.1",
                 "--port",
-                str(port),
+                str(self.port),
                 "--backend-store-uri",
-                f"sqlite:///{tmp_path}/server.db",
+                f"sqlite:///{self.folder}/server.db",
                 "--default-artifact-root",
-                str(tmp_path / "server-artifacts"),
+                str(self.folder / "server-artifacts"),
                 "--workers",
                 "1",
             ],
-            cwd=tmp_path,
+            cwd=self.folder,
             stdout=subprocess.DEVNULL,
             stderr=subprocess.DEVNULL,
+            start_new_session=True,  # so stop() ends its worker processes too
         )
-        uri = f"http://127.0.0.1:{port}"
-        try:
-            import urllib.request
 
-            deadline = time.monotonic() + 120
-            while time.monotonic() < deadline:
-                try:
-                    urllib.request.urlopen(f"{uri}/health", timeout=2).close()
-                    break
-                except OSError:
-                    time.sleep(0.5)
-            out = cli(
-                [*quick, f"tracker.tracking_uri={uri}", f"output_dir={tmp_path}/out"], tmp_path
+        def healthy() -> bool:
+            try:
+                urllib.request.urlopen(f"{self.uri}/health", timeout=2).close()
+                return True
+            except OSError:
+                return False
+
+        wait_for(healthy, timeout=120, what="mlflow server")
+
+    def stop(self) -> None:
+        if self.process is not None and self.process.poll() is None:
+            os.killpg(self.process.pid, signal.SIGTERM)
+            self.process.wait(timeout=30)
+        self.process = None
+
+    def __enter__(self) -> "MlflowServer":
+        self.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
+
+
+@pytest.mark.slow
+class TestServerLoss:
+    def test_lost_server_stops_the_run_in_bounded_time_and_resume_completes_it(
+        self, cli, quick, tmp_path, store
+    ):
+        """The server goes away mid-run: within the documented 30 s the run stops with one
+        line saying how to resume, and once the server is back that command completes it,
+        with the very result of a run never interrupted."""
+        args = [*quick, "optimizer.generations=12", "sim.max_seconds=2.0", "seed=3"]
+        with MlflowServer(tmp_path) as server:
+            out_dir = tmp_path / "run"
+            process = start_cli(
+                [*args, f"output_dir={out_dir}", f"tracker.tracking_uri={server.uri}"], tmp_path
             )
-            assert out.returncode == 0, out.stderr[-3000:]
-            runs, params, points = count_back(uri)
-            assert runs == 1 and params > 50 and points == 9 * 2 + 2 + 8
-            client = MlflowClient(uri)
-            (run,) = client.search_runs([client.get_experiment_by_name("gaitbench").experiment_id])
+            wait_for(lambda: (out_dir / "checkpoint.pkl").exists(), what="generation 1")
+            server.stop()
+            lost = time.monotonic()
+            _, stderr = process.communicate(timeout=120)
+            reaction = time.monotonic() - lost
+            assert process.returncode == 1, stderr[-3000:]
+            assert "Traceback" not in stderr
+            (line,) = [text for text in stderr.splitlines() if "stopped answering" in text]
+            assert reaction < 30 + 10, f"took {reaction:.0f} s"  # + one generation's episodes
+            command = line.split("once the store is back: ")[1].split()
+            assert command[:3] == ["python", "-m", "gaitbench"]
+
+            server.start()
+            resumed = cli(command[3:], tmp_path / "run")
+            assert resumed.returncode == 0, resumed.stderr[-3000:]
+            (run,) = runs_of(server.uri)
             assert run.info.status == "FINISHED"
-            assert "evaluations.csv" in {a.path for a in client.list_artifacts(run.info.run_id)}
-        finally:
-            server.terminate()
-            server.wait(timeout=30)
+            assert steps_of(server.uri, run.info.run_id) == list(range(1, 13))
+            got = json.loads((out_dir / "best_chromosome.json").read_text())
+        whole = cli(
+            [*args, f"output_dir={tmp_path}/whole", f"tracker.tracking_uri={store}"], tmp_path
+        )
+        assert whole.returncode == 0, whole.stderr[-3000:]
+        expected = json.loads((tmp_path / "whole" / "best_chromosome.json").read_text())
+        assert got["genes"] == expected["genes"] and got["fitness"] == expected["fitness"]
 
 
 class TestBadChromosomeFiles:
