@@ -251,7 +251,7 @@ class MlflowTracker:
         try:
             request()
         except Exception as error:  # noqa: BLE001 - MLflow raises many kinds; all mean "lost"
-            self.lost = f"{type(error).__name__}: {error}".splitlines()[0][:300]
+            self.lost = f"{type(error).__name__}: {error}".splitlines()[0][:160]
             raise TrackerUnavailable(
                 f"the MLflow store {self.uri} stopped answering at generation {generation} "
                 f"({self.lost}); the run stopped, its checkpoint up to generation "

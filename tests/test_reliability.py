@@ -408,9 +408,17 @@ class MlflowServer:
 
     def stop(self) -> None:
         if self.process is not None and self.process.poll() is None:
+            os.killpg(self.process.pid, signal.SIGCONT)
             os.killpg(self.process.pid, signal.SIGTERM)
             self.process.wait(timeout=30)
         self.process = None
+
+    def freeze(self) -> None:
+        """The server hangs: connections are accepted, nothing is answered."""
+        os.killpg(self.process.pid, signal.SIGSTOP)
+
+    def thaw(self) -> None:
+        os.killpg(self.process.pid, signal.SIGCONT)
 
     def __enter__(self) -> "MlflowServer":
         self.start()
@@ -422,8 +430,9 @@ class MlflowServer:
 
 @pytest.mark.slow
 class TestServerLoss:
+    @pytest.mark.parametrize("loss", ["stopped", "hung"])
     def test_lost_server_stops_the_run_in_bounded_time_and_resume_completes_it(
-        self, cli, quick, tmp_path, store
+        self, cli, quick, tmp_path, store, loss
     ):
         """The server goes away mid-run: within the documented 30 s the run stops with one
         line saying how to resume, and once the server is back that command completes it,
@@ -435,10 +444,11 @@ class TestServerLoss:
                 [*args, f"output_dir={out_dir}", f"tracker.tracking_uri={server.uri}"], tmp_path
             )
             wait_for(lambda: (out_dir / "checkpoint.pkl").exists(), what="generation 1")
-            server.stop()
+            server.stop() if loss == "stopped" else server.freeze()
             lost = time.monotonic()
             _, stderr = process.communicate(timeout=120)
             reaction = time.monotonic() - lost
+            print(f"{loss} server: the run stopped {reaction:.1f} s after the loss")
             assert process.returncode == 1, stderr[-3000:]
             assert "Traceback" not in stderr
             (line,) = [text for text in stderr.splitlines() if "stopped answering" in text]
@@ -446,7 +456,7 @@ class TestServerLoss:
             command = line.split("once the store is back: ")[1].split()
             assert command[:3] == ["python", "-m", "gaitbench"]
 
-            server.start()
+            server.start() if loss == "stopped" else server.thaw()
             resumed = cli(command[3:], tmp_path / "run")
             assert resumed.returncode == 0, resumed.stderr[-3000:]
             (run,) = runs_of(server.uri)
