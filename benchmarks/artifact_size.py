@@ -5,7 +5,11 @@ Drake, a fresh sqlite MLflow store in a temporary folder), then reads every chil
 artifact folder and prints the mean bytes per file, the total per run, the store's sqlite
 file, the job durations (MLflow start to end), and what a 420-run suite would write.
 
-    python benchmarks/artifact_size.py [--overrides tracker.replay_html=true ...]
+Then the replay's pieces, each timed (median of ``--repeats``) and sized, for the reference
+gait's default episode (a walk to the goal): the re-simulation logging states (which the
+pictures need), the Meshcat page on top of it, the filmstrip, the torso path and the joints.
+
+    python benchmarks/artifact_size.py [--overrides tracker.replay_html=true ...] [--only sweep]
 """
 
 import argparse
@@ -13,6 +17,7 @@ import statistics
 import subprocess
 import sys
 import tempfile
+import time
 from collections import defaultdict
 from pathlib import Path
 
@@ -72,14 +77,64 @@ def measure(store: str) -> None:
     )
 
 
+def _timed(repeats: int, work) -> tuple[float, object]:
+    """Median seconds of ``work()`` over ``repeats`` calls, and its last result."""
+    seconds = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        result = work()
+        seconds.append(time.perf_counter() - start)
+    return statistics.median(seconds), result
+
+
+def pieces(folder: Path, repeats: int) -> None:
+    from gaitbench import replay
+    from gaitbench.config import compose
+    from gaitbench.evaluation import EvaluationPipeline
+
+    cfg = compose([])
+    chromosome = EvaluationPipeline(cfg).gait.reference()
+    page = folder / "replay.html"
+    states, (evaluation, frames, gait) = _timed(
+        repeats, lambda: replay.record(cfg, chromosome, None)
+    )
+    with_page, _ = _timed(repeats, lambda: replay.record(cfg, chromosome, page))
+    goal = float(cfg.sim.goal_distance)
+    timed = {
+        "re-simulation, states logged": (states, None),
+        "replay.html (Meshcat, on top)": (with_page - states, page),
+        "filmstrip.png": _timed(
+            repeats, lambda: replay.plot_filmstrip(frames, folder / "filmstrip.png", "t")
+        ),
+        "torso_path.png": _timed(
+            repeats, lambda: replay.plot_torso_path(frames, goal, folder / "torso.png", "t")
+        ),
+        "joints.png (= best_step.png)": _timed(
+            repeats, lambda: gait.plot_step(chromosome, folder / "joints.png")
+        ),
+    }
+    print(
+        f"\nreplay pieces, reference gait ({evaluation.termination} at "
+        f"{evaluation.sim_seconds:.2f} s simulated), median of {repeats}:"
+    )
+    for name, (seconds, path) in timed.items():
+        size = f"{path.stat().st_size:>11,}" if path else f"{'':>11}"
+        print(f"  {name:32s} {seconds:6.2f} s {size} bytes")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument(
         "--overrides", nargs="*", default=[], help="more Hydra overrides for every job"
     )
+    parser.add_argument("--only", choices=("sweep", "pieces"), help="measure one part")
+    parser.add_argument("--repeats", type=int, default=3, help="timings of each replay piece")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
-        measure(sweep(Path(tmp), args.overrides))
+        if args.only != "pieces":
+            measure(sweep(Path(tmp), args.overrides))
+        if args.only != "sweep":
+            pieces(Path(tmp), args.repeats)
 
 
 if __name__ == "__main__":

@@ -10,8 +10,10 @@ the outcome is bit-identical to the logged evaluation, and checked to be), and w
 - ``torso_path.png``: the torso's path seen from above, with the 170 cm target line;
 - ``joints.png``: the paper's Fig. 2 for the best chromosome against the reference samples.
 
-The files are logged to the run under ``replay/``; the tracker calls :func:`render` at the end
-of every run. Heavy modules (pydrake, mlflow, matplotlib) are imported only when needed.
+The files are logged to the run under ``replay/``. The tracker calls :func:`render` at the end
+of every run for the two cheap pictures only: the page is 3 MB, nearly all of it the same
+library code, so it is rendered on demand here (or per run with ``tracker.replay_html=true``).
+Heavy modules (pydrake, mlflow, matplotlib) are imported only when needed.
 """
 
 from __future__ import annotations
@@ -50,7 +52,7 @@ class Replay:
     """What a replay produced: the re-simulated evaluation and the files written."""
 
     evaluation: Evaluation
-    html: Path
+    html: Path | None
     filmstrip: Path
     torso_path: Path
     joints: Path | None
@@ -82,17 +84,24 @@ def differences(logged: dict, replayed: Evaluation) -> list[str]:
     ]
 
 
-def render(cfg: DictConfig, chromosome: np.ndarray, out_dir: Path, joints: bool = True) -> Replay:
+def render(
+    cfg: DictConfig,
+    chromosome: np.ndarray,
+    out_dir: Path,
+    joints: bool = True,
+    html: bool = True,
+) -> Replay:
     """Re-simulate ``chromosome`` as ``cfg`` says and write the animation and the pictures.
 
     ``joints=False`` skips the Fig. 2 joint figure (the tracker logs it already, as
-    ``best_step.png``): it is the slowest picture.
+    ``best_step.png``): it is the slowest picture. ``html=False`` skips the Meshcat page, and
+    with it the Meshcat server: the pictures need only the logged states.
     """
     if cfg.sim.plugin != "drake":
         raise ReplayError(f"replay needs sim=drake (Meshcat); this run used sim={cfg.sim.plugin}")
     out_dir.mkdir(parents=True, exist_ok=True)
-    html = out_dir / "replay.html"
-    evaluation, frames, gait = _record(cfg, np.asarray(chromosome, dtype=float), html)
+    page = out_dir / "replay.html" if html else None
+    evaluation, frames, gait = record(cfg, np.asarray(chromosome, dtype=float), page)
     # The diagram and Meshcat sit in reference cycles: collect them now, so the server's port
     # and thread go with this replay rather than pile up over a multirun's jobs.
     gc.collect()
@@ -107,25 +116,35 @@ def render(cfg: DictConfig, chromosome: np.ndarray, out_dir: Path, joints: bool 
     )
     plot_step = getattr(gait, "plot_step", None) if joints else None
     figure = plot_step(chromosome, out_dir / "joints.png") if plot_step else None
-    return Replay(evaluation, html, filmstrip, torso_path, figure)
+    return Replay(evaluation, page, filmstrip, torso_path, figure)
 
 
-def _record(cfg: DictConfig, chromosome: np.ndarray, html: Path) -> tuple[Evaluation, Frames, Any]:
-    """Simulate with Meshcat recording; write the HTML; return the outcome, frames and gait."""
+def record(
+    cfg: DictConfig, chromosome: np.ndarray, html: Path | None
+) -> tuple[Evaluation, Frames, Any]:
+    """Simulate logging the states, and write the Meshcat HTML to ``html`` unless it is None;
+    return the outcome, the stick-figure frames and the gait model."""
     from gaitbench_plugins.drake import make_simulator
-    from pydrake.geometry import Meshcat, MeshcatParams
 
     # The pipeline is the optimisation's own (same gait, fitness and failure handling); only
-    # its simulator is swapped for one that also drives Meshcat, bound to loopback.
+    # its simulator is swapped for one that also logs states and, for the page, drives
+    # Meshcat, bound to loopback.
     pipeline = EvaluationPipeline(cfg)
-    meshcat = Meshcat(MeshcatParams(host="localhost"))
-    simulator = pipeline.simulator = make_simulator(cfg.sim, meshcat=meshcat)
-    simulator.visualizer.StartRecording(set_transforms_while_recording=False)
-    evaluation = pipeline.evaluate(chromosome)
-    simulator.visualizer.StopRecording()
-    simulator.visualizer.PublishRecording()
-    _decorate_scene(meshcat, float(cfg.sim.goal_distance))
-    html.write_text(meshcat.StaticHtml())
+    meshcat = None
+    if html is not None:
+        from pydrake.geometry import Meshcat, MeshcatParams
+
+        meshcat = Meshcat(MeshcatParams(host="localhost"))
+    simulator = pipeline.simulator = make_simulator(cfg.sim, meshcat=meshcat, log_states=True)
+    if meshcat is None:
+        evaluation = pipeline.evaluate(chromosome)
+    else:
+        simulator.visualizer.StartRecording(set_transforms_while_recording=False)
+        evaluation = pipeline.evaluate(chromosome)
+        simulator.visualizer.StopRecording()
+        simulator.visualizer.PublishRecording()
+        _decorate_scene(meshcat, float(cfg.sim.goal_distance))
+        html.write_text(meshcat.StaticHtml())
     return evaluation, stick_frames(simulator), pipeline.gait
 
 

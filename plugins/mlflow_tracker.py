@@ -38,9 +38,12 @@ class MlflowTrackerConfig:
     tracking_uri: str | None = None
     experiment: str = "gaitbench"
     run_name: str | None = None
-    #: Replay the best individual at the end (Meshcat HTML, filmstrip, torso path; ~2.5 s for
-    #: a 15-s walk, docs/replay.md) and log it under ``replay/``; needs sim=drake.
+    #: Replay the best individual at the end and log its filmstrip and torso path under
+    #: ``replay/`` (~100 kB, about a second; docs/replay.md); needs sim=drake.
     log_replay: bool = True
+    #: Also log the Meshcat page, replay.html: 3.2 MB per run, nearly all of it the same
+    #: library code; ``python -m gaitbench replay <run id>`` renders it on demand instead.
+    replay_html: bool = False
 
 
 def resolve_tracking_uri(uri: str | None) -> str:
@@ -267,7 +270,13 @@ class MlflowTracker:
             from gaitbench.replay import ARTIFACT_PATH, differences, render
 
             try:
-                replay = render(run.cfg, result.best_chromosome, out / ARTIFACT_PATH, joints=False)
+                replay = render(
+                    run.cfg,
+                    result.best_chromosome,
+                    out / ARTIFACT_PATH,
+                    joints=False,
+                    html=self.cfg.get("replay_html", False),
+                )
             except Exception as error:  # noqa: BLE001 - pictures must never fail a finished run
                 print(f"gaitbench: replay not logged: {error}", file=sys.stderr)
                 return

@@ -62,15 +62,16 @@ def _assert_picture(path: Path) -> None:
 
 
 @pytest.mark.slow
-def test_replay_reproduces_the_logged_best_and_logs_the_pictures(cli, store, tmp_path):
-    """A real run logs replay/; ``gaitbench replay`` gets the logged distance and fitness."""
+def test_replay_renders_the_page_on_demand_and_reproduces_the_logged_best(cli, store, tmp_path):
+    """A default run logs the two pictures but not the 3 MB page; ``gaitbench replay`` writes
+    the page, logs it to the run, and gets the logged distance and fitness."""
     from mlflow.tracking import MlflowClient
 
     overrides = [*QUICK_RUN, f"tracker.tracking_uri={store}", f"output_dir={tmp_path}/run"]
     done = cli(overrides, tmp_path)
     assert done.returncode == 0, done.stderr[-2000:]
     run_id = _only_run_id(store)
-    assert {"replay.html", "filmstrip.png", "torso_path.png"} <= _artifacts(store, run_id, "replay")
+    assert _artifacts(store, run_id, "replay") == {"filmstrip.png", "torso_path.png"}
 
     out = tmp_path / "replay"
     replayed = cli(["replay", run_id, "--tracking-uri", store, "--out", str(out)], tmp_path)
@@ -83,7 +84,18 @@ def test_replay_reproduces_the_logged_best_and_logs_the_pictures(cli, store, tmp
     for name in ("filmstrip.png", "torso_path.png", "joints.png"):
         _assert_picture(out / name)
     assert (out / "replay.html").stat().st_size > 100_000
-    assert "joints.png" in _artifacts(store, run_id, "replay")
+    assert {"replay.html", "joints.png"} <= _artifacts(store, run_id, "replay")
+
+
+@pytest.mark.slow
+def test_replay_html_true_logs_the_page_with_every_run(cli, store, tmp_path):
+    """``tracker.replay_html=true`` renders the Meshcat page at the end of the run itself."""
+    overrides = [*QUICK_RUN, "tracker.replay_html=true", f"tracker.tracking_uri={store}"]
+    done = cli([*overrides, f"output_dir={tmp_path}/run"], tmp_path)
+    assert done.returncode == 0, done.stderr[-2000:]
+    logged = _artifacts(store, _only_run_id(store), "replay")
+    assert logged == {"replay.html", "filmstrip.png", "torso_path.png"}
+    assert (tmp_path / "run" / "replay" / "replay.html").stat().st_size > 100_000
 
 
 def test_an_unknown_run_id_is_one_line_and_exit_2(cli, store, tmp_path):
@@ -128,6 +140,26 @@ def test_the_meshcat_diagram_simulates_exactly_the_plain_one(rendered):
     plain, result = rendered
     assert differences(plain.as_row(), result.evaluation) == []
     assert result.joints is None and len(result.files) == 3
+
+
+@pytest.mark.slow
+def test_the_pictures_alone_need_no_meshcat_and_simulate_exactly_the_plain_one(rendered, tmp_path):
+    """``html=False`` (the tracker's default) logs states without Meshcat: same episode."""
+    from gaitbench import replay
+    from gaitbench.config import compose
+    from gaitbench.evaluation import EvaluationPipeline
+
+    plain, _ = rendered
+    cfg = compose(["sim.max_seconds=2.0"])
+    chromosome = EvaluationPipeline(cfg).gait.reference()
+    result = replay.render(cfg, chromosome, tmp_path, joints=False, html=False)
+    assert replay.differences(plain.as_row(), result.evaluation) == []
+    assert result.html is None and [p.name for p in result.files] == [
+        "filmstrip.png",
+        "torso_path.png",
+    ]
+    assert not (tmp_path / "replay.html").exists()
+    _assert_picture(result.filmstrip)
 
 
 @pytest.mark.slow

@@ -115,14 +115,15 @@ def default_sim_config(**overrides: Any) -> Any:
     return cfg
 
 
-def make_simulator(sim_cfg: Any, meshcat: Any = None) -> DrakeSimulator:
+def make_simulator(sim_cfg: Any, meshcat: Any = None, log_states: bool = False) -> DrakeSimulator:
     """Build the Drake diagram once for this process (imports pydrake here, not at load).
 
-    ``meshcat`` is for replays only (``gaitbench replay``): it adds a visualizer to the diagram.
+    ``meshcat`` and ``log_states`` are for replays only (``gaitbench replay``): they add a
+    visualizer and a log of the robot's state to the diagram.
     """
     from gaitbench_plugins.drake.simulator import DrakeSimulator
 
-    return DrakeSimulator(sim_cfg, meshcat=meshcat)
+    return DrakeSimulator(sim_cfg, meshcat=meshcat, log_states=log_states)
 
 
 @hookimpl

@@ -2,8 +2,9 @@
 
 The diagram (plant, scene graph, trajectory source) is built once per process; each episode
 swaps the trajectory into the source and resets a Context, which is far cheaper than a
-rebuild (docs/simulator.md has the measured costs). A replay may pass a Meshcat: the diagram then
-also publishes to it and logs the robot's state, at ``frame_rate``; optimisation never does.
+rebuild (docs/simulator.md has the measured costs). A replay logs the robot's state at
+``frame_rate`` and may pass a Meshcat, which the diagram then also publishes to; optimisation
+never does either.
 """
 
 from __future__ import annotations
@@ -74,11 +75,18 @@ def model_text(mass_scale: float, friction: float) -> str:
 class DrakeSimulator:
     """One diagram per process; ``run_episode`` resets it and replays a trajectory."""
 
-    def __init__(self, sim_cfg: Any, meshcat: Any = None, frame_rate: float = 30.0) -> None:
-        """``meshcat`` (a pydrake Meshcat, for replays only) adds a visualizer and a state log.
+    def __init__(
+        self,
+        sim_cfg: Any,
+        meshcat: Any = None,
+        frame_rate: float = 30.0,
+        log_states: bool = False,
+    ) -> None:
+        """``meshcat`` (a pydrake Meshcat, for replays only) adds a visualizer and a state log;
+        ``log_states`` the state log alone (the replay's pictures need no Meshcat server).
 
         Both only publish (no state of their own), so episodes stay bit-identical to the plain
-        diagram's; without ``meshcat`` the diagram is exactly the optimisation one.
+        diagram's; without either the diagram is exactly the optimisation one.
         """
         check_sim_config(sim_cfg)
         self.cfg = sim_cfg
@@ -87,6 +95,7 @@ class DrakeSimulator:
             float(sim_cfg.time_step) if sim_cfg.servo_discretization == "symplectic" else 0.0
         )
         self.meshcat = meshcat
+        self.log_states = log_states or meshcat is not None
         self.frame_rate = float(frame_rate)
         self.visualizer = None
         self.state_log = None
@@ -156,7 +165,7 @@ class DrakeSimulator:
             self.trajectory_source.get_output_port(),
             plant.get_desired_state_input_port(self.model),
         )
-        if self.meshcat is not None:
+        if self.log_states:
             self._add_replay_outputs(builder, plant, scene_graph)
         self.diagram = builder.Build()
         self.simulator = Simulator(self.diagram)
@@ -167,11 +176,12 @@ class DrakeSimulator:
         self._collect_foot_spheres(scene_graph)
 
     def _add_replay_outputs(self, builder: DiagramBuilder, plant: Any, scene_graph: Any) -> None:
-        """The Meshcat visualizer and a log of [q; v] of the robot, both at ``frame_rate``."""
+        """A log of [q; v] of the robot and, given a Meshcat, its visualizer, at ``frame_rate``."""
         period = 1.0 / self.frame_rate
-        self.visualizer = MeshcatVisualizer.AddToBuilder(
-            builder, scene_graph, self.meshcat, MeshcatVisualizerParams(publish_period=period)
-        )
+        if self.meshcat is not None:
+            self.visualizer = MeshcatVisualizer.AddToBuilder(
+                builder, scene_graph, self.meshcat, MeshcatVisualizerParams(publish_period=period)
+            )
         self.state_log = LogVectorOutput(plant.get_state_output_port(self.model), builder, period)
 
     def logged_states(self) -> tuple[np.ndarray, np.ndarray]:
