@@ -10,6 +10,8 @@ gait's default episode (a walk to the goal): the re-simulation logging states (w
 pictures need), the Meshcat page on top of it, the filmstrip, the torso path and the joints.
 
     python benchmarks/artifact_size.py [--overrides tracker.replay_html=true ...] [--only sweep]
+    python benchmarks/artifact_size.py --only sweep --sweep optimizer=ga4 \
+        --budget optimizer.pop_size=20 optimizer.generations=10   # one job at the paper's budget
 """
 
 import argparse
@@ -26,13 +28,13 @@ BUDGET = ["optimizer.pop_size=4", "optimizer.generations=2", "evaluator=serial"]
 SUITE_RUNS = 420
 
 
-def sweep(folder: Path, overrides: list[str]) -> str:
+def sweep(folder: Path, jobs: list[str], budget: list[str], overrides: list[str]) -> str:
     """Run the sweep in ``folder``; return its tracking URI."""
     store = f"sqlite:///{folder}/mlflow.db"
     args = [
         "--multirun",
-        *SWEEP,
-        *BUDGET,
+        *jobs,
+        *budget,
         f"tracker.tracking_uri={store}",
         f"hydra.sweep.dir={folder}/multirun",
         *overrides,
@@ -124,6 +126,8 @@ def pieces(folder: Path, repeats: int) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--sweep", nargs="*", default=SWEEP, help="the jobs (Hydra sweep)")
+    parser.add_argument("--budget", nargs="*", default=BUDGET, help="budget overrides")
     parser.add_argument(
         "--overrides", nargs="*", default=[], help="more Hydra overrides for every job"
     )
@@ -132,7 +136,7 @@ def main() -> None:
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         if args.only != "pieces":
-            measure(sweep(Path(tmp), args.overrides))
+            measure(sweep(Path(tmp), args.sweep, args.budget, args.overrides))
         if args.only != "sweep":
             pieces(Path(tmp), args.repeats)
 
