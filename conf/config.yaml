@@ -8,6 +8,8 @@ defaults:
   - optimizer: ga4
   - evaluator: process
   - tracker: mlflow
+  # What is optimised: initial distribution, box, fitness, budget and targets (conf/problem/).
+  - problem: paper
   # A preset that pins a whole experiment (conf/experiment/*.yaml), or none.
   - optional experiment: null
   - _self_

@@ -8,13 +8,34 @@ list of the valid ones (``optimizer=ga9``).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 from omegaconf import MISSING, DictConfig
 
 CONFIG_MODULE = "gaitbench_conf"
 CONFIG_NAME = "config"
+
+
+@dataclass
+class BudgetConfig:
+    """What every optimiser compared on a problem gets, counted in evaluations (COCO's unit)."""
+
+    #: Evaluations asked for, cached duplicates included, whatever the population size; the
+    #: last generation is cut short if it does not fit. ``optimizer.generations``, if set,
+    #: replaces it with ``pop_size x generations``.
+    evaluations: int | None = None
+    #: A fixed-target run: stop after the generation whose best-so-far reaches this fitness.
+    target: float | None = None
+
+
+@dataclass
+class ProblemConfig:
+    """Which problem a run solves (``conf/problem/``); ``seed`` is its instance."""
+
+    name: str = "custom"
+    #: The ladder of fitness values runtimes are measured to (report, export).
+    targets: list[float] = field(default_factory=list)
 
 
 @dataclass
@@ -28,6 +49,8 @@ class GaitbenchConfig:
     optimizer: Any = MISSING
     evaluator: Any = MISSING
     tracker: Any = MISSING
+    problem: ProblemConfig = field(default_factory=ProblemConfig)
+    budget: BudgetConfig = field(default_factory=BudgetConfig)
     #: MLflow run id or checkpoint path to continue from.
     resume: str | None = None
     #: Where checkpoints and per-run files go; ``null`` means Hydra's output directory.

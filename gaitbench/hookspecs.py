@@ -69,7 +69,9 @@ def gaitbench_register_optimizers(register: Callable[..., None]) -> None:
     :param register: call ``register(name, factory)``;
         ``factory(optimizer_cfg, layout, initial_population, seed)`` returns a pymoo
         ``Algorithm`` that gaitbench drives by ask and tell on a minimisation
-        problem whose objective is the negated fitness.
+        problem whose objective is the negated fitness. A factory that declares a
+        ``sample`` parameter also gets ``sample(n, rng) -> (n, n_genes)``, which draws
+        from the problem's initial distribution (``optimizer=resample`` does).
     """
 
 

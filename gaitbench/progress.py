@@ -18,7 +18,9 @@ class ProgressReporter:
 
     @hookimpl
     def gaitbench_run_start(self, run) -> None:
-        budget = int(run.cfg.optimizer.pop_size) * int(run.cfg.optimizer.generations)
+        from gaitbench.run import evaluation_budget
+
+        budget = evaluation_budget(run.cfg)
         self.progress = Progress(
             TextColumn("[bold]{task.description}"),
             BarColumn(),

@@ -328,7 +328,7 @@ def _record(client: Any, run: Any) -> RunRecord:
         fitness=tags.get("fitness", "?"),
         sim=tags.get("sim", "?"),
         pop_size=params.get("optimizer.pop_size", "?"),
-        generations=params.get("optimizer.generations", "?"),
+        generations=str(max((c.size for c in curves.values()), default=0)),
         commit=tags.get("git.commit", "?"),
         final=dict(run.data.metrics),
         curves=curves,

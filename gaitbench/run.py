@@ -8,6 +8,7 @@ duplicate cache, honest counting), tracking hooks and checkpoints.
 
 from __future__ import annotations
 
+import inspect
 import secrets
 import time
 from dataclasses import dataclass, field, replace
@@ -114,6 +115,31 @@ def distinct_share(chromosomes: np.ndarray) -> float:
     return len(np.unique(chromosomes, axis=0)) / len(chromosomes)
 
 
+def evaluation_budget(cfg: DictConfig) -> int:
+    """Evaluations the run may ask for: ``pop_size x optimizer.generations`` when that is
+    set (the paper's way of stating it), else ``budget.evaluations``."""
+    generations = cfg.optimizer.get("generations")
+    if generations is not None:
+        return int(cfg.optimizer.pop_size) * int(generations)
+    if cfg.budget.evaluations is None:
+        raise ConfigError("budget.evaluations=None: set it, or optimizer.generations")
+    return int(cfg.budget.evaluations)
+
+
+def check_budget(cfg: DictConfig) -> None:
+    budget = evaluation_budget(cfg)
+    if budget < 1:
+        raise ConfigError(f"budget.evaluations={budget} is out of range; allowed: an integer >= 1")
+    target = cfg.budget.target
+    if target is not None and not np.isfinite(float(target)):
+        raise ConfigError(f"budget.target={target} is out of range; allowed: a finite number")
+    targets = list(cfg.problem.targets)
+    if not all(np.isfinite(float(t)) for t in targets) or targets != sorted(set(targets)):
+        raise ConfigError(
+            f"problem.targets={targets} is out of range; allowed: finite, increasing numbers"
+        )
+
+
 def check_config(cfg: DictConfig) -> None:
     """Every plugin validates its part of the config; the first problem is a ConfigError."""
     registry = plugins.registry()
@@ -133,6 +159,7 @@ def check_config(cfg: DictConfig) -> None:
         plugins.plugin_manager().hook.gaitbench_check_config(cfg=cfg)
     except ValueError as error:
         raise ConfigError(str(error)) from None
+    check_budget(cfg)
 
 
 @dataclass
@@ -249,9 +276,11 @@ def run(cfg: DictConfig, extra_plugins: list[object] = ()) -> RunResult:
     info = RunInfo(cfg, layout, seed, output_dir, gait, resumed=bool(resumed))
     if progress is None:
         initial = gait.initial_population(int(cfg.optimizer.pop_size), np.random.default_rng(seed))
-        algorithm = plugins.get("optimizer", cfg.optimizer.plugin)(
-            cfg.optimizer, layout, initial, seed
-        )
+        factory = plugins.get("optimizer", cfg.optimizer.plugin)
+        # A factory that asks for ``sample`` draws from the problem's initial distribution.
+        wants_sample = "sample" in inspect.signature(factory).parameters
+        extra = {"sample": gait.initial_population} if wants_sample else {}
+        algorithm = factory(cfg.optimizer, layout, initial, seed, **extra)
         algorithm.setup(GaitProblem(layout), seed=seed, verbose=False)
         progress = _Progress(algorithm=algorithm)
     else:
@@ -318,14 +347,20 @@ def _evaluate_population(
     return evaluations
 
 
+def _reached(progress: _Progress, target: float | None) -> bool:
+    """A fixed-target run is over once its best-so-far reaches the target."""
+    return target is not None and progress.best is not None and progress.best[0] >= target
+
+
 def _optimise(
     info: RunInfo, progress: _Progress, evaluator: Any, pm: Any, checkpoint: Path
 ) -> RunResult:
     cfg = info.cfg
-    budget = int(cfg.optimizer.pop_size) * int(cfg.optimizer.generations)
+    budget = evaluation_budget(cfg)
+    target = cfg.budget.get("target")
     algorithm = progress.algorithm
     started = time.perf_counter() - progress.wall_seconds
-    while progress.evaluations_requested < budget:
+    while progress.evaluations_requested < budget and not _reached(progress, target):
         population = algorithm.ask()
         if population is None or len(population) == 0:  # nothing new left to try
             break

@@ -199,6 +199,7 @@ class MlflowTracker:
             "gait": cfg.gait.plugin,
             "optimizer": cfg.optimizer.get("name", cfg.optimizer.plugin),
             "fitness": cfg.fitness.plugin,
+            "problem": cfg.problem.name,
             "seed": str(run.seed),
             "gaitbench.version": __version__,
             "git.commit": _git_commit(),
@@ -297,6 +298,7 @@ class MlflowTracker:
             "best_lateral_drift": best.lateral_drift,
             "best_goal_time": best.goal_time if best.goal_time is not None else float("nan"),
             "evaluations_requested": float(result.evaluations_requested),
+            "episodes_simulated": float(result.episodes_simulated),
             "run_wall_seconds": result.wall_seconds,
             "episode_wall_seconds": result.episode_wall_seconds,
         }

@@ -14,7 +14,14 @@ sim:
 
 optimizer:
   pop_size: 20
-  generations: 10
+
+# The narrow box of the paper's protocol, unlike problem=speed (which walks in the wide one).
+problem:
+  name: speed_narrow
+  targets: [1.5, 2.0, 2.25, 2.5, 2.75]
+
+budget:
+  evaluations: 200
 
 gait:
   init:

@@ -22,7 +22,9 @@ if TYPE_CHECKING:
     from gaitbench.genome import GeneLayout
 
 #: Allowed values of the string-valued options of the genetic plugin.
-SELECTIONS = ("random", "roulette")
+#: ``random_pairs``: each pair drawn independently (the paper's GA-1); ``random``: pymoo's
+#: permutation, each individual a parent exactly once (docs/optimizers.md).
+SELECTIONS = ("random_pairs", "random", "roulette")
 CROSSOVERS = ("random_parts", "plane_block")
 SURVIVALS = ("generational", "elitist")
 DRAWS = ("uniform", "gaussian")
@@ -36,6 +38,7 @@ BASELINES = {
     "pymoo_pso": "pymoo's particle swarm optimisation",
     "pymoo_cmaes": "pymoo's CMA-ES (cma package), x0 = best of the initial population",
     "random_search": "uniform random samples within the gene bounds",
+    "resample": "the null baseline: every generation drawn anew from the initial distribution",
 }
 
 
@@ -77,7 +80,8 @@ class GeneticConfig:
     plugin: str = "genetic"
     name: str = "ga4"
     pop_size: int = 20
-    generations: int = 10
+    #: Shorthand for ``budget.evaluations = pop_size x generations``; null: the budget decides.
+    generations: int | None = None
     selection: str = "roulette"
     crossover: CrossoverConfig = field(default_factory=CrossoverConfig)
     survival: str = "elitist"
@@ -93,7 +97,8 @@ class BaselineConfig:
     plugin: str = "pymoo_ga"
     name: str = "ga"
     pop_size: int = 20
-    generations: int = 10
+    #: Shorthand for ``budget.evaluations = pop_size x generations``; null: the budget decides.
+    generations: int | None = None
     options: dict[str, Any] = field(default_factory=dict)
 
 
@@ -129,10 +134,10 @@ def check_optimizer_config(cfg: Any) -> None:
     pop_size, generations = node.get("pop_size"), node.get("generations")
     _require(isinstance(pop_size, int) and pop_size >= 2, "pop_size", pop_size, "an integer >= 2")
     _require(
-        isinstance(generations, int) and generations >= 1,
+        generations is None or (isinstance(generations, int) and generations >= 1),
         "generations",
         generations,
-        "an integer >= 1",
+        "an integer >= 1, or null (budget.evaluations decides)",
     )
     if plugin != "genetic":
         options = node.get("options")
@@ -170,11 +175,25 @@ def make_baseline(
     return build_baseline(cfg, layout, initial_population, seed)
 
 
+def make_resample(
+    cfg: Any,
+    layout: GeneLayout,
+    initial_population: np.ndarray,
+    seed: int,
+    sample: Callable[[int, np.random.Generator], np.ndarray],
+) -> Algorithm:
+    """The null baseline: what selection and variation must beat. ``sample`` draws from the
+    problem's initial distribution (the core passes it to factories that ask for it)."""
+    from .algorithms import build_resample
+
+    return build_resample(cfg, layout, initial_population, seed, sample)
+
+
 @hookimpl
 def gaitbench_register_optimizers(register: Callable[..., None]) -> None:
     register("genetic", make_genetic)
     for name in BASELINES:
-        register(name, make_baseline)
+        register(name, make_resample if name == "resample" else make_baseline)
 
 
 @hookimpl

@@ -23,6 +23,7 @@ from pymoo.algorithms.soo.nonconvex.random_search import RandomSearch
 from pymoo.core.algorithm import Algorithm
 from pymoo.core.population import Population
 from pymoo.core.problem import Problem
+from pymoo.core.sampling import Sampling
 from pymoo.core.termination import NoTermination
 from pymoo.operators.sampling.rnd import FloatRandomSampling
 from pymoo.operators.selection.rnd import RandomSelection
@@ -36,6 +37,7 @@ from .operators import (
     GenerationalSurvival,
     PaperMating,
     PlaneBlockCrossover,
+    RandomPairSelection,
     RandomPartsCrossover,
     RouletteWheelSelection,
     SingleGeneMutation,
@@ -79,7 +81,11 @@ def build_genetic(
     if unknown:
         raise ValueError(f"gene layout has kinds {unknown}; mutation scales exist for {GENE_KINDS}")
     X0 = _initial_population(layout, initial_population, c["pop_size"])
-    selection = RouletteWheelSelection() if c["selection"] == "roulette" else RandomSelection()
+    selection = {
+        "roulette": RouletteWheelSelection,
+        "random_pairs": RandomPairSelection,
+        "random": RandomSelection,
+    }[c["selection"]]()
     cross = c["crossover"]
     if cross["name"] == "plane_block":
         crossover = PlaneBlockCrossover(layout.plane_mask("sagittal"), prob=cross["prob"])
@@ -113,18 +119,65 @@ def compare_by_cv_and_fitness(pop, P, random_state=None, **kwargs):
 
 
 class InitialThenRandomSearch(RandomSearch):
-    """Pure random search: the given population first, then uniform samples within the bounds."""
+    """Random search: the given population first, then ``sampling`` (uniform in the bounds)."""
 
     def __init__(
-        self, initial_population: np.ndarray, pop_size: int, seed: int | None = None, **kwargs: Any
+        self,
+        initial_population: np.ndarray,
+        pop_size: int,
+        seed: int | None = None,
+        sampling: Sampling | None = None,
+        **kwargs: Any,
     ):
         super().__init__(
-            n_points_per_iteration=pop_size, sampling=FloatRandomSampling(), seed=seed, **kwargs
+            n_points_per_iteration=pop_size,
+            sampling=sampling or FloatRandomSampling(),
+            seed=seed,
+            **kwargs,
         )
         self.initial_population = initial_population
 
     def _initialize_infill(self):
         return Population.new(X=self.initial_population.copy())
+
+
+class InitialDistributionSampling(Sampling):
+    """Draws from the problem's initial distribution with a generator of its own.
+
+    Not pymoo's ``random_state``: that starts from ``seed`` exactly as the core's draw of
+    generation 1 does, so the first resample would repeat generation 1 gene for gene.
+    """
+
+    def __init__(self, sample: Callable[[int, np.random.Generator], np.ndarray], seed: int):
+        super().__init__()
+        self.sample = sample
+        self.rng = np.random.default_rng([seed, 1])
+
+    def _do(self, problem, n_samples, *args, **kwargs):
+        return np.asarray(self.sample(n_samples, self.rng), dtype=float)
+
+
+def build_resample(
+    cfg: Any,
+    layout: GeneLayout,
+    initial_population: np.ndarray,
+    seed: int,
+    sample: Callable[[int, np.random.Generator], np.ndarray],
+) -> Algorithm:
+    """The shared initial population, then ``pop_size`` new draws from its distribution per
+    generation: selection-free, so any GA that does not beat it gains nothing from evolution."""
+    check_optimizer_config(cfg)
+    c = _container(cfg)
+    X0 = _initial_population(layout, initial_population, c["pop_size"])
+    algorithm = InitialThenRandomSearch(
+        X0,
+        c["pop_size"],
+        seed=seed,
+        sampling=InitialDistributionSampling(sample, seed),
+        **c["options"],
+    )
+    algorithm.termination = NoTermination()
+    return algorithm
 
 
 def build_baseline(

@@ -48,6 +48,21 @@ class RouletteWheelSelection(Selection):
         return random_state.choice(len(pop), size=(n_select, n_parents), p=p)
 
 
+class RandomPairSelection(Selection):
+    """GA-1 as the paper words it: "selects two individuals by random ... until the maximum
+    population size is reached". Each pair is drawn independently: two different individuals,
+    with replacement across pairs, so some parents mate twice and others never.
+
+    pymoo's ``RandomSelection`` (``selection: random``) instead walks a random permutation, so
+    every individual is a parent exactly once; with complementary children and no selection
+    pressure that keeps the multiset of values at every gene, i.e. resampling the population.
+    """
+
+    def _do(self, problem, pop, n_select, n_parents, *args, random_state=None, **kwargs):
+        keys = random_state.random((n_select, len(pop)))
+        return np.argsort(keys, axis=1)[:, :n_parents]
+
+
 class RandomPartsCrossover(Crossover):
     """The paper's "swaps random parts": uniform crossover of two parents into two children.
 
