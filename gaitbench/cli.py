@@ -26,20 +26,30 @@ SUBCOMMANDS = {
 }
 
 
-def _user_error(message: str) -> None:
+def _user_error(message: str, status: int = 2) -> None:
     print(f"gaitbench: error: {message}", file=sys.stderr)
-    sys.exit(2)
+    sys.exit(status)
+
+
+def _plugin_problems() -> str | None:
+    """The installation's plugin problems as one line, or None."""
+    from gaitbench.plugins import problems
+
+    found = problems()
+    return "; ".join(found) if found else None
 
 
 @hydra.main(config_path=f"pkg://{CONFIG_MODULE}", config_name=CONFIG_NAME, version_base="1.3")
 def _hydra_main(cfg: DictConfig) -> float:
     from gaitbench.progress import ProgressReporter
-    from gaitbench.run import ConfigError, run
+    from gaitbench.run import ConfigError, RunFailed, run
 
     try:
         result = run(cfg, extra_plugins=[ProgressReporter()])
     except ConfigError as error:
         _user_error(str(error))
+    except RunFailed as error:
+        _user_error(str(error), status=1)
     return result.best_fitness
 
 
@@ -68,7 +78,13 @@ def main() -> None:
     """Dispatch the sub-commands; everything else is a Hydra run or multirun."""
     if len(sys.argv) > 1 and sys.argv[1] == "plugins":
         plugins_command()
+        problems = _plugin_problems()
+        if problems:
+            _user_error(problems)
         return
+    problems = _plugin_problems()
+    if problems:
+        _user_error(f"{problems} (python -m gaitbench plugins lists what did register)")
     command = sys.argv[1] if len(sys.argv) > 1 else ""
     if command in SUBCOMMANDS:
         module = importlib.import_module(SUBCOMMANDS[command])

@@ -13,6 +13,8 @@ from typing import Any
 
 from omegaconf import MISSING, DictConfig
 
+from gaitbench.checks import ranged
+
 CONFIG_MODULE = "gaitbench_conf"
 CONFIG_NAME = "config"
 
@@ -21,7 +23,8 @@ CONFIG_NAME = "config"
 class GaitbenchConfig:
     """The top level: one option from every plugin group, a seed, and an optional resume."""
 
-    seed: int = 0
+    #: numpy's generators take no negative seed.
+    seed: int = ranged(0, ge=0)
     sim: Any = MISSING
     gait: Any = MISSING
     fitness: Any = MISSING
@@ -32,6 +35,9 @@ class GaitbenchConfig:
     resume: str | None = None
     #: Where checkpoints and per-run files go; ``null`` means Hydra's output directory.
     output_dir: str | None = None
+    #: A run in which more than this share of the evaluations failed (or every one did) ends
+    #: FAILED: its "best" would mean nothing.
+    max_failed_share: float = ranged(0.5, gt=0, le=1)
 
 
 def register_schemas() -> None:

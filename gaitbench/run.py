@@ -11,6 +11,7 @@ from __future__ import annotations
 import os
 import pickle
 import time
+from collections import Counter
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -20,6 +21,7 @@ from omegaconf import DictConfig, OmegaConf
 from pymoo.core.problem import Problem
 
 from gaitbench import plugins
+from gaitbench.checks import check_section
 from gaitbench.evaluation import Evaluation
 from gaitbench.genome import GeneLayout
 
@@ -28,6 +30,10 @@ CHECKPOINT_NAME = "checkpoint.pkl"
 
 class ConfigError(ValueError):
     """A user error in the config: reported without a traceback, exit status 2."""
+
+
+class RunFailed(RuntimeError):
+    """Too many evaluations failed for the run's best to mean anything: the run ends FAILED."""
 
 
 @dataclass
@@ -113,7 +119,15 @@ def distinct_share(chromosomes: np.ndarray) -> float:
 
 
 def check_config(cfg: DictConfig) -> None:
-    """Every plugin validates its part of the config; the first problem is a ConfigError."""
+    """Every plugin validates its part of the config; the first problem is a ConfigError.
+
+    First the installation (no plugin left out), then the plugin names, then every key against
+    its schema's declared range (:func:`gaitbench.checks.check_section`), then the plugins'
+    own cross-key checks.
+    """
+    problems = plugins.problems()
+    if problems:
+        raise ConfigError("; ".join(problems))
     registry = plugins.registry()
     for kind, key in (
         ("simulator", "sim"),
@@ -128,9 +142,27 @@ def check_config(cfg: DictConfig) -> None:
         except plugins.PluginError as error:
             raise ConfigError(f"{key}.plugin: {error}") from None
     try:
+        check_section("", cfg)
         plugins.plugin_manager().hook.gaitbench_check_config(cfg=cfg)
     except ValueError as error:
         raise ConfigError(str(error)) from None
+
+
+def failure_verdict(evaluations: list[Evaluation], max_failed_share: float) -> str | None:
+    """Why a run must end FAILED, or None: every evaluation failed, or more than
+    ``max_failed_share`` of them did. Names the most common failure and its count."""
+    failed = [e for e in evaluations if e.failed]
+    if len(failed) == len(evaluations) > 0:
+        why = "every one"
+    elif len(failed) > max_failed_share * len(evaluations):
+        why = f"more than max_failed_share={max_failed_share:g}"
+    else:
+        return None
+    reason, count = Counter(e.failure or "no reason given" for e in failed).most_common(1)[0]
+    return (
+        f"run failed: {len(failed)} of {len(evaluations)} evaluations failed ({why}); "
+        f"most common failure, {count} times: {reason}"
+    )
 
 
 @dataclass
@@ -248,6 +280,10 @@ def run(cfg: DictConfig, extra_plugins: list[object] = ()) -> RunResult:
         progress.tracker_state = dict(info.state)
         evaluator = plugins.get("evaluator", cfg.evaluator.plugin)(cfg)
         result = _optimise(info, progress, evaluator, pm, output_dir / CHECKPOINT_NAME)
+        verdict = failure_verdict(result.evaluations, float(cfg.get("max_failed_share", 0.5)))
+        if verdict:
+            result = None  # a FAILED run has no result (gaitbench_run_end's contract)
+            raise RunFailed(verdict)
         status = "FINISHED"
         return result
     except KeyboardInterrupt:

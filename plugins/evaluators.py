@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
+from gaitbench.checks import ranged
 from gaitbench.evaluation import Evaluation, EvaluationPipeline
 from gaitbench.hookspecs import hookimpl
 
@@ -29,10 +30,10 @@ class EvaluatorConfig:
 
     plugin: str = "process"
     #: Worker processes; 0 means one per core, divided by the jobs a joblib launcher runs at once.
-    workers: int = 0
+    workers: int = ranged(0, ge=0)
     #: Wall-clock seconds one episode may take before its worker is replaced.
-    episode_timeout: float = 300.0
-    start_method: str = "spawn"
+    episode_timeout: float = ranged(300.0, gt=0)
+    start_method: str = ranged("spawn", choices=tuple(multiprocessing.get_all_start_methods()))
     #: Ray only: ``null`` starts a local Ray; ``auto`` or ``ray://host:10001`` joins a cluster.
     address: str | None = None
 

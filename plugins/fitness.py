@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from omegaconf import DictConfig
 
+from gaitbench.checks import ranged
 from gaitbench.episode import Episode
 from gaitbench.hookspecs import hookimpl
 
@@ -26,7 +27,7 @@ class FitnessConfig:
 
     plugin: str = "salehi2018_forward"
     #: x_destination - x_offset in Eq. 3 (m): from the penalty mark to the field's centre.
-    normaliser: float = 1.70
+    normaliser: float = ranged(1.70, gt=0)
 
 
 def _counted_steps(episode: Episode) -> np.ndarray:

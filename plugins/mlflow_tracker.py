@@ -363,3 +363,65 @@ def gaitbench_register_trackers(register) -> None:
 @hookimpl
 def gaitbench_register_configs(register) -> None:
     register("tracker", "mlflow_schema", MlflowTrackerConfig)
+
+
+#: Where MLflow can keep runs: its own stores and SQLAlchemy's database dialects.
+TRACKING_SCHEMES = ("file", "sqlite", "postgresql", "mysql", "mssql", "http", "https", "databricks")
+#: SQLAlchemy ``dialect[+driver]`` -> (module to import, package that provides it); a bare dialect
+#: means SQLAlchemy's default driver.
+DATABASE_DRIVERS = {
+    "postgresql": ("psycopg2", "psycopg2-binary"),
+    "postgresql+psycopg2": ("psycopg2", "psycopg2-binary"),
+    "postgresql+psycopg": ("psycopg", "psycopg[binary]"),
+    "postgresql+pg8000": ("pg8000", "pg8000"),
+    "mysql": ("MySQLdb", "mysqlclient"),
+    "mysql+mysqldb": ("MySQLdb", "mysqlclient"),
+    "mysql+pymysql": ("pymysql", "PyMySQL"),
+    "mysql+mysqlconnector": ("mysql.connector", "mysql-connector-python"),
+    "mssql": ("pyodbc", "pyodbc"),
+    "mssql+pyodbc": ("pyodbc", "pyodbc"),
+    "mssql+pymssql": ("pymssql", "pymssql"),
+}
+
+
+def check_tracker_config(tracker_cfg: Any) -> None:
+    """Refuse a store MLflow cannot open before any run is created: an unknown scheme, or a
+    database whose Python driver is not installed (naming the package), or no experiment name.
+    Reachability is checked when the run starts (:func:`check_reachable`)."""
+    import importlib.util
+    import re
+
+    if not tracker_cfg.experiment:
+        raise ValueError("tracker.experiment='' is out of range; allowed: a non-empty name")
+    uri = resolve_tracking_uri(tracker_cfg.tracking_uri)
+    uri_shown = re.sub(r"(://[^:/@]+:)[^@]*@", r"\1***@", uri)  # no password on stderr
+    scheme = uri.split("://", 1)[0] if "://" in uri else "file"
+    dialect = scheme.split("+", 1)[0]
+    if dialect not in TRACKING_SCHEMES:
+        raise ValueError(
+            f"tracker.tracking_uri={uri_shown!r}: unknown scheme {scheme!r}; allowed: "
+            f"{', '.join(TRACKING_SCHEMES)} (or a local path)"
+        )
+    if dialect in ("postgresql", "mysql", "mssql"):
+        if scheme not in DATABASE_DRIVERS:
+            known = ", ".join(k for k in DATABASE_DRIVERS if k.startswith(dialect))
+            raise ValueError(
+                f"tracker.tracking_uri={uri_shown!r}: unknown driver; allowed: {known}"
+            )
+        module, package = DATABASE_DRIVERS[scheme]
+        try:
+            found = importlib.util.find_spec(module) is not None
+        except ModuleNotFoundError:  # a dotted module whose parent package is absent
+            found = False
+        if not found:
+            raise ValueError(
+                f"tracker.tracking_uri={uri_shown!r} needs the database driver {module!r}, "
+                f"which is not installed: pip install {package}"
+            )
+
+
+@hookimpl
+def gaitbench_check_config(cfg: Any) -> None:
+    """Check ``cfg.tracker`` when the MLflow tracker is selected."""
+    if cfg.tracker.plugin == "mlflow":
+        check_tracker_config(cfg.tracker)

@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from gaitbench_plugins.poly_tfs import PARAMETERISATIONS
 
 from gaitbench.genome import FRONTAL, SAGITTAL, GeneLayout
 from gaitbench.trajectory import LEG_JOINTS, JointTrajectory
@@ -33,7 +34,6 @@ JOINT_LOWER = np.array(
 )
 JOINT_UPPER = np.array([0.69, 1.0, 0.5, 2.25, 1.22, 0.6, 2.42, 1.01, 0.45, 2.25, 1.24, 1.04])
 
-PARAMETERISATIONS = ("conditioned", "literal")
 REFERENCE_PATH = Path(__file__).with_name("reference.json")
 
 
@@ -188,7 +188,13 @@ class PolyTfsModel:
             from gaitbench_plugins.poly_tfs.fit import fit_reference, samples_for
 
             entry = fit_reference(self.cfg, samples_for(self.step_seconds, data))
-        by_name = dict(zip(entry["names"], entry["values"], strict=True))
+        names, values = entry["names"], entry["values"]
+        if len(names) != len(values):
+            raise ValueError(
+                f"reference {path} has {len(names)} names but {len(values)} values; "
+                "they must pair up, one value per gene name"
+            )
+        by_name = dict(zip(names, values, strict=True))
         missing = [n for n in self.names if n not in by_name]
         if missing:
             raise ValueError(f"reference {path} lacks genes {missing[:5]} for layout {self.key}")
