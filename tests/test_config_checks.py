@@ -19,6 +19,8 @@ from omegaconf import DictConfig, OmegaConf
 from gaitbench.config import compose
 
 CONF = Path(__file__).parent.parent / "conf"
+#: Keeps a run that should have been refused (a regression) to seconds.
+TINY = ["optimizer.pop_size=4", "optimizer.generations=1", "sim.max_seconds=0.5"]
 GROUPS = ("sim", "gait", "fitness", "optimizer", "evaluator", "tracker")
 OPTIONS = [(group, path.stem) for group in GROUPS for path in sorted((CONF / group).glob("*.yaml"))]
 
@@ -228,7 +230,7 @@ class TestRefusedByTheCli:
     )
     def test_bad_value(self, cli, tmp_path, store, overrides, fragments):
         """Exit 2, one line naming the key, the value and what is allowed; no MLflow run."""
-        out = cli([*overrides, f"tracker.tracking_uri={store}"], tmp_path)
+        out = cli([*TINY, *overrides, f"tracker.tracking_uri={store}"], tmp_path)
         line = one_error_line(out)
         assert out.stderr.strip() == line, "nothing but the error line on stderr"
         for fragment in fragments:
@@ -250,7 +252,8 @@ class TestRefusedByTheCli:
         """A database tracking URI whose driver is absent says what to pip install."""
         if importlib.util.find_spec(module) is not None:
             pytest.skip(f"{module} is installed here")
-        line = one_error_line(cli([f"tracker.tracking_uri={uri}"], tmp_path))
+        out = cli([*TINY, "evaluator=serial", f"tracker.tracking_uri={uri}"], tmp_path)
+        line = one_error_line(out)
         assert "tracker.tracking_uri" in line and f"pip install {package}" in line
         assert "secret" not in line, "the password is not echoed"
 
@@ -270,7 +273,7 @@ class TestRefusedByTheCli:
             "values": gait.reference().tolist()[:values],
         }
         path.write_text(json.dumps(kept))
-        out = cli([f"gait.reference={path}", f"tracker.tracking_uri={store}"], tmp_path)
+        out = cli([*TINY, f"gait.reference={path}", f"tracker.tracking_uri={store}"], tmp_path)
         line = one_error_line(out)
         assert f"{names} names but {values} values" in line and str(path) in line
         assert not (tmp_path / "mlflow.db").exists()
@@ -364,6 +367,8 @@ PLUGINS = {
             register("fitness", "fitness_schema", Impostor)
     """,
     "ranged": """
+        from gaitbench.checks import ranged
+
         @dataclass
         class WeightedConfig:
             plugin: str = "weighted"
@@ -387,7 +392,6 @@ PLUGINS = {
 HEADER = """\
 from dataclasses import dataclass
 
-from gaitbench.checks import ranged
 from gaitbench.hookspecs import hookimpl
 
 """
@@ -438,7 +442,7 @@ def sites(tmp_path_factory) -> dict[str, Path]:
     return found
 
 
-class TestBrokenPluginInstallation:
+class TestThirdPartyPlugins:
     @pytest.mark.parametrize(
         "name,fragments,listed,absent",
         [
@@ -479,6 +483,7 @@ class TestBrokenPluginInstallation:
                 [],
             ),
         ],
+        ids=["name-twice", "misspelt-hook", "builtin-option-again", "builtin-schema-again"],
     )
     def test_named_in_one_line_and_the_rest_still_listed(
         self, cli, sites, tmp_path, store, name, fragments, listed, absent
@@ -495,7 +500,7 @@ class TestBrokenPluginInstallation:
         for entry in absent:
             assert entry not in listing.stdout
 
-        out = cli(["optimizer.pop_size=4", f"tracker.tracking_uri={store}"], tmp_path, env=env)
+        out = cli([*TINY, f"tracker.tracking_uri={store}"], tmp_path, env=env)
         assert fragments[0] in one_error_line(out)
         assert not (tmp_path / "mlflow.db").exists()
 
@@ -506,11 +511,12 @@ class TestBrokenPluginInstallation:
             (["+fitness.nope=1"], "fitness.nope is not a setting of fitness (WeightedConfig)"),
             (["fitness.weight=3"], "fitness.cap=2.0 must be >= fitness.weight"),
         ],
+        ids=["range", "unknown-key", "own-hook"],
     )
     def test_third_party_keys_are_checked(self, cli, sites, tmp_path, store, overrides, fragment):
         """A third-party section gets the same range and unknown-key checks, and its own hook."""
         out = cli(
-            ["fitness=weighted", *overrides, f"tracker.tracking_uri={store}"],
+            [*TINY, "fitness=weighted", *overrides, f"tracker.tracking_uri={store}"],
             tmp_path,
             env={"PYTHONPATH": str(sites["ranged"])},
         )
