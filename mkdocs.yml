@@ -25,6 +25,7 @@ nav:
       - MuJoCo and the cross-check: mujoco.md
   - Optimisers: optimizers.md
   - Writing a plugin: plugins.md
+  - Bad input and failed runs: config-checks.md
   - Watching a gait (replay): replay.md
   - Comparing runs in the MLflow UI: mlflow-ui.md
   - The comparison report: report.md

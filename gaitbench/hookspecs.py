@@ -97,13 +97,16 @@ def gaitbench_register_configs(register: Callable[..., None]) -> None:
 
     :param register: call ``register(group, name, node)`` with a dataclass (or dict)
         ``node``; it is stored in Hydra's ConfigStore with the plugin as provider, so
-        ``sim=<name>`` works with no edit to gaitbench. Called before Hydra composes.
+        ``sim=<name>`` works with no edit to gaitbench. Called before Hydra composes. A group
+        and name that another package (or gaitbench's own ``conf/``) already has is refused.
+        Declare single-key ranges on the dataclass fields with :func:`gaitbench.checks.ranged`.
     """
 
 
 @hookspec
 def gaitbench_check_config(cfg: Any) -> None:
-    """Validate the part of the composed run config this plugin owns.
+    """Validate the part of the composed run config this plugin owns: the rules across keys
+    (single-key ranges and unknown keys are checked from the schema, before this hook).
 
     :param cfg: the whole composed config (a DictConfig).
     :raises ValueError: naming the key, the bad value and what is allowed.
