@@ -348,6 +348,9 @@ PLUGINS = {
         def gaitbench_register_fitness_functions(register):
             register("typo_fitness", lambda episode, cfg: 0.0)
     """,
+    "broken": """
+        raise ImportError("needs libfoo, which is not installed")
+    """,
     "option": """
         @dataclass
         class Impostor:
@@ -467,6 +470,12 @@ class TestThirdPartyPlugins:
                 ["typo_fitness"],
             ),
             (
+                "broken",
+                ["plugin 'broken' of gaitbench-broken 0.0.1 is left out: needs libfoo"],
+                ["salehi2018_forward"],
+                [],
+            ),
+            (
                 "option",
                 ["optimizer/ga4 is registered twice", "gaitbench 0.1.0", "gaitbench-option 0.0.1"],
                 ["salehi2018_forward"],
@@ -483,7 +492,13 @@ class TestThirdPartyPlugins:
                 [],
             ),
         ],
-        ids=["name-twice", "misspelt-hook", "builtin-option-again", "builtin-schema-again"],
+        ids=[
+            "name-twice",
+            "misspelt-hook",
+            "import-error",
+            "builtin-option-again",
+            "builtin-schema-again",
+        ],
     )
     def test_named_in_one_line_and_the_rest_still_listed(
         self, cli, sites, tmp_path, store, name, fragments, listed, absent
