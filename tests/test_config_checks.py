@@ -28,6 +28,9 @@ OPTIONS = [(group, path.stem) for group in GROUPS for path in sorted((CONF / gro
 BAD = {
     "seed": "-1",
     "max_failed_share": "0",
+    "budget.evaluations": "0",
+    "budget.target": "nan",
+    "problem.targets": "[0.5,0.2]",
     "sim.plugin": "nope",
     "sim.time_step": "-0.001",
     "sim.contact_model": "nope",
@@ -94,6 +97,7 @@ BAD = {
     "tracker.tracking_uri": "nope://store",
     "tracker.experiment": "''",
     "tracker.log_replay": "maybe",
+    "tracker.replay_html": "maybe",
 }
 
 #: Leaf keys (or prefixes ending in ".") for which any value of the schema's type is valid.
@@ -102,6 +106,7 @@ ANY_VALUE = {
     "output_dir": "any path: one that cannot be written is refused before the run starts",
     "tracker.run_name": "a free label shown in MLflow; null names the run after optimiser+seed",
     "optimizer.name": "a free label (tags, report rows); which algorithm runs is `plugin`",
+    "problem.name": "a free label (tag, report sections); what the problem is, the other keys say",
     "evaluator.address": "Ray's own address syntax (null, auto, ray://host:port): Ray parses it",
     "optimizer.options.": "the baselines' keyword arguments, passed unchanged to pymoo "
     "(BaselineConfig.options is a free-form mapping); pymoo accepts unknown ones silently, so "
