@@ -9,7 +9,7 @@ defaults:
   - evaluator: process
   - tracker: mlflow
   # What is optimised: initial distribution, box, fitness, budget and targets (conf/problem/).
-  - problem: paper
+  - problem: uniform
   # A preset that pins a whole experiment (conf/experiment/*.yaml), or none.
   - optional experiment: null
   - _self_
