@@ -47,11 +47,12 @@ def stub_plugins():
             registry.register(kind, name, obj, "tests")
 
 
-def stub_config(folder, optimizer: str = "ga4"):
+def stub_config(folder, optimizer: str = "ga4", problem: str = "uniform"):
     """The default config on the stub simulator and fitness, a serial evaluator, its own store."""
     cfg = compose(
         [
             f"optimizer={optimizer}",
+            f"problem={problem}",
             "evaluator=serial",
             f"tracker.tracking_uri=sqlite:///{folder}/mlflow.db",
         ]
@@ -107,7 +108,7 @@ def test_resample_draws_from_the_initial_distribution(tmp_path):
     clipped to the box; ``random`` (uniform in the box) is not."""
     shares = {}
     for optimizer in ("resample", "random"):
-        cfg = stub_config(tmp_path / optimizer, optimizer)
+        cfg = stub_config(tmp_path / optimizer, optimizer, problem="paper")
         set_(cfg, optimizer__pop_size=20, budget__evaluations=200)
         result = run(cfg)
         assert result.episodes_simulated == 200, "every draw is new: nothing is reused"
@@ -185,3 +186,30 @@ def test_ga1_pairs_are_drawn_independently():
     assert uses.var() == pytest.approx(10 * 0.1 * 0.9, abs=0.1)
     permutation = RandomSelection().do(None, pop, 10, 2, to_pop=False, random_state=rng)
     assert sorted(permutation.ravel()) == list(range(20))
+
+
+@pytest.mark.slow
+def test_default_command_shows_optimisation(cli, tmp_path, store):
+    """``python -m gaitbench optimizer=ga4 sim=drake``, shortened to 3 generations: the default
+    problem's generation 1 does not walk, and the best-so-far rises over the generations."""
+    from mlflow.tracking import MlflowClient
+
+    out = cli(
+        [
+            "optimizer=ga4",
+            "sim=drake",
+            "seed=0",
+            "budget.evaluations=60",
+            "evaluator=serial",
+            "tracker.log_replay=false",
+            f"tracker.tracking_uri={store}",
+        ],
+        tmp_path,
+    )
+    assert out.returncode == 0, out.stderr[-3000:]
+    client = MlflowClient(store)
+    (run_,) = client.search_runs([client.get_experiment_by_name("gaitbench").experiment_id])
+    best = [m.value for m in client.get_metric_history(run_.info.run_id, "best_fitness")]
+    assert len(best) == 3
+    assert best[0] < 0.4, "generation 1 of the default problem should not walk"
+    assert best[-1] > best[0]
