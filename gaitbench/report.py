@@ -227,6 +227,10 @@ class RunRecord:
     evaluations: list[dict]
     start_ms: int
     end_ms: int | None
+    #: The run's params (its flattened config) and tags, for what the fields above omit
+    #: (``problem.*``, ``budget.*``: gaitbench.analysis.runs).
+    params: dict[str, str] = field(default_factory=dict)
+    tags: dict[str, str] = field(default_factory=dict)
 
     def metric(self, key: str) -> float:
         return float(self.final.get(key, math.nan))
@@ -336,6 +340,8 @@ def _record(client: Any, run: Any) -> RunRecord:
         evaluations=_evaluation_rows(client, run_id),
         start_ms=run.info.start_time,
         end_ms=run.info.end_time,
+        params=dict(params),
+        tags=dict(tags),
     )
 
 
@@ -435,17 +441,23 @@ class Table3Row:
     q3: float
     reaching: int | None
     paper: tuple[float, int | None] | None
+    #: The other reading of "converging to 0.6": the first generation whose mean best-so-far
+    #: reaches 0.6 x the best mean final fitness over the compared optimisers.
+    reaching_share: int | None = None
 
 
 def table3(data: ReportData, threshold: float = THRESHOLD) -> list[Table3Row]:
     """Table 3 from the runs: final best fitness over repetitions, and when the mean curve
-    (best-so-far, averaged over repetitions) first reaches ``threshold``."""
-    rows = []
+    (best-so-far, averaged over repetitions) first reaches ``threshold``, and
+    ``threshold`` x the best mean final fitness (the reading that reproduces the paper's column).
+    """
+    rows, mean_curves = [], []
     for name, records in data.groups().items():
         finals = [r.metric("final_best_fitness") for r in records]
         mean, half = confidence_interval(finals)
         median, q1, q3 = median_iqr(finals)
         mean_curve, _ = curve_interval(_matrix(records, "best_fitness"))
+        mean_curves.append(mean_curve)
         key = _paper_key(name)
         rows.append(
             Table3Row(
@@ -462,7 +474,16 @@ def table3(data: ReportData, threshold: float = THRESHOLD) -> list[Table3Row]:
                 paper=PAPER_TABLE3[key] if key else None,
             )
         )
+    level = relative_threshold(rows, threshold)
+    for row, mean_curve in zip(rows, mean_curves, strict=True):
+        row.reaching_share = first_generation_reaching(mean_curve, level)
     return rows
+
+
+def relative_threshold(rows: Sequence[Table3Row], share: float = THRESHOLD) -> float:
+    """``share`` x the best mean final fitness over the rows (NaN without any)."""
+    means = [row.mean for row in rows if np.isfinite(row.mean)]
+    return share * max(means) if means else math.nan
 
 
 # --- rendering -------------------------------------------------------------------------------
@@ -681,6 +702,7 @@ def plot_distributions(data: ReportData, path: Path) -> Path:
 
 
 def _table3_block(data: ReportData) -> Table:
+    rows = table3(data)
     header = [
         "Optimiser",
         "Chromosomes",
@@ -692,18 +714,19 @@ def _table3_block(data: ReportData) -> Table:
         "Median",
         "IQR (Q1–Q3)",
         f"Min. generation reaching {THRESHOLD}",
+        f"Min. generation reaching {THRESHOLD} × best mean (= {_fmt(relative_threshold(rows), 3)})",
         "Paper best fitness (Webots)",
         f"Paper min. generation reaching {THRESHOLD} (Webots)",
     ]
-    rows = []
-    for row in table3(data):
+    cells = []
+    for row in rows:
         interval = (
             f"[{_fmt(row.mean - row.half_width)}, {_fmt(row.mean + row.half_width)}]"
             if np.isfinite(row.half_width)
             else DASH
         )
         paper_fitness, paper_generation = row.paper if row.paper else (None, None)
-        rows.append(
+        cells.append(
             [
                 row.optimizer,
                 row.pop_size,
@@ -715,11 +738,12 @@ def _table3_block(data: ReportData) -> Table:
                 _fmt(row.median),
                 f"{_fmt(row.q1)}–{_fmt(row.q3)}",
                 str(row.reaching) if row.reaching else DASH,
+                str(row.reaching_share) if row.reaching_share else DASH,
                 _fmt(paper_fitness) if row.paper else "n/a",
                 (str(paper_generation) if paper_generation else DASH) if row.paper else "n/a",
             ]
         )
-    return Table(header, rows)
+    return Table(header, cells)
 
 
 def _goal_table(data: ReportData) -> Table:
@@ -936,7 +960,20 @@ def _wall_table(data: ReportData) -> Table:
     return Table(header, rows)
 
 
-def _blocks(data: ReportData, figures: dict[str, Path]) -> list[Block]:
+def _paper_problem(data: ReportData) -> ReportData:
+    """The runs of the ``paper`` problem, when the sweep has one: Table 3, Fig. 5 and Fig. 6
+    compare optimisers on the paper's protocol, not pooled over problems."""
+    from dataclasses import replace
+
+    from gaitbench.analysis.runs import PAPER_PROBLEM, problem_name
+
+    runs = [r for r in data.runs if problem_name(r) == PAPER_PROBLEM]
+    return replace(data, runs=runs) if runs else data
+
+
+def _blocks(
+    data: ReportData, figures: dict[str, Path], benchmark: Sequence[Block] = ()
+) -> list[Block]:
     groups = data.groups()
     fitnesses = sorted({r.fitness for r in data.runs})
     logged = f"parent run `{data.parent_id}`" if data.parent_id else "no run (experiment report)"
@@ -966,6 +1003,7 @@ def _blocks(data: ReportData, figures: dict[str, Path]) -> list[Block]:
                 "their numbers are not comparable.",
             )
         )
+    blocks += benchmark
     paper_note = (
         "The paper's columns are its own Webots results (Darwin-OP, 20 chromosomes × 10 "
         "generations, 5 repetitions), shown for comparison, not recomputed."
@@ -980,9 +1018,12 @@ def _blocks(data: ReportData, figures: dict[str, Path]) -> list[Block]:
             "the 95 % confidence interval is the paper's Eq. 4 (t for n < 30, z otherwise, "
             "σ = sample standard deviation, ddof = 1). Median and IQR are beside the mean "
             f"because a few seeds can dominate it. The minimum generation is the first at which "
-            f"the mean (over repetitions) best-so-far fitness reaches {THRESHOLD}. " + paper_note,
+            f"the mean (over repetitions) best-so-far fitness reaches {THRESHOLD}; beside it, "
+            f"the first at which it reaches {THRESHOLD} × the best mean final fitness over "
+            "the optimisers compared (the reading that reproduces the paper's own column). "
+            + paper_note,
         ),
-        ("table", _table3_block(data)),
+        ("table", _table3_block(_paper_problem(data))),
         ("h2", "Fig. 5: convergence per optimiser"),
         (
             "figure",
@@ -1147,16 +1188,21 @@ def _html(blocks: Sequence[Block]) -> str:
 
 def write_report(data: ReportData, out_dir: Path) -> dict[str, Path]:
     """Write report.md, report.html and figures/*.png into ``out_dir``; return every path."""
+    from gaitbench.analysis import section
+
     out_dir = Path(out_dir)
     figures_dir = out_dir / "figures"
+    paper = _paper_problem(data)
+    bench = section.analyse(data)
     figures = {
-        "fig5": plot_fig5(data, figures_dir / "fig5_convergence.png"),
-        "fig6": plot_fig6(data, figures_dir / "fig6_best_fitness.png"),
+        "fig5": plot_fig5(paper, figures_dir / "fig5_convergence.png"),
+        "fig6": plot_fig6(paper, figures_dir / "fig6_best_fitness.png"),
         "anytime": plot_anytime(data, figures_dir / "anytime.png"),
         "ecdf": plot_ecdf(data, figures_dir / "ecdf_goal.png"),
         "distributions": plot_distributions(data, figures_dir / "generation_distributions.png"),
+        **section.plot(bench, figures_dir),
     }
-    blocks = _blocks(data, figures)
+    blocks = _blocks(data, figures, section.blocks(bench, figures))
     markdown = out_dir / "report.md"
     markdown.write_text(_markdown(blocks, out_dir))
     page = out_dir / "report.html"

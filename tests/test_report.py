@@ -316,8 +316,10 @@ class TestFullReport:
             assert row[7] == want["median"]
             assert row[9] == want["reaching"]
         assert rows["ga4"][9] == "2" and rows["ga1"][9] == "–"
-        assert rows["ga4"][10:] == ["0.832135", "8"]
-        assert rows["ga1"][10:] == ["0.353547", "–"]
+        # 0.6 x the best mean final fitness (ga4: 0.8) = 0.48; ga4's mean curve is 0.35, 0.61
+        assert rows["ga4"][10] == "2" and rows["ga1"][10] == "–"
+        assert rows["ga4"][11:] == ["0.832135", "8"]
+        assert rows["ga1"][11:] == ["0.353547", "–"]
 
     def test_figures_and_html_exist(self, made):
         out, _, _ = made
@@ -332,7 +334,9 @@ class TestFullReport:
             assert figure.is_file() and figure.read_bytes()[:4] == b"\x89PNG"
             assert f"figures/{name}.png" in (out / "report.md").read_text()
         page = (out / "report.html").read_text()
-        assert "Table 3" in page and page.count("data:image/png;base64,") == 5
+        # and the benchmark section's runtime ECDF and anytime curves per problem (two
+        # optimisers: no Friedman test, so no critical-difference diagram)
+        assert "Table 3" in page and page.count("data:image/png;base64,") == 7
 
     def test_report_is_logged_to_the_parent(self, made):
         _, client, parent = made

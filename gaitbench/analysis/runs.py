@@ -1,0 +1,143 @@
+"""Runs as benchmark data: each run's problem, target ladder, budget and fitness trace.
+
+Runs carry ``problem.name``, ``problem.targets`` and ``budget.evaluations`` in their logged
+config (params). Runs logged before those existed are one problem named after their fitness
+plugin, with the default ladder of that fitness and ``pop_size x generations`` as budget.
+Works on :class:`gaitbench.report.RunRecord` (duck-typed), so nothing here imports MLflow.
+"""
+
+from __future__ import annotations
+
+import ast
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from gaitbench.analysis.benchmark import runtimes
+
+#: Target ladders for runs logged without ``problem.targets``, by fitness plugin prefix:
+#: Eq. 3 fitness (~1 at the 170 cm goal) and forward speed in m/s.
+DEFAULT_TARGETS: dict[str, tuple[float, ...]] = {
+    "salehi2018": (0.2, 0.4, 0.6, 0.8, 0.95),
+    "speed": (0.05, 0.10, 0.15, 0.20),
+}
+
+
+#: The problem Table 3, Fig. 5 and Fig. 6 are drawn for (the paper's protocol).
+PAPER_PROBLEM = "paper"
+
+
+def problem_name(record: Any) -> str:
+    """``problem.name``, else the ``problem`` tag, else (older runs) the fitness plugin."""
+    return str(record.params.get("problem.name") or record.tags.get("problem") or record.fitness)
+
+
+def default_targets(fitness: str) -> tuple[float, ...]:
+    """The ladder of a fitness plugin; empty (no fixed-target view) for one not listed."""
+    for prefix, ladder in DEFAULT_TARGETS.items():
+        if fitness.startswith(prefix):
+            return ladder
+    return ()
+
+
+def _int(text: Any) -> int | None:
+    try:
+        return int(float(text))
+    except (TypeError, ValueError):
+        return None
+
+
+def _ladder(text: str | None) -> tuple[float, ...] | None:
+    """``problem.targets`` as logged: the str of a list of floats."""
+    if not text:
+        return None
+    try:
+        values = ast.literal_eval(text)
+    except (ValueError, SyntaxError):
+        return None
+    if not isinstance(values, list | tuple):
+        return None
+    return tuple(sorted(float(v) for v in values))
+
+
+@dataclass
+class ProblemRun:
+    """One run on one problem instance (its seed) with everything the statistics need."""
+
+    run_id: str
+    optimizer: str
+    problem: str
+    seed: str
+    targets: tuple[float, ...]
+    #: Evaluations the run was allowed (``budget.evaluations``).
+    budget: int
+    #: Fitness of every requested evaluation in order (chromosome_id 0..), cut to the budget;
+    #: empty if the run has no evaluations.csv.
+    fitness: np.ndarray
+    #: Evaluations the run spent: fewer than the budget if it stopped at a fixed target.
+    spent: int
+    final_best: float
+
+    def runtimes(self, targets: Sequence[float] | None = None) -> np.ndarray:
+        """Runtime per target (∞ if not reached); ``targets`` defaults to the run's own ladder."""
+        return runtimes(self.fitness, self.targets if targets is None else targets, self.spent)
+
+    def best_so_far(self) -> np.ndarray:
+        return np.maximum.accumulate(np.where(np.isnan(self.fitness), -np.inf, self.fitness))
+
+
+def problem_run(record: Any) -> ProblemRun:
+    """A :class:`RunRecord` read as a run on a problem (the data contract, or its defaults)."""
+    params = record.params
+    targets = _ladder(params.get("problem.targets")) or default_targets(record.fitness)
+    rows = sorted(record.evaluations, key=lambda row: row["chromosome_id"])
+    pop, generations = _int(record.pop_size), _int(record.generations)
+    budget = _int(params.get("budget.evaluations"))
+    if budget is None:
+        budget = pop * generations if pop and generations else len(rows)
+    fitness = np.array([row["fitness"] for row in rows], dtype=float)[:budget]
+    requested = record.metric("evaluations_requested")
+    spent = int(min(requested, budget)) if math.isfinite(requested) else fitness.size
+    final = record.metric("final_best_fitness")
+    if not math.isfinite(final) and fitness.size:
+        final = float(np.nanmax(fitness))
+    return ProblemRun(
+        run_id=record.run_id,
+        optimizer=record.optimizer,
+        problem=problem_name(record),
+        seed=str(record.seed),
+        targets=targets,
+        budget=int(budget),
+        fitness=fitness,
+        spent=spent,
+        final_best=float(final),
+    )
+
+
+def by_problem(runs: Sequence[ProblemRun]) -> dict[str, dict[str, list[ProblemRun]]]:
+    """problem -> optimiser -> runs (sorted by seed), problems and optimisers in first-seen
+    order of the (already grouped) input."""
+    grouped: dict[str, dict[str, list[ProblemRun]]] = {}
+    for run in runs:
+        grouped.setdefault(run.problem, {}).setdefault(run.optimizer, []).append(run)
+    for optimizers in grouped.values():
+        for records in optimizers.values():
+            records.sort(key=lambda r: (_int(r.seed) is None, _int(r.seed) or 0, r.seed))
+    return grouped
+
+
+def paired_table(
+    optimizers: dict[str, list[ProblemRun]],
+) -> tuple[list[str], dict[str, np.ndarray]]:
+    """Seeds every optimiser ran (the complete blocks) and, per optimiser, its final best
+    fitness on them in seed order. Seeds some optimiser lacks are left out."""
+    common = set.intersection(*(set(r.seed for r in rs) for rs in optimizers.values()))
+    seeds = sorted(common, key=lambda s: (_int(s) is None, _int(s) or 0, s))
+    table = {}
+    for name, records in optimizers.items():
+        final = {r.seed: r.final_best for r in records}
+        table[name] = np.array([final[s] for s in seeds], dtype=float)
+    return seeds, table

@@ -1,0 +1,461 @@
+"""The report's benchmark section: verdict, fixed-target tables, runtime ECDF, anytime curves,
+paired tests, Friedman with its critical-difference diagram, and power.
+
+:func:`analyse` computes everything once from a :class:`gaitbench.report.ReportData`;
+:func:`plot` draws the figures and :func:`blocks` renders the section in the report's blocks.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from gaitbench.analysis import benchmark as bm
+from gaitbench.analysis.runs import ProblemRun, by_problem, paired_table, problem_run
+from gaitbench.report import (
+    DASH,
+    Block,
+    Figure,
+    ReportData,
+    Table,
+    _fmt,
+    _new_figure,
+    _save,
+    ecdf,
+)
+
+
+@dataclass
+class Benchmark:
+    """Every number of the benchmark section."""
+
+    grouped: dict[str, dict[str, list[ProblemRun]]]
+    #: problem -> its target ladder (the first run's; runs of one problem share it).
+    ladders: dict[str, tuple[float, ...]]
+    #: Runs without evaluations.csv: no runtimes, so out of the fixed-target statistics.
+    untraced: list[str]
+    targets: list[bm.TargetResult]
+    comparisons: list[bm.PairedComparison]
+    #: problem -> the seeds every optimiser ran on it (the paired blocks).
+    seeds: dict[str, list[str]]
+    powers: list[bm.PowerResult]
+    friedman: bm.FriedmanResult | None
+    alpha: float = bm.ALPHA
+    verdict: str = field(default="")
+
+    @property
+    def optimizers(self) -> list[str]:
+        return list(dict.fromkeys(o for optimizers in self.grouped.values() for o in optimizers))
+
+    def traced(self, problem: str, optimizer: str) -> list[ProblemRun]:
+        return [r for r in self.grouped[problem].get(optimizer, []) if r.fitness.size]
+
+    def budget(self, problem: str) -> int:
+        return max(r.budget for runs in self.grouped[problem].values() for r in runs)
+
+    def pooled_runtimes(self, optimizer: str) -> np.ndarray:
+        """Runtimes of every (problem, target, seed) triple of one optimiser."""
+        pooled = [
+            run.runtimes(self.ladders[problem])
+            for problem in self.grouped
+            for run in self.traced(problem, optimizer)
+        ]
+        return np.concatenate(pooled) if pooled else np.zeros(0)
+
+
+def analyse(data: ReportData, alpha: float = bm.ALPHA) -> Benchmark:
+    """Runtimes, ERT, paired tests, Friedman and power for the runs of a report."""
+    runs = [problem_run(record) for records in data.groups().values() for record in records]
+    grouped = by_problem(runs)
+    ladders = {problem: next(iter(o.values()))[0].targets for problem, o in grouped.items()}
+    targets, comparisons, powers, seeds = [], [], [], {}
+    for problem, optimizers in grouped.items():
+        for name, records in optimizers.items():
+            traced = [r for r in records if r.fitness.size]
+            if ladders[problem] and traced:
+                rt = np.array([r.runtimes(ladders[problem]) for r in traced])
+                spent = np.array([r.spent for r in traced], dtype=float)
+                targets += bm.target_results(problem, name, ladders[problem], rt, spent)
+        if len(optimizers) < 2:
+            continue
+        seeds[problem], table = paired_table(optimizers)
+        pairs = bm.paired_tests(problem, table)
+        comparisons += pairs
+        powers.append(bm.power_analysis(problem, len(seeds[problem]), pairs, alpha))
+    result = bm.friedman(*_friedman_blocks(grouped))
+    bench = Benchmark(
+        grouped=grouped,
+        ladders=ladders,
+        untraced=[r.run_id for r in runs if not r.fitness.size],
+        targets=targets,
+        comparisons=comparisons,
+        seeds=seeds,
+        powers=powers,
+        friedman=result,
+        alpha=alpha,
+    )
+    bench.verdict = bm.verdict(targets, comparisons, result, powers, alpha)
+    return bench
+
+
+def _friedman_blocks(grouped: dict[str, dict[str, list[ProblemRun]]]):
+    """(optimisers, blocks x optimisers final best fitness) over every (problem, seed) that all
+    optimisers of the sweep ran."""
+    names = list(dict.fromkeys(o for optimizers in grouped.values() for o in optimizers))
+    rows = []
+    for optimizers in grouped.values():
+        if set(optimizers) != set(names):
+            continue
+        _, table = paired_table(optimizers)
+        rows += list(np.column_stack([table[name] for name in names]))
+    return names, np.array(rows, dtype=float).reshape(len(rows), len(names))
+
+
+# --- figures -------------------------------------------------------------------------------------
+
+
+def plot(bench: Benchmark, folder: Path) -> dict[str, Path]:
+    """The section's figures; the critical-difference diagram only when Friedman ran."""
+    figures = {
+        "runtime_ecdf": plot_runtime_ecdf(bench, folder / "runtime_ecdf.png"),
+        "anytime_problems": plot_anytime_problems(bench, folder / "anytime_problems.png"),
+    }
+    if bench.friedman is not None:
+        figures["critical_difference"] = plot_critical_difference(
+            bench.friedman, folder / "critical_difference.png", bench.alpha
+        )
+    return figures
+
+
+def plot_runtime_ecdf(bench: Benchmark, path: Path) -> Path:
+    """cocopp's aggregated figure: share of (problem, target, seed) triples solved within x
+    evaluations, x on a log axis, one line per optimiser."""
+    budget = max((bench.budget(p) for p in bench.grouped), default=1)
+    grid = np.arange(1, budget + 1)
+    fig, axes = _new_figure(width=7.0)
+    ax = axes[0, 0]
+    for i, name in enumerate(bench.optimizers):
+        pooled = bench.pooled_runtimes(name)
+        if pooled.size:
+            label = f"{name} ({pooled.size} triples)"
+            ax.step(grid, ecdf(pooled, grid), where="post", color=f"C{i}", label=label)
+    ax.set_xscale("log")
+    ax.set_xlabel("evaluations")
+    ax.set_ylabel("share of (problem, target, seed) solved")
+    ax.set_ylim(-0.03, 1.03)
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize="small")
+    return _save(fig, path)
+
+
+def _traces(runs: Sequence[ProblemRun], budget: int) -> np.ndarray:
+    """Best so far per evaluation 1..budget, one row per run; a run that stopped early (fixed
+    target) holds its last best."""
+    rows = []
+    for run in runs:
+        trace = run.best_so_far()[:budget]
+        rows.append(np.concatenate([trace, np.full(budget - trace.size, trace[-1])]))
+    return np.array(rows)
+
+
+def plot_anytime_problems(bench: Benchmark, path: Path) -> Path:
+    """Per problem, best so far against evaluations: median and quartiles over seeds, with the
+    target ladder as dotted lines."""
+    problems = list(bench.grouped)
+    ncols = min(len(problems), 2)
+    nrows = math.ceil(len(problems) / ncols)
+    fig, axes = _new_figure(ncols, nrows, width=5.2, height=3.6)
+    for ax, problem in zip(axes.flat, problems, strict=False):
+        budget = bench.budget(problem)
+        x = np.arange(1, budget + 1)
+        for i, name in enumerate(bench.optimizers):
+            runs = bench.traced(problem, name)
+            if not runs:
+                continue
+            q1, median, q3 = bm.quartiles(_traces(runs, budget))
+            ax.plot(x, median, drawstyle="steps-post", color=f"C{i}", label=name)
+            ax.fill_between(x, q1, q3, step="post", color=f"C{i}", alpha=0.15, linewidth=0)
+        for target in bench.ladders[problem]:
+            ax.axhline(target, color="grey", linewidth=0.6, linestyle=":")
+        ax.set_xscale("log")
+        ax.set_title(problem)
+        ax.set_xlabel("evaluations")
+        ax.set_ylabel("best fitness so far")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize="small")
+    for ax in list(axes.flat)[len(problems) :]:
+        ax.set_visible(False)
+    return _save(fig, path)
+
+
+def plot_critical_difference(result: bm.FriedmanResult, path: Path, alpha: float) -> Path:
+    """Demšar's diagram (scikit-posthocs): mean ranks, bars join optimisers the Conover
+    post-hoc test (Holm) does not separate at α."""
+    import pandas as pd
+    import scikit_posthocs as sp
+
+    fig, axes = _new_figure(width=7.0, height=2.4)
+    ax = axes[0, 0]
+    sp.critical_difference_diagram(pd.Series(result.mean_ranks), result.posthoc, alpha=alpha, ax=ax)
+    ax.set_title(f"mean rank over {result.blocks} blocks (1 = best)")
+    return _save(fig, path)
+
+
+# --- tables --------------------------------------------------------------------------------------
+
+
+def _ert(value: float) -> str:
+    if math.isnan(value):
+        return DASH
+    return "∞" if math.isinf(value) else f"{value:.1f}"
+
+
+def _target(value: float) -> str:
+    return f"{value:g}"
+
+
+def ert_table(bench: Benchmark, problem: str) -> Table:
+    """Optimisers x targets: ERT [95 % bootstrap CI]."""
+    ladder = bench.ladders[problem]
+    header = ["Optimiser", *(f"ERT to {_target(t)} [95 % CI]" for t in ladder)]
+    rows = []
+    for name in bench.optimizers:
+        cells = {r.target: r for r in bench.targets if r.problem == problem and r.optimizer == name}
+        if not cells:
+            continue
+        rows.append(
+            [name]
+            + [
+                f"{_ert(cells[t].ert)} [{_ert(cells[t].ert_low)}, {_ert(cells[t].ert_high)}]"
+                for t in ladder
+            ]
+        )
+    return Table(header, rows)
+
+
+def success_table(bench: Benchmark, problem: str) -> Table:
+    """Optimisers x targets: successes / runs [95 % bootstrap CI of the rate]."""
+    ladder = bench.ladders[problem]
+    header = ["Optimiser", *(f"Reached {_target(t)} [95 % CI]" for t in ladder)]
+    rows = []
+    for name in bench.optimizers:
+        cells = {r.target: r for r in bench.targets if r.problem == problem and r.optimizer == name}
+        if not cells:
+            continue
+        rows.append(
+            [name]
+            + [
+                f"{cells[t].successes}/{cells[t].runs} "
+                f"[{_fmt(cells[t].rate_low, 2)}–{_fmt(cells[t].rate_high, 2)}]"
+                for t in ladder
+            ]
+        )
+    return Table(header, rows)
+
+
+def ecdf_table(bench: Benchmark) -> Table:
+    """Per optimiser: triples, how many were solved within the budget, and the ECDF's area."""
+    budget = max((bench.budget(p) for p in bench.grouped), default=1)
+    rows = []
+    for name in bench.optimizers:
+        pooled = bench.pooled_runtimes(name)
+        solved = int(np.isfinite(pooled).sum())
+        rows.append(
+            [
+                name,
+                str(pooled.size),
+                f"{solved}/{pooled.size}",
+                _fmt(solved / pooled.size, 3) if pooled.size else DASH,
+                _fmt(bm.ecdf_area(pooled, budget), 3),
+            ]
+        )
+    header = [
+        "Optimiser",
+        "(problem, target, seed) triples",
+        "Solved within budget",
+        "Share solved",
+        "Area under ECDF (log evaluations, 0–1)",
+    ]
+    return Table(header, rows)
+
+
+def tests_table(bench: Benchmark) -> Table:
+    rows = [
+        [
+            c.problem,
+            c.a,
+            c.b,
+            str(c.n),
+            _fmt(c.median_difference, 4),
+            _fmt(c.statistic, 1),
+            _fmt(c.p, 4),
+            _fmt(c.p_holm, 4),
+            "yes" if c.significant(bench.alpha) else "no",
+            _fmt(c.a12, 3),
+            _fmt(c.rank_biserial, 3),
+            "±∞" if math.isinf(c.d_z) else _fmt(c.d_z, 2),
+        ]
+        for c in bench.comparisons
+    ]
+    header = [
+        "Problem",
+        "A",
+        "B",
+        "Paired seeds",
+        "Median A − B",
+        "W",
+        "p (two-sided)",
+        "p (Holm)",
+        f"significant at {bench.alpha}",
+        "Vargha–Delaney A",
+        "Rank-biserial r",
+        "d_z",
+    ]
+    return Table(header, rows)
+
+
+def posthoc_table(result: bm.FriedmanResult) -> Table:
+    names = result.names
+    rows = [
+        [a] + [DASH if a == b else _fmt(float(result.posthoc.loc[a, b]), 4) for b in names]
+        for a in names
+    ]
+    return Table(["Conover p (Holm)", *names], rows)
+
+
+def power_table(bench: Benchmark) -> Table:
+    rows = []
+    for power in bench.powers:
+        largest = power.largest
+        rows.append(
+            [
+                power.problem,
+                str(power.n),
+                str(power.pairs),
+                _fmt(power.alpha_per_pair, 4),
+                _fmt(power.min_p, 4),
+                "none" if math.isinf(power.detectable) else _fmt(power.detectable, 2),
+                f"{_fmt(largest.d_z, 2)} ({largest.a} vs {largest.b})"
+                if largest and math.isfinite(largest.d_z)
+                else ("±∞ (constant differences)" if largest else DASH),
+                _fmt(power.seeds_for_largest, 0),
+            ]
+        )
+    header = [
+        "Problem",
+        "Paired seeds n",
+        "Pairs m",
+        "α/m",
+        "Smallest attainable p (2/2ⁿ)",
+        f"Detectable d_z at {bm.PERCENT_POWER} power",
+        "Largest observed d_z",
+        f"Seeds for {bm.PERCENT_POWER} power at it",
+    ]
+    return Table(header, rows)
+
+
+def blocks(bench: Benchmark, figures: dict[str, Path]) -> list[Block]:
+    """The benchmark section, verdict first."""
+    out: list[Block] = [("h2", "Benchmark: verdict")]
+    out += [("p", paragraph) for paragraph in bench.verdict.split("\n\n") if paragraph]
+    described = "; ".join(
+        f"**{problem}** ({', '.join(optimizers)}; targets "
+        f"{', '.join(map(_target, bench.ladders[problem])) or 'none'}; "
+        f"budget {bench.budget(problem)} evaluations)"
+        for problem, optimizers in bench.grouped.items()
+    )
+    out.append(
+        (
+            "p",
+            f"Problems: {described}. A run's runtime to target t is the number of evaluations "
+            "until its best so far first reached t (cached duplicates count); ERT sums the "
+            "evaluations every run spent until it reached t, or all it spent if it did not, "
+            "over the number of runs that did. CIs: 95 % percentile bootstrap over runs "
+            f"({bm.RESAMPLES} resamples; a resample without success has ERT = ∞).",
+        )
+    )
+    if bench.untraced:
+        listed = ", ".join(f"`{run_id}`" for run_id in bench.untraced)
+        out.append(("p", f"Without `evaluations.csv`, so out of the runtime statistics: {listed}."))
+    for problem in bench.grouped:
+        if not bench.ladders[problem] or not any(t.problem == problem for t in bench.targets):
+            continue
+        out += [
+            ("h2", f"Fixed target: ERT on {problem}"),
+            ("table", ert_table(bench, problem)),
+            ("table", success_table(bench, problem)),
+        ]
+    if bench.targets:
+        out += [
+            ("h2", "Runtime ECDF over all problems and targets"),
+            (
+                "figure",
+                Figure(
+                    figures["runtime_ecdf"],
+                    "Share of (problem, target, seed) triples whose runtime is at most the "
+                    "evaluations on the x axis (log), per optimiser (COCO / IOHprofiler).",
+                ),
+            ),
+            ("table", ecdf_table(bench)),
+        ]
+    out += [
+        ("h2", "Anytime performance per problem"),
+        (
+            "figure",
+            Figure(
+                figures["anytime_problems"],
+                "Best fitness so far against evaluations (log): median over seeds, band from "
+                "the first to the third quartile; dotted lines are the targets.",
+            ),
+        ),
+    ]
+    if bench.comparisons:
+        out += [
+            ("h2", "Paired tests per problem (seeds as blocks)"),
+            (
+                "p",
+                "Two-sided Wilcoxon signed-rank test (`scipy.stats.wilcoxon`, "
+                f"`zero_method='{bm.ZERO_METHOD}'`) on final best fitness, paired by seed, Holm "
+                "over the pairs of each problem; Vargha–Delaney A = P(A > B) + ½ P(A = B) "
+                "(unpaired), matched-pairs rank-biserial r (+1: A better on every seed), "
+                "d_z = mean / SD of the paired differences.",
+            ),
+            ("table", tests_table(bench)),
+        ]
+    if bench.friedman is not None:
+        result = bench.friedman
+        out += [
+            ("h2", "Friedman test over all (problem, seed) blocks"),
+            (
+                "p",
+                f"χ² = {result.statistic:.3f}, p = {result.p:.4f} over {result.blocks} blocks "
+                f"and {len(result.names)} optimisers (`scipy.stats.friedmanchisquare`); "
+                "post-hoc: Conover–Friedman, Holm-adjusted (`scikit_posthocs`).",
+            ),
+            ("table", posthoc_table(result)),
+            (
+                "figure",
+                Figure(
+                    figures["critical_difference"],
+                    "Critical-difference diagram: mean ranks (1 = best); a bar joins "
+                    f"optimisers the post-hoc test does not separate at α = {bench.alpha}.",
+                ),
+            ),
+        ]
+    if bench.powers:
+        out += [
+            ("h2", "Power of the design"),
+            (
+                "p",
+                f"Detectable d_z: the smallest normal shift of the paired differences the "
+                f"Wilcoxon test finds with {bm.PERCENT_POWER} power at α/m (Holm's strictest "
+                "step), by simulation; seeds needed: the paired t test's n (noncentral t) "
+                "divided by the Wilcoxon test's asymptotic relative efficiency 3/π.",
+            ),
+            ("table", power_table(bench)),
+        ]
+    return out
