@@ -28,6 +28,7 @@ SUBCOMMANDS = {
     "report": "gaitbench.report",
     "replay": "gaitbench.replay",
     "crosscheck": "gaitbench.crosscheck",
+    "export": "gaitbench.export",
 }
 
 
