@@ -59,3 +59,118 @@ def quick() -> list[str]:
 def store(tmp_path) -> str:
     """A fresh sqlite MLflow tracking URI in this test's directory."""
     return f"sqlite:///{tmp_path}/mlflow.db"
+
+
+def log_tracked_run(
+    uri: str,
+    experiment: str,
+    folder: Path,
+    *,
+    optimizer: str,
+    problem: str,
+    targets: list[float],
+    seed: int,
+    fitness: list[float],
+    pop: int,
+    chromosome: list[float],
+) -> str:
+    """One finished run written through the real MLflow tracker's lifecycle hooks, called as
+    the run loop calls them, with ``fitness`` as its evaluations in order (``pop`` per
+    generation) and a config with the ``problem`` and ``budget`` sections; returns the run id."""
+    import numpy as np
+    from gaitbench_plugins.mlflow_tracker import MlflowTracker
+    from omegaconf import OmegaConf
+
+    from gaitbench.evaluation import Evaluation
+    from gaitbench.genome import GeneLayout
+    from gaitbench.run import GenerationSummary, RunInfo, RunResult
+
+    tracker_cfg = {"plugin": "mlflow", "tracking_uri": uri, "experiment": experiment}
+    tracker_cfg |= {"run_name": None, "log_replay": False}
+    cfg = OmegaConf.create(
+        {
+            "seed": seed,
+            "sim": {"plugin": "stub", "max_seconds": 1.0},
+            "gait": {"plugin": "stub"},
+            "fitness": {"plugin": "salehi2018_forward"},
+            "optimizer": {
+                "plugin": "genetic",
+                "name": optimizer,
+                "pop_size": pop,
+                "generations": len(fitness) // pop,
+            },
+            "problem": {"name": problem, "targets": list(targets)},
+            "budget": {"evaluations": len(fitness), "target": None},
+            "tracker": tracker_cfg,
+        }
+    )
+    n = len(chromosome)
+    layout = GeneLayout(
+        names=tuple(f"g{i}" for i in range(n)),
+        planes=("sagittal",) * n,
+        kinds=("poly",) * n,
+        lower=np.zeros(n),
+        upper=np.ones(n),
+    )
+    out = folder / f"{optimizer}-{problem}-{seed}"
+    out.mkdir(parents=True)
+    info = RunInfo(cfg, layout, seed, out, gait=object())
+    tracker = MlflowTracker(cfg.tracker)
+    tracker.gaitbench_run_start(run=info)
+    best_x = np.array(chromosome, dtype=float)
+    evaluations, generations = [], []
+    for generation, start in enumerate(range(0, len(fitness), pop), start=1):
+        batch = [
+            Evaluation(
+                fitness=float(value),
+                termination="timeout",
+                distance=float(value),
+                lateral_drift=0.0,
+                sim_seconds=1.0,
+                wall_seconds=0.01,
+                generation=generation,
+                chromosome_id=start + offset,
+            )
+            for offset, value in enumerate(fitness[start : start + pop])
+        ]
+        for evaluation in batch:
+            tracker.gaitbench_evaluation_end(run=info, evaluation=evaluation)
+        evaluations += batch
+        best = max(evaluations, key=lambda e: e.fitness)
+        summary = GenerationSummary(
+            generation=generation,
+            fitness=np.array([e.fitness for e in batch]),
+            best_fitness=best.fitness,
+            best_chromosome=best_x,
+            best_evaluation=best,
+            evaluations_requested=len(evaluations),
+            episodes_simulated=len(evaluations),
+            wall_seconds=0.1 * generation,
+            episode_wall_seconds=0.01 * len(evaluations),
+            distinct_share=1.0,
+            failures=0,
+        )
+        tracker.gaitbench_generation_end(run=info, generation=summary)
+        generations.append(summary)
+    # The loop writes a checkpoint every generation; the tracker uploads evaluations.csv with it.
+    (out / "checkpoint.pkl").write_bytes(b"")
+    result = RunResult(
+        best_fitness=best.fitness,
+        best_chromosome=best_x,
+        best_evaluation=best,
+        generations=generations,
+        evaluations=evaluations,
+        evaluations_requested=len(evaluations),
+        episodes_simulated=len(evaluations),
+        wall_seconds=0.1 * len(generations),
+        episode_wall_seconds=0.01 * len(evaluations),
+        output_dir=out,
+    )
+    tracker.gaitbench_run_end(run=info, status="FINISHED", result=result)
+    return tracker.run_id
+
+
+@pytest.fixture(scope="session")
+def tracked_run():
+    """:func:`log_tracked_run`, as a fixture (test modules are not importable from each other)."""
+    return log_tracked_run

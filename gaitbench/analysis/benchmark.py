@@ -352,6 +352,9 @@ def seeds_needed(d_z: float, alpha: float, power: float = POWER, limit: int = 10
         critical = stats.t.ppf(1 - alpha / 2, n - 1)
         shift = abs(d_z) * np.sqrt(n)
         reach = stats.nct.sf(critical, n - 1, shift) + stats.nct.cdf(-critical, n - 1, shift)
+        # scipy's noncentral t gives NaN far in its tail (large shifts): there the normal
+        # approximation of the power is exact to many digits
+        reach = np.where(np.isnan(reach), stats.norm.sf(critical - shift), reach)
         enough = np.flatnonzero(reach >= power)
         if not enough.size:
             return math.inf
@@ -477,9 +480,11 @@ def _test_sentence(
             f"at α/m = {power.alpha_per_pair:.3g}"
         )
     if power.largest is not None and math.isfinite(power.seeds_for_largest):
+        largest = power.largest
+        better, worse = (largest.a, largest.b) if largest.d_z > 0 else (largest.b, largest.a)
         text += (
-            f". The largest observed effect (d_z = {_number(power.largest.d_z, 2)}, "
-            f"{power.largest.a} vs {power.largest.b}) would need ≈ "
+            f". The largest observed effect (|d_z| = {_number(abs(largest.d_z))}, "
+            f"{better} over {worse}) would need ≈ "
             f"{int(power.seeds_for_largest)} seeds for {PERCENT_POWER} power"
         )
     return text + "."

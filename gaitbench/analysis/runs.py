@@ -118,10 +118,10 @@ def problem_run(record: Any) -> ProblemRun:
 
 
 def by_problem(runs: Sequence[ProblemRun]) -> dict[str, dict[str, list[ProblemRun]]]:
-    """problem -> optimiser -> runs (sorted by seed), problems and optimisers in first-seen
-    order of the (already grouped) input."""
+    """problem -> optimiser -> runs (sorted by seed): the paper problem first, then the others
+    by name; optimisers in first-seen order of the (already grouped) input."""
     grouped: dict[str, dict[str, list[ProblemRun]]] = {}
-    for run in runs:
+    for run in sorted(runs, key=lambda r: (r.problem != PAPER_PROBLEM, r.problem)):
         grouped.setdefault(run.problem, {}).setdefault(run.optimizer, []).append(run)
     for optimizers in grouped.values():
         for records in optimizers.values():
