@@ -122,7 +122,7 @@ def test_ert_and_success_rate_by_hand(bench):
     ga4 = {t.target: t for t in bench.targets if t.problem == "paper" and t.optimizer == "ga4"}
     assert [ga4[t].successes for t in TARGETS["paper"]] == [3, 3, 2, 1, 0]
     assert ga4[0.6].rate == pytest.approx(2 / 3)
-    # one run in three never reaches 0.6: (2/3)^3 = 30 % of resamples have no success -> ∞
+    # one run in three never reaches 0.6: (1/3)^3 = 3.7 % > 2.5 % of resamples have no success
     assert ga4[0.6].ert_high == INF and 5 <= ga4[0.6].ert_low <= 8
     assert ga4[0.95].ert_low == ga4[0.95].ert_high == INF
 
@@ -138,7 +138,8 @@ def test_runtime_ecdf_by_hand(bench):
 
 
 def test_paired_tests_equal_scipy(bench):
-    """Seed 1 of wide ties ga1 and ga4 at 0.1: the zero difference counts half for each side."""
+    """Seed 1 of wide ties ga1 and ga4 at 0.1: the zero difference counts half for each side,
+    and the p-value is the sign-flip permutation one (scipy's exact table assumes no zeros)."""
     from scipy import stats
 
     for problem in TARGETS:
@@ -147,7 +148,9 @@ def test_paired_tests_equal_scipy(bench):
         raw = []
         for c in pairs:
             a, b = _finals(c.a, problem), _finals(c.b, problem)
-            expected = stats.wilcoxon(a, b, zero_method="zsplit")
+            tie = any(np.subtract(a, b) == 0)
+            method = stats.PermutationMethod() if tie else "exact"
+            expected = stats.wilcoxon(a, b, zero_method="zsplit", method=method)
             assert (c.statistic, c.p) == pytest.approx((expected.statistic, expected.pvalue))
             raw.append(expected.pvalue)
             assert c.n == 3

@@ -228,6 +228,17 @@ def holm(pvalues: Sequence[float]) -> np.ndarray:
     return adjusted
 
 
+def wilcoxon_method(differences: np.ndarray) -> Any:
+    """scipy's exact null distribution assumes no zero and no tied |d|; with either, the
+    permutation distribution of the signs (all 2ⁿ sign patterns enumerated up to n = 13)."""
+    from scipy import stats
+
+    d = np.asarray(differences, dtype=float)
+    if np.any(d == 0) or np.unique(np.abs(d)).size < d.size:
+        return stats.PermutationMethod(n_resamples=9999, rng=0)
+    return "auto"
+
+
 def paired_tests(problem: str, table: dict[str, Sequence[float]]) -> list[PairedComparison]:
     """Two-sided Wilcoxon signed-rank per pair of optimisers (values aligned by seed), Holm over
     the problem's pairs. All-zero differences give p = NaN (nothing to test)."""
@@ -239,7 +250,7 @@ def paired_tests(problem: str, table: dict[str, Sequence[float]]) -> list[Paired
     for a, b in pairs:
         x, y = np.asarray(table[a], dtype=float), np.asarray(table[b], dtype=float)
         if x.size and np.any(x != y):
-            result = stats.wilcoxon(x, y, zero_method=ZERO_METHOD, alternative="two-sided")
+            result = stats.wilcoxon(x, y, zero_method=ZERO_METHOD, method=wilcoxon_method(x - y))
             raw.append((float(result.statistic), float(result.pvalue)))
         else:
             raw.append((math.nan, math.nan))
