@@ -279,10 +279,11 @@ class MlflowTracker:
         try:
             if result is not None:
                 self._log_result(run, result)
+            if self.rows:
+                self.client.log_artifact(self.run_id, str(self._write_rows(run)))
             checkpoint = run.output_dir / CHECKPOINT_ARTIFACT
             if checkpoint.is_file():  # so that resume=<run id> works from another machine
                 self.client.log_artifact(self.run_id, str(checkpoint))
-                self.client.log_artifact(self.run_id, str(self._write_rows(run)))
         finally:
             self.client.set_terminated(self.run_id, status=status)
 

@@ -152,8 +152,6 @@ def log_tracked_run(
         )
         tracker.gaitbench_generation_end(run=info, generation=summary)
         generations.append(summary)
-    # The loop writes a checkpoint every generation; the tracker uploads evaluations.csv with it.
-    (out / "checkpoint.pkl").write_bytes(b"")
     result = RunResult(
         best_fitness=best.fitness,
         best_chromosome=best_x,
