@@ -102,6 +102,10 @@ def _evaluate_in_worker(chromosome: np.ndarray) -> Evaluation:
     return _worker_pipeline.evaluate(chromosome)
 
 
+#: How long closing the pool waits for a worker to exit before it kills it.
+CLOSE_SECONDS = 10.0
+
+
 class ProcessEvaluator:
     """A pool of long-lived worker processes; a dead or hung worker is replaced.
 
@@ -166,7 +170,16 @@ class ProcessEvaluator:
         return [j for j in lost if results[j] is None]
 
     def close(self) -> None:
-        self.pool.shutdown(wait=True, cancel_futures=True)
+        """Stop the workers, killing any that has not exited within ``CLOSE_SECONDS``: a worker
+        killed while it held the pool's queue lock leaves its siblings waiting on that lock
+        forever, and a plain ``shutdown(wait=True)`` would wait with them."""
+        processes = list(getattr(self.pool, "_processes", {}).values())
+        self.pool.shutdown(wait=False, cancel_futures=True)
+        for process in processes:
+            process.join(timeout=CLOSE_SECONDS)
+            if process.is_alive():
+                process.kill()
+                process.join()
 
 
 class _PipelineActor:

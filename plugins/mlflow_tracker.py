@@ -299,7 +299,6 @@ class MlflowTracker:
             "best_lateral_drift": best.lateral_drift,
             "best_goal_time": best.goal_time if best.goal_time is not None else float("nan"),
             "evaluations_requested": float(result.evaluations_requested),
-            "episodes_simulated": float(result.episodes_simulated),
             "run_wall_seconds": result.wall_seconds,
             "episode_wall_seconds": result.episode_wall_seconds,
         }

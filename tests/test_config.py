@@ -32,7 +32,8 @@ def instantiate(cfg, group: str):
     if group == "optimizer":
         gait = plugins.get("gait_model", cfg.gait.plugin)(cfg.gait)
         initial = gait.initial_population(cfg.optimizer.pop_size, np.random.default_rng(0))
-        return factory(cfg.optimizer, gait.layout, initial, 0)
+        extra = {"sample": gait.initial_population} if cfg.optimizer.plugin == "resample" else {}
+        return factory(cfg.optimizer, gait.layout, initial, 0, **extra)
     if group == "evaluator":
         evaluator = factory(cfg)
         evaluator.close()
@@ -43,12 +44,13 @@ def instantiate(cfg, group: str):
 @pytest.mark.parametrize("group,option", OPTIONS, ids=[f"{g}={o}" for g, o in OPTIONS])
 def test_option_composes_and_instantiates(group, option):
     """`<group>=<option>` composes, passes every plugin's checks, and builds its object."""
-    from gaitbench.run import check_config
+    from gaitbench.run import check_config, evaluation_budget
 
     cfg = compose([f"{group}={option}"])
     check_config(cfg)
     if group == "experiment":
-        assert cfg.optimizer.pop_size == 20 and cfg.optimizer.generations == 10
+        budgets = {"salehi2018": 200, "speed": 200, "suite": 400}  # suite: the default problem
+        assert cfg.optimizer.pop_size == 20 and evaluation_budget(cfg) == budgets[option]
         return
     assert instantiate(cfg, group) is not None
 
