@@ -9,6 +9,7 @@ the ``spawn`` start method works (pydrake objects never cross a process boundary
 
 from __future__ import annotations
 
+import json
 import multiprocessing
 import os
 from concurrent.futures import Future, ProcessPoolExecutor
@@ -22,6 +23,9 @@ from omegaconf import DictConfig, OmegaConf
 from gaitbench.checks import ranged
 from gaitbench.evaluation import Evaluation, EvaluationPipeline
 from gaitbench.hookspecs import hookimpl
+
+#: Config sections that define an evaluation pipeline (gait model, simulator, fitness).
+PIPELINE_SECTIONS = ("gait", "sim", "fitness")
 
 
 @dataclass
@@ -89,17 +93,32 @@ class SerialEvaluator:
         """Nothing to release."""
 
 
-_worker_pipeline: EvaluationPipeline | None = None
+#: The pipelines this worker process has built, by the config sections that define them
+#: (:func:`pipeline_key`): the jobs of a sweep on one problem share one, another problem builds
+#: its own once per worker.
+_worker_pipelines: dict[str, EvaluationPipeline] = {}
 
 
-def _start_worker(plain_cfg: dict) -> None:
-    global _worker_pipeline
-    _worker_pipeline = EvaluationPipeline(OmegaConf.create(plain_cfg))
+def pipeline_sections(cfg: DictConfig) -> dict:
+    """The parts of a run config an evaluation pipeline is built from."""
+    plain = OmegaConf.to_container(cfg, resolve=True)
+    return {key: plain[key] for key in PIPELINE_SECTIONS}
 
 
-def _evaluate_in_worker(chromosome: np.ndarray) -> Evaluation:
-    assert _worker_pipeline is not None, "worker was not initialised"
-    return _worker_pipeline.evaluate(chromosome)
+def pipeline_key(sections: dict) -> str:
+    return json.dumps(sections, sort_keys=True)
+
+
+def worker_pipeline(key: str, sections: dict) -> EvaluationPipeline:
+    """This process's pipeline for ``sections``, built on first use."""
+    pipeline = _worker_pipelines.get(key)
+    if pipeline is None:
+        pipeline = _worker_pipelines[key] = EvaluationPipeline(OmegaConf.create(sections))
+    return pipeline
+
+
+def _evaluate_in_worker(key: str, sections: dict, chromosome: np.ndarray) -> Evaluation:
+    return worker_pipeline(key, sections).evaluate(chromosome)
 
 
 #: How long closing the pool waits for a worker to exit before it kills it.
@@ -109,24 +128,32 @@ CLOSE_SECONDS = 10.0
 class ProcessEvaluator:
     """A pool of long-lived worker processes; a dead or hung worker is replaced.
 
+    In a multirun the pool outlives the job: the jobs of a sweep run one after another in
+    the launcher's process, and each job's evaluator takes the pool of its size
+    (:data:`_sweep_pools`), whose workers keep their pipelines, so a job pays neither the
+    workers' start (spawn, pydrake import) nor, on a problem seen before, the build. Those
+    pools end with the process; a single run's pool ends with the run.
+
     A chromosome whose worker died is retried once in a fresh pool, then marked
     failed; one that exceeds ``episode_timeout`` is marked failed at once.
     """
 
     def __init__(self, cfg: DictConfig) -> None:
-        self.plain_cfg = OmegaConf.to_container(cfg, resolve=True)
+        self.sections = pipeline_sections(cfg)
+        self.key = pipeline_key(self.sections)
         self.workers = cfg.evaluator.workers or default_workers()
         self.timeout = float(cfg.evaluator.episode_timeout)
         self.context = multiprocessing.get_context(cfg.evaluator.start_method)
-        self.pool = self._new_pool()
+        self.pool_key = (self.workers, str(cfg.evaluator.start_method))
+        self.shared = in_multirun()
+        self.pool = _sweep_pools.get(self.pool_key) if self.shared else None
+        if self.pool is None:
+            self._new_pool()
 
-    def _new_pool(self) -> ProcessPoolExecutor:
-        return ProcessPoolExecutor(
-            max_workers=self.workers,
-            mp_context=self.context,
-            initializer=_start_worker,
-            initargs=(self.plain_cfg,),
-        )
+    def _new_pool(self) -> None:
+        self.pool = ProcessPoolExecutor(self.workers, mp_context=self.context)
+        if self.shared:
+            _sweep_pools[self.pool_key] = self.pool
 
     def _replace_pool(self) -> None:
         """Kill every worker (a hung one would never return) and start a fresh pool.
@@ -136,7 +163,7 @@ class ProcessEvaluator:
         for process in list(getattr(self.pool, "_processes", {}).values()):
             process.kill()
         self.pool.shutdown(wait=False, cancel_futures=True)
-        self.pool = self._new_pool()
+        self._new_pool()
 
     def evaluate(self, chromosomes: np.ndarray) -> list[Evaluation]:
         results: list[Evaluation | None] = [None] * len(chromosomes)
@@ -153,7 +180,8 @@ class ProcessEvaluator:
     ) -> list[int]:
         """Evaluate ``indices`` into ``results``; return those lost to a broken pool."""
         futures: dict[int, Future] = {
-            i: self.pool.submit(_evaluate_in_worker, chromosomes[i]) for i in indices
+            i: self.pool.submit(_evaluate_in_worker, self.key, self.sections, chromosomes[i])
+            for i in indices
         }
         lost: list[int] = []
         for i, future in futures.items():
@@ -170,9 +198,11 @@ class ProcessEvaluator:
         return [j for j in lost if results[j] is None]
 
     def close(self) -> None:
-        """Stop the workers, killing any that has not exited within ``CLOSE_SECONDS``: a worker
-        killed while it held the pool's queue lock leaves its siblings waiting on that lock
-        forever, and a plain ``shutdown(wait=True)`` would wait with them."""
+        """Stop the workers, unless the pool serves the sweep's next job: kill any that has not
+        exited within ``CLOSE_SECONDS``, since a worker killed while it held the pool's queue
+        lock leaves its siblings waiting on that lock, and ``shutdown(wait=True)`` with them."""
+        if self.shared:
+            return
         processes = list(getattr(self.pool, "_processes", {}).values())
         self.pool.shutdown(wait=False, cancel_futures=True)
         for process in processes:
@@ -180,6 +210,20 @@ class ProcessEvaluator:
             if process.is_alive():
                 process.kill()
                 process.join()
+
+
+#: (workers, start method) -> the pool that the jobs of this process's multirun share.
+_sweep_pools: dict[tuple[int, str], ProcessPoolExecutor] = {}
+
+
+def in_multirun() -> bool:
+    try:
+        from hydra.core.hydra_config import HydraConfig
+        from hydra.types import RunMode
+
+        return HydraConfig.get().mode == RunMode.MULTIRUN
+    except (ImportError, ValueError):  # not inside a Hydra job
+        return False
 
 
 class _PipelineActor:
