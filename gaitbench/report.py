@@ -231,6 +231,8 @@ class RunRecord:
     #: (``problem.*``, ``budget.*``: gaitbench.analysis.runs).
     params: dict[str, str] = field(default_factory=dict)
     tags: dict[str, str] = field(default_factory=dict)
+    #: The run's lineage.parquet (gaitbench.lineage.LineageTable); None if it logged none.
+    lineage: Any = None
 
     def metric(self, key: str) -> float:
         return float(self.final.get(key, math.nan))
@@ -317,6 +319,8 @@ def _evaluation_rows(client: Any, run_id: str) -> list[dict]:
 
 
 def _record(client: Any, run: Any) -> RunRecord:
+    from gaitbench.analysis import lineage as lineage_section
+
     run_id, tags, params = run.info.run_id, run.data.tags, run.data.params
     curves = {}
     for key in CURVES:
@@ -342,6 +346,7 @@ def _record(client: Any, run: Any) -> RunRecord:
         end_ms=run.info.end_time,
         params=dict(params),
         tags=dict(tags),
+        lineage=lineage_section.download(client, run_id),
     )
 
 
@@ -972,7 +977,10 @@ def _paper_problem(data: ReportData) -> ReportData:
 
 
 def _blocks(
-    data: ReportData, figures: dict[str, Path], benchmark: Sequence[Block] = ()
+    data: ReportData,
+    figures: dict[str, Path],
+    benchmark: Sequence[Block] = (),
+    after_fig5: Sequence[Block] = (),
 ) -> list[Block]:
     groups = data.groups()
     fitnesses = sorted({r.fitness for r in data.runs})
@@ -1034,6 +1042,7 @@ def _blocks(
                 "bands are Eq. 4 95 % intervals.",
             ),
         ),
+        *after_fig5,
         ("h2", "Fig. 6: best fitness per optimiser"),
         (
             "figure",
@@ -1188,12 +1197,13 @@ def _html(blocks: Sequence[Block]) -> str:
 
 def write_report(data: ReportData, out_dir: Path) -> dict[str, Path]:
     """Write report.md, report.html and figures/*.png into ``out_dir``; return every path."""
-    from gaitbench.analysis import section
+    from gaitbench.analysis import lineage, section
 
     out_dir = Path(out_dir)
     figures_dir = out_dir / "figures"
     paper = _paper_problem(data)
     bench = section.analyse(data)
+    lineages = lineage.analyse(paper)
     figures = {
         "fig5": plot_fig5(paper, figures_dir / "fig5_convergence.png"),
         "fig6": plot_fig6(paper, figures_dir / "fig6_best_fitness.png"),
@@ -1201,8 +1211,11 @@ def write_report(data: ReportData, out_dir: Path) -> dict[str, Path]:
         "ecdf": plot_ecdf(data, figures_dir / "ecdf_goal.png"),
         "distributions": plot_distributions(data, figures_dir / "generation_distributions.png"),
         **section.plot(bench, figures_dir),
+        **lineage.plot(lineages, figures_dir),
     }
-    blocks = _blocks(data, figures, section.blocks(bench, figures))
+    blocks = _blocks(
+        data, figures, section.blocks(bench, figures), lineage.blocks(lineages, figures)
+    )
     markdown = out_dir / "report.md"
     markdown.write_text(_markdown(blocks, out_dir))
     page = out_dir / "report.html"

@@ -21,7 +21,7 @@ from omegaconf import DictConfig, OmegaConf
 from pymoo.core.problem import Problem
 
 from gaitbench import checkpoint as checkpoints
-from gaitbench import plugins
+from gaitbench import lineage, plugins
 from gaitbench.checks import check_section
 from gaitbench.evaluation import Evaluation
 from gaitbench.genome import GeneLayout
@@ -208,6 +208,8 @@ class _Progress:
     wall_seconds: float = 0.0
     best: tuple[float, np.ndarray, Evaluation] | None = None
     tracker_state: dict = field(default_factory=dict)
+    #: None in a checkpoint written before lineage was recorded: that run goes on without.
+    lineage: lineage.Lineage | None = None
 
 
 def _write_checkpoint(path: Path, cfg: DictConfig, progress: _Progress) -> None:
@@ -314,7 +316,7 @@ def run(cfg: DictConfig, extra_plugins: list[object] = ()) -> RunResult:
         extra = {"sample": gait.initial_population} if wants_sample else {}
         algorithm = factory(cfg.optimizer, layout, initial, seed, **extra)
         algorithm.setup(GaitProblem(layout), seed=seed, verbose=False)
-        progress = _Progress(algorithm=algorithm)
+        progress = _Progress(algorithm=algorithm, lineage=lineage.Lineage(layout))
     else:
         info.state.update(progress.tracker_state)
         info.evaluations = list(progress.evaluations)
@@ -346,6 +348,8 @@ def run(cfg: DictConfig, extra_plugins: list[object] = ()) -> RunResult:
     finally:
         if evaluator is not None:
             evaluator.close()
+        if progress.lineage is not None and len(progress.lineage):
+            lineage.write(progress.lineage, progress.evaluations, output_dir)
         try:
             pm.hook.gaitbench_run_end(run=info, status=status, result=result)
         finally:
@@ -404,11 +408,16 @@ def _optimise(
         population = population[:room]
         chromosomes = np.asarray(population.get("X"), dtype=float)
         generation = len(progress.generations) + 1
+        first_id = len(progress.evaluations)
+        # The ids travel with the individuals, so later children name their parents by them.
+        population.set(lineage.ID_KEY, np.arange(first_id, first_id + len(population)))
         evaluations = _evaluate_population(chromosomes, generation, progress, evaluator)
         for evaluation in evaluations:
             pm.hook.gaitbench_evaluation_end(run=info, evaluation=evaluation)
         fitness = np.array([e.fitness for e in evaluations])
         progress.evaluations += evaluations
+        if progress.lineage is not None:
+            progress.lineage.add(generation, population, chromosomes)
         progress.evaluations_requested += len(evaluations)
         best_index = int(np.argmax(fitness))
         if progress.best is None or fitness[best_index] > progress.best[0]:
@@ -419,6 +428,8 @@ def _optimise(
             )
         population.set("F", -fitness[:, None])
         algorithm.tell(infills=population)
+        if progress.lineage is not None:
+            progress.lineage.survived(algorithm.pop.get(lineage.ID_KEY), generation)
         current = -np.asarray(algorithm.pop.get("F"), dtype=float)[:, 0]
         progress.wall_seconds = time.perf_counter() - started
         summary = GenerationSummary(

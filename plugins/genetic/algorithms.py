@@ -30,6 +30,7 @@ from pymoo.operators.selection.rnd import RandomSelection
 from pymoo.operators.selection.tournament import TournamentSelection
 from pymoo.util.display.single import SingleObjectiveOutput
 
+from gaitbench import lineage
 from gaitbench.genome import GeneLayout
 
 from . import GENE_KINDS, check_optimizer_config
@@ -140,6 +141,27 @@ class InitialThenRandomSearch(RandomSearch):
     def _initialize_infill(self):
         return Population.new(X=self.initial_population.copy())
 
+    def _infill(self):
+        infills = super()._infill()
+        for individual in infills:
+            lineage.label(individual, "sampled")
+        return infills
+
+
+class LabelledDE(DE):
+    """pymoo's DE, each trial labelled with its target vector (the member it may replace).
+
+    The base and difference vectors stay inside pymoo's ``Variant.do``, so they are not
+    recorded.
+    """
+
+    def _infill(self):
+        infills = super()._infill()
+        targets = self.pop[infills.get("index")]
+        for individual, target in zip(infills, targets, strict=True):
+            lineage.label(individual, "de_trial", parents=[target.get(lineage.ID_KEY)])
+        return infills
+
 
 class InitialDistributionSampling(Sampling):
     """Draws from the problem's initial distribution with a generator of its own.
@@ -200,7 +222,7 @@ def build_baseline(
         X0 = _initial_population(layout, initial_population, pop_size)
         if plugin == "pymoo_ga":
             options.setdefault("selection", TournamentSelection(compare_by_cv_and_fitness))
-        classes = {"pymoo_ga": GA, "pymoo_de": DE, "pymoo_pso": PSO}
+        classes = {"pymoo_ga": GA, "pymoo_de": LabelledDE, "pymoo_pso": PSO}
         algorithm = classes[plugin](pop_size=pop_size, sampling=X0, seed=seed, **options)
     # GA and DE set their default termination in __init__, after any argument.
     algorithm.termination = NoTermination()

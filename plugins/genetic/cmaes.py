@@ -11,6 +11,8 @@ import numpy as np
 from pymoo.algorithms.soo.nonconvex.cmaes import CMAES
 from pymoo.core.initialization import Initialization
 
+from gaitbench import lineage
+
 
 class GeneratorNormal:
     """``randn(lam, n)`` for the cma package, drawn from pymoo's Generator.
@@ -39,3 +41,9 @@ class SeededCMAES(CMAES):
         super()._setup(problem, **kwargs)
         self.options["seed"] = np.nan
         self.options["randn"] = GeneratorNormal(self.random_state)
+
+    def _infill(self):
+        infills = super()._infill()
+        for individual in infills:
+            lineage.label(individual, "sampled")
+        return infills

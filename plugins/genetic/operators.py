@@ -2,7 +2,9 @@
 
 Each class overrides only ``_do`` and draws every random number from the ``random_state``
 that pymoo passes down (never the global ``np.random``), so a run is a function of its seed.
-pymoo minimises, so ``F`` is the negated fitness throughout.
+Each also tells the mating's :class:`gaitbench.lineage.MatingRecord` what it did (which genes
+came from which parent, which gene was redrawn), drawing nothing for it, so recording never
+changes a run. pymoo minimises, so ``F`` is the negated fitness throughout.
 """
 
 from __future__ import annotations
@@ -18,6 +20,8 @@ from pymoo.core.mating import Mating
 from pymoo.core.mutation import Mutation
 from pymoo.core.selection import Selection
 from pymoo.core.survival import Survival
+
+from gaitbench import lineage
 
 
 def roulette_probabilities(F: np.ndarray) -> np.ndarray:
@@ -44,6 +48,7 @@ class RouletteWheelSelection(Selection):
     """Each parent drawn independently with :func:`roulette_probabilities` (with replacement)."""
 
     def _do(self, problem, pop, n_select, n_parents, *args, random_state=None, **kwargs):
+        lineage.recorder(kwargs).selected("roulette")
         p = roulette_probabilities(pop.get("F"))
         return random_state.choice(len(pop), size=(n_select, n_parents), p=p)
 
@@ -59,6 +64,7 @@ class RandomPairSelection(Selection):
     """
 
     def _do(self, problem, pop, n_select, n_parents, *args, random_state=None, **kwargs):
+        lineage.recorder(kwargs).selected("random_pairs")
         keys = random_state.random((n_select, len(pop)))
         return np.argsort(keys, axis=1)[:, :n_parents]
 
@@ -78,7 +84,7 @@ class RandomPartsCrossover(Crossover):
     def _do(self, problem, X, *args, random_state=None, **kwargs):
         _, n_matings, n_var = X.shape
         swap = random_state.random((n_matings, n_var)) < self.swap_prob
-        return _swap(X, swap)
+        return _swap(X, swap, "random_parts", kwargs)
 
 
 class PlaneBlockCrossover(Crossover):
@@ -97,13 +103,15 @@ class PlaneBlockCrossover(Crossover):
         _, n_matings, _ = X.shape
         sagittal_block = random_state.random(n_matings) < 0.5
         swap = np.where(sagittal_block[:, None], self.sagittal, ~self.sagittal)
-        return _swap(X, swap)
+        return _swap(X, swap, "plane_block", kwargs)
 
 
-def _swap(X: np.ndarray, swap: np.ndarray) -> np.ndarray:
+def _swap(X: np.ndarray, swap: np.ndarray, kind: str, kwargs: dict) -> np.ndarray:
+    """Two complementary children; child 0 takes parent 1's gene where ``swap``."""
     children = X.copy()
     children[0][swap] = X[1][swap]
     children[1][swap] = X[0][swap]
+    lineage.recorder(kwargs).crossed(kind, np.stack([swap, ~swap]))
     return children
 
 
@@ -144,17 +152,19 @@ class SingleGeneMutation(Mutation):
     def _do(self, problem, X, *args, random_state=None, **kwargs):
         X = np.array(X, dtype=float)
         rows = random_state.choice(len(X), size=n_mutants(len(X), self.rate), replace=False)
-        self.redraw(problem, X, rows, random_state)
+        genes = self.redraw(problem, X, rows, random_state)
+        lineage.recorder(kwargs).mutated_genes(self.draw, rows[: len(genes)], genes)
         return X
 
     def redraw(
         self, problem: Any, X: np.ndarray, rows: np.ndarray, random_state: np.random.Generator
-    ) -> None:
-        """Change one random gene of each row in ``rows`` of ``X``, in place."""
+    ) -> np.ndarray:
+        """Change one random gene of each row in ``rows`` of ``X``, in place; return which
+        (none if no gene is free)."""
         xl, xu = problem.bounds()
         free = np.flatnonzero(xu > xl)
         if len(rows) == 0 or len(free) == 0:
-            return
+            return np.zeros(0, dtype=int)
         genes = random_state.choice(free, size=len(rows))
         if self.draw == "uniform":
             values = random_state.uniform(xl[genes], xu[genes])
@@ -162,6 +172,7 @@ class SingleGeneMutation(Mutation):
             sigma = self.scale[genes] * (xu[genes] - xl[genes])
             values = X[rows, genes] + random_state.normal(0.0, 1.0, len(rows)) * sigma
         X[rows, genes] = np.clip(values, xl[genes], xu[genes])
+        return genes
 
 
 class GenerationalSurvival(Survival):
@@ -213,6 +224,8 @@ class PaperMating(Mating):
         super().__init__(selection, crossover, mutation, eliminate_duplicates=elimination)
         self.duplicates = duplicates
         self.detector = DefaultDuplicateElimination()
+        #: Matings so far in this run: each child's ``mating`` number in the lineage.
+        self.matings = 0
 
     def do(self, problem, pop, n_offsprings, random_state=None, **kwargs):
         if self.duplicates != "mutate":
@@ -223,12 +236,17 @@ class PaperMating(Mating):
             if not clones:
                 break
             X = off.get("X")
-            self.mutation.redraw(problem, X, np.asarray(clones), random_state)
+            genes = self.mutation.redraw(problem, X, np.asarray(clones), random_state)
             off.set("X", X)
+            for row, gene in zip(clones, genes, strict=False):
+                lineage.add_mutations(off[row], self.mutation.draw, [gene])
         return off
 
     def _do(self, problem, pop, n_offsprings, parents=None, random_state=None, **kwargs):
         n_matings = math.ceil(n_offsprings / self.crossover.n_offsprings)
+        # pymoo's own selections do not name themselves: their class name stands in.
+        record = lineage.MatingRecord(selection=type(self.selection).__name__)
+        kwargs[lineage.KWARG] = record
         parents = self.selection(
             problem,
             pop,
@@ -239,4 +257,8 @@ class PaperMating(Mating):
         )
         off = self.crossover(problem, parents, random_state=random_state, **kwargs)
         off = off[:n_offsprings]
-        return self.mutation(problem, off, random_state=random_state, **kwargs)
+        crossed = off.get("X")
+        off = self.mutation(problem, off, random_state=random_state, **kwargs)
+        record.label(parents, crossed, off, first_mating=self.matings)
+        self.matings += n_matings
+        return off

@@ -1,0 +1,394 @@
+"""The report's lineage sections, from each run's ``lineage.parquet`` (gaitbench.lineage).
+
+* **Operator credit**: per optimiser and operator class (crossover only, mutated, clone, or a
+  baseline's ``sampled`` / ``de_trial``), the share of children better than all their parents
+  and the share of the best-so-far's improvements they made, with Eq. 4 CIs over seeds.
+* **Diversity**: per generation, the optimiser's population (rows alive then) as the mean
+  pairwise distance in bound-normalised gene space and the share of distinct genomes.
+* **Gene drift**: how far each run's best chromosome moved from its initial population's
+  mean, per gene group (kind and plane), in bound widths.
+
+Every statistic is a pure function of a :class:`gaitbench.lineage.LineageTable`; :func:`analyse`
+applies them to a report's runs, :func:`plot` and :func:`blocks` render them.
+"""
+
+from __future__ import annotations
+
+import math
+import tempfile
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from gaitbench.lineage import CLONE, CROSSOVER, FILE, MUTATED, LineageTable, read
+from gaitbench.report import (
+    Block,
+    Figure,
+    ReportData,
+    Table,
+    _band,
+    _new_figure,
+    _pm,
+    _save,
+    confidence_interval,
+    curve_interval,
+)
+
+#: Operator classes in the order tables list them; baselines' origins follow.
+OPERATORS = (CROSSOVER, MUTATED, CLONE, "de_trial", "sampled", "unknown")
+#: Gene groups of the drift table: by kind (the gait model's equations), then by plane.
+KINDS = ("poly", "A", "B", "C")
+PLANES = ("sagittal", "frontal")
+
+
+def download(client: Any, run_id: str) -> LineageTable | None:
+    """A run's lineage artifact, or None for a run logged without one."""
+    from mlflow.exceptions import MlflowException
+
+    with tempfile.TemporaryDirectory() as folder:
+        try:
+            return read(Path(client.download_artifacts(run_id, FILE, folder)))
+        except (MlflowException, OSError):
+            return None
+
+
+# --- operator credit ---------------------------------------------------------------------------
+
+
+@dataclass
+class Credit:
+    """One run's children of one operator class."""
+
+    children: int
+    #: Children whose fitness beats every parent's (children with known parents only).
+    better_than_parents: float
+    #: Times a child of this class raised the run's best-so-far (after generation 1).
+    improvements: int
+
+
+def parent_fitness(table: LineageTable) -> np.ndarray:
+    """Per row, the best fitness of its recorded parents (NaN without parents)."""
+    fitness = table["fitness"].astype(float)
+    best = np.full(len(table), -np.inf)
+    known = np.zeros(len(table), dtype=bool)
+    for column in ("parent_1", "parent_2"):
+        if column not in table.columns:
+            continue
+        ids = table[column].astype(float)
+        has = np.isfinite(ids) & (ids >= 0)
+        best[has] = np.maximum(best[has], fitness[ids[has].astype(int)])
+        known |= has
+    return np.where(known, best, np.nan)
+
+
+def improvements(table: LineageTable) -> np.ndarray:
+    """Rows (after generation 1, in chromosome_id order) that raised the best-so-far."""
+    fitness = table["fitness"].astype(float)
+    previous = np.concatenate([[-np.inf], np.maximum.accumulate(fitness)[:-1]])
+    return (table["generation"] > 1) & (fitness > previous)
+
+
+def operator_credit(table: LineageTable) -> dict[str, Credit]:
+    """Per operator class present in the run (generation 1 excluded)."""
+    fitness = table["fitness"].astype(float)
+    parents = parent_fitness(table)
+    improved = improvements(table)
+    operators = table["operator"].astype(str)
+    later = table["generation"] > 1
+    credit = {}
+    for operator in dict.fromkeys(operators[later]):
+        rows = later & (operators == operator)
+        with_parents = rows & np.isfinite(parents)
+        better = fitness[with_parents] > parents[with_parents]
+        credit[operator] = Credit(
+            children=int(rows.sum()),
+            better_than_parents=float(better.mean()) if better.size else math.nan,
+            improvements=int((rows & improved).sum()),
+        )
+    return credit
+
+
+@dataclass
+class CreditRow:
+    """One optimiser and operator class over seeds: per-seed shares, summarised by Eq. 4."""
+
+    optimizer: str
+    operator: str
+    children: int
+    #: Mean share of the optimiser's children that are of this class.
+    children_share: tuple[float, float]
+    better_than_parents: tuple[float, float]
+    #: Share of the run's best-so-far improvements made by this class.
+    improvement_share: tuple[float, float]
+    improvements: int
+
+
+def credit_rows(tables: dict[str, list[LineageTable]]) -> list[CreditRow]:
+    rows = []
+    for optimizer, runs in tables.items():
+        credits = [operator_credit(t) for t in runs]
+        present = [op for op in OPERATORS if any(op in c for c in credits)]
+        present += sorted({op for c in credits for op in c} - set(present))
+        for operator in present:
+            children, better, improved, shares = [], [], [], []
+            for credit in credits:
+                total = sum(c.children for c in credit.values())
+                total_improvements = sum(c.improvements for c in credit.values())
+                mine = credit.get(operator, Credit(0, math.nan, 0))
+                children.append(mine.children)
+                shares.append(mine.children / total if total else math.nan)
+                better.append(mine.better_than_parents)
+                improved.append(
+                    mine.improvements / total_improvements if total_improvements else math.nan
+                )
+            rows.append(
+                CreditRow(
+                    optimizer=optimizer,
+                    operator=operator,
+                    children=int(sum(children)),
+                    children_share=confidence_interval(shares),
+                    better_than_parents=confidence_interval(better),
+                    improvement_share=confidence_interval(improved),
+                    improvements=int(
+                        sum(c.get(operator, Credit(0, 0, 0)).improvements for c in credits)
+                    ),
+                )
+            )
+    return rows
+
+
+# --- diversity ---------------------------------------------------------------------------------
+
+
+def normalised(table: LineageTable) -> np.ndarray:
+    """Genes as shares of their bound width; genes with equal bounds are left out."""
+    layout = table.layout
+    free = layout.upper > layout.lower
+    return (table.genes[:, free] - layout.lower[free]) / (layout.upper - layout.lower)[free]
+
+
+def population(table: LineageTable, generation: int) -> np.ndarray:
+    """Rows in the optimiser's population after ``generation`` (asked by then, alive then)."""
+    alive = table["alive_until"].astype(float)
+    return (table["generation"] <= generation) & (alive >= generation)
+
+
+def mean_pairwise_distance(z: np.ndarray) -> float:
+    """Mean Euclidean distance over pairs, divided by √genes (an RMS gap per gene, 0..1)."""
+    from scipy.spatial.distance import pdist
+
+    if len(z) < 2:
+        return math.nan
+    return float(pdist(z).mean() / math.sqrt(z.shape[1]))
+
+
+def diversity(table: LineageTable) -> tuple[np.ndarray, np.ndarray]:
+    """Per generation 1..G: mean pairwise distance and distinct share of the population."""
+    z = normalised(table)
+    generations = int(table["generation"].max()) if len(table) else 0
+    distance, distinct = np.full(generations, math.nan), np.full(generations, math.nan)
+    for g in range(1, generations + 1):
+        members = population(table, g)
+        if members.any():
+            distance[g - 1] = mean_pairwise_distance(z[members])
+            distinct[g - 1] = len(np.unique(z[members], axis=0)) / members.sum()
+    return distance, distinct
+
+
+def _stack(curves: Sequence[np.ndarray]) -> np.ndarray:
+    """Repetitions x generations, cut to the shortest, as the report's Fig. 5 does."""
+    length = min((c.size for c in curves), default=0)
+    return np.array([c[:length] for c in curves]).reshape(len(curves), length)
+
+
+# --- gene drift --------------------------------------------------------------------------------
+
+
+def gene_groups(table: LineageTable) -> dict[str, np.ndarray]:
+    """Masks over the free genes: one per kind present, then per plane."""
+    layout = table.layout
+    free = layout.upper > layout.lower
+    kinds, planes = np.array(layout.kinds)[free], np.array(layout.planes)[free]
+    groups = {kind: kinds == kind for kind in KINDS if (kinds == kind).any()}
+    groups |= {plane: planes == plane for plane in PLANES if (planes == plane).any()}
+    return groups
+
+
+def drift(table: LineageTable) -> tuple[dict[str, float], dict[str, float]]:
+    """(best, reference) per gene group: the mean |gene − initial mean| in bound widths of the
+    run's best chromosome, and of an average generation-1 member (how far chance alone is)."""
+    z = normalised(table)
+    first = table["generation"] == 1
+    centre = z[first].mean(axis=0)
+    best = np.abs(z[int(np.argmax(table["fitness"]))] - centre)
+    spread = np.abs(z[first] - centre).mean(axis=0)
+    groups = gene_groups(table)
+    return (
+        {name: float(best[mask].mean()) for name, mask in groups.items()},
+        {name: float(spread[mask].mean()) for name, mask in groups.items()},
+    )
+
+
+# --- the section -------------------------------------------------------------------------------
+
+
+@dataclass
+class LineageSection:
+    """Every number of the lineage sections, per optimiser (runs without lineage left out)."""
+
+    tables: dict[str, list[LineageTable]]
+    missing: list[str]
+    credit: list[CreditRow]
+    #: optimiser -> (distance matrix, distinct-share matrix), repetitions x generations.
+    diversity: dict[str, tuple[np.ndarray, np.ndarray]]
+    #: optimiser -> group -> per-seed drift of the best; "generation 1" -> the reference.
+    drift: dict[str, dict[str, list[float]]]
+
+
+def analyse(data: ReportData) -> LineageSection:
+    tables: dict[str, list[LineageTable]] = {}
+    missing = []
+    for name, records in data.groups().items():
+        for record in records:
+            if record.lineage is None:
+                missing.append(record.run_id)
+            else:
+                tables.setdefault(name, []).append(record.lineage)
+    curves = {name: [diversity(t) for t in runs] for name, runs in tables.items()}
+    drifts: dict[str, dict[str, list[float]]] = {}
+    reference: dict[str, list[float]] = {}
+    for name, runs in tables.items():
+        for table in runs:
+            best, spread = drift(table)
+            for group, value in best.items():
+                drifts.setdefault(name, {}).setdefault(group, []).append(value)
+            for group, value in spread.items():
+                reference.setdefault(group, []).append(value)
+    if reference:
+        drifts["generation 1 member (reference)"] = reference
+    return LineageSection(
+        tables=tables,
+        missing=missing,
+        credit=credit_rows(tables),
+        diversity={
+            name: (_stack([d for d, _ in c]), _stack([s for _, s in c]))
+            for name, c in curves.items()
+        },
+        drift=drifts,
+    )
+
+
+def plot(section: LineageSection, folder: Path) -> dict[str, Path]:
+    if not section.tables:
+        return {}
+    return {"diversity": plot_diversity(section, folder / "diversity.png")}
+
+
+def plot_diversity(section: LineageSection, path: Path) -> Path:
+    """Two panels: mean pairwise distance and distinct share per generation, per optimiser."""
+    from matplotlib.ticker import MaxNLocator
+
+    fig, axes = _new_figure(2, 1, width=5.2, height=3.6)
+    labels = ("mean pairwise distance (bound widths)", "distinct share of the population")
+    for column, label in enumerate(labels):
+        ax = axes[0, column]
+        for i, (name, matrices) in enumerate(section.diversity.items()):
+            mean, half = curve_interval(matrices[column])
+            x = np.arange(1, mean.size + 1)
+            _band(ax, x, mean, half, color=f"C{i}", label=f"{name} (n = {len(matrices[0])})")
+        ax.set_xlabel("generation")
+        ax.set_ylabel(label)
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+        ax.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize="small")
+    return _save(fig, path)
+
+
+def _share(pair: tuple[float, float]) -> str:
+    mean, half = pair
+    return _pm(100 * mean, 100 * half, digits=1) + " %" if np.isfinite(mean) else "–"
+
+
+def credit_table(section: LineageSection) -> Table:
+    rows = [
+        [
+            r.optimizer,
+            r.operator,
+            str(r.children),
+            _share(r.children_share),
+            _share(r.better_than_parents),
+            str(r.improvements),
+            _share(r.improvement_share),
+        ]
+        for r in section.credit
+    ]
+    header = [
+        "Optimiser",
+        "Operator",
+        "Children",
+        "Share of children (mean ± CI)",
+        "Better than every parent (mean ± CI)",
+        "Improvements of the best so far",
+        "Share of improvements (mean ± CI)",
+    ]
+    return Table(header, rows)
+
+
+def drift_table(section: LineageSection) -> Table:
+    groups = list(dict.fromkeys(g for d in section.drift.values() for g in d))
+    rows = [
+        [name] + [_pm(*confidence_interval(d.get(g, [])), digits=3) for g in groups]
+        for name, d in section.drift.items()
+    ]
+    return Table(["Optimiser", *groups], rows)
+
+
+def blocks(section: LineageSection, figures: dict[str, Path]) -> list[Block]:
+    if not section.tables:
+        return [
+            ("h2", "Lineage"),
+            ("p", "No run of this report logged `lineage.parquet`: no lineage sections."),
+        ]
+    out: list[Block] = []
+    if section.missing:
+        out.append(("p", f"Runs without a lineage file, left out: {', '.join(section.missing)}."))
+    out += [
+        ("h2", "Diversity per generation (beside Fig. 5)"),
+        (
+            "figure",
+            Figure(
+                figures["diversity"],
+                "The optimiser's population after each generation (the rows of lineage.parquet "
+                "asked by then and still alive): mean pairwise Euclidean distance of the genes "
+                "as shares of their bound widths, divided by √genes, and the share of distinct "
+                "genomes; mean over seeds with Eq. 4 bands.",
+            ),
+        ),
+        ("h2", "Operator credit"),
+        (
+            "p",
+            "Children after generation 1 by how they were made: `crossover` (crossed, unlike "
+            "both parents), `mutated` (a gene redrawn, after crossover or not), `clone` (equal "
+            "to a parent: not crossed, or two identical parents); baselines record `de_trial` "
+            "(a DE trial vector, its parent the target it may replace), `sampled` (drawn from "
+            "a distribution, no parents) or `unknown`. *Better than every parent*: share of "
+            "the class's children whose fitness beats all their parents'. *Share of "
+            "improvements*: of the times a run's best so far rose, the share this class made; "
+            "compare it with its share of children. Means and Eq. 4 95 % intervals over seeds.",
+        ),
+        ("table", credit_table(section)),
+        ("h2", "Gene drift of the best gaits"),
+        (
+            "p",
+            "Per gene group (kind: `poly`, TFS `A`, `B`, `C`; plane: sagittal, frontal), the "
+            "mean |gene − generation-1 mean| of each run's best chromosome, in bound widths; "
+            "mean ± Eq. 4 CI over seeds. The last row is the same figure for an average "
+            "generation-1 member: a group whose best moved no further than that was not "
+            "shaped by the search.",
+        ),
+        ("table", drift_table(section)),
+    ]
+    return out
