@@ -160,8 +160,12 @@ class Lineage:
 
     def __init__(self, layout: GeneLayout) -> None:
         self.layout = layout
-        self.genes: list[np.ndarray] = []
+        #: Distinct genomes (bytes) -> their number: a clone's genes are kept once, which
+        #: keeps the checkpoint of a GA that fills with clones small.
+        self.genomes: dict[bytes, int] = {}
         self.rows: list[dict[str, Any]] = []
+        #: Per row: the number of its genome in ``genomes``.
+        self.genome_of: list[int] = []
         #: Per row: the last generation after which it was in the optimiser's population.
         self.alive_until: list[int | None] = []
 
@@ -171,13 +175,13 @@ class Lineage:
     def add(self, generation: int, population: Any, chromosomes: np.ndarray) -> None:
         """Rows for the individuals just evaluated, taking their labels off them (so labels
         never pile up in later checkpoints)."""
-        for individual in population:
+        for individual, x in zip(population, np.asarray(chromosomes, dtype=float), strict=True):
             origin = individual.data.pop(KEY, None)
             if origin is None:
                 origin = {"origin": "initial" if generation == 1 else "unknown"}
             self.rows.append(self._row(generation, origin))
             self.alive_until.append(None)
-        self.genes.append(np.array(chromosomes, dtype=float))
+            self.genome_of.append(self.genomes.setdefault(x.tobytes(), len(self.genomes)))
 
     def _row(self, generation: int, origin: Mapping[str, Any]) -> dict[str, Any]:
         parents = list(origin.get("parents", []))
@@ -207,13 +211,13 @@ class Lineage:
         """Every column, in file order: origin columns, evaluation figures, then the genes."""
         if len(evaluations) != len(self.rows):
             raise ValueError(f"{len(evaluations)} evaluations for {len(self.rows)} lineage rows")
-        genes = np.vstack(self.genes) if self.genes else np.zeros((0, self.layout.size))
-        first: dict[bytes, int] = {}
+        distinct = np.frombuffer(b"".join(self.genomes), dtype=float)
+        genes = distinct.reshape(-1, self.layout.size)[self.genome_of]
+        first: dict[int, int] = {}
         duplicate_of = []
-        for chromosome_id, x in enumerate(genes):
-            key = x.tobytes()
-            duplicate_of.append(first.get(key))
-            first.setdefault(key, chromosome_id)
+        for chromosome_id, genome in enumerate(self.genome_of):
+            duplicate_of.append(first.get(genome))
+            first.setdefault(genome, chromosome_id)
         figures = [e.as_row() for e in evaluations]
         columns: dict[str, list] = {name: [] for name in _ORIGIN_COLUMNS}
         for chromosome_id, (row, evaluation) in enumerate(zip(self.rows, figures, strict=True)):
@@ -250,7 +254,8 @@ def layout_metadata(layout: GeneLayout) -> dict[bytes, bytes]:
 
 
 def write(lineage: Lineage, evaluations: Sequence[Any], folder: Path) -> tuple[Path, Path]:
-    """``lineage.parquet`` (the gene layout in its schema metadata) and its CSV view."""
+    """``lineage.parquet`` (the gene layout in its schema metadata) and its CSV view, which
+    stays in the run's folder for spreadsheets (at 17 digits a gene it is ~15x the size)."""
     import pyarrow as pa
     import pyarrow.csv as pa_csv
     import pyarrow.parquet as pq
@@ -263,7 +268,8 @@ def write(lineage: Lineage, evaluations: Sequence[Any], folder: Path) -> tuple[P
     }
     table = pa.table(arrays).replace_schema_metadata(layout_metadata(lineage.layout))
     parquet, csv = Path(folder) / FILE, Path(folder) / CSV_FILE
-    pq.write_table(table, parquet, compression="zstd")
+    # No column statistics: nothing filters a per-run file, and they were a sixth of a small one.
+    pq.write_table(table, parquet, compression="zstd", write_statistics=False)
     pa_csv.write_csv(table, csv)
     return parquet, csv
 

@@ -24,7 +24,6 @@ from omegaconf import DictConfig, OmegaConf
 
 from gaitbench import __version__
 from gaitbench.hookspecs import TrackerUnavailable, hookimpl
-from gaitbench.lineage import CSV_FILE as LINEAGE_CSV
 from gaitbench.lineage import FILE as LINEAGE_FILE
 
 PARENT_ID_FILE = "mlflow_parent_run_id"
@@ -283,9 +282,9 @@ class MlflowTracker:
                 self._log_result(run, result)
             if self.rows:
                 self.client.log_artifact(self.run_id, str(self._write_rows(run)))
-            for name in (LINEAGE_FILE, LINEAGE_CSV):  # written by the core just before
-                if (run.output_dir / name).is_file():
-                    self.client.log_artifact(self.run_id, str(run.output_dir / name))
+            lineage = run.output_dir / LINEAGE_FILE  # the core writes it just before
+            if lineage.is_file():
+                self.client.log_artifact(self.run_id, str(lineage))
             checkpoint = run.output_dir / CHECKPOINT_ARTIFACT
             if checkpoint.is_file():  # so that resume=<run id> works from another machine
                 self.client.log_artifact(self.run_id, str(checkpoint))
