@@ -24,6 +24,7 @@ from omegaconf import DictConfig, OmegaConf
 
 from gaitbench import __version__
 from gaitbench.hookspecs import TrackerUnavailable, hookimpl
+from gaitbench.lineage import FILE as LINEAGE_FILE
 
 PARENT_ID_FILE = "mlflow_parent_run_id"
 CHECKPOINT_TAG = "gaitbench.checkpoint"
@@ -281,6 +282,9 @@ class MlflowTracker:
                 self._log_result(run, result)
             if self.rows:
                 self.client.log_artifact(self.run_id, str(self._write_rows(run)))
+            lineage = run.output_dir / LINEAGE_FILE  # the core writes it just before
+            if lineage.is_file():
+                self.client.log_artifact(self.run_id, str(lineage))
             checkpoint = run.output_dir / CHECKPOINT_ARTIFACT
             if checkpoint.is_file():  # so that resume=<run id> works from another machine
                 self.client.log_artifact(self.run_id, str(checkpoint))
