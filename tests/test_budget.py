@@ -213,3 +213,11 @@ def test_default_command_shows_optimisation(cli, tmp_path, store):
     assert len(best) == 3
     assert best[0] < 0.4, "generation 1 of the default problem should not walk"
     assert best[-1] > best[0]
+
+
+@pytest.mark.parametrize("optimizer", ["random", "resample"])
+def test_sampling_baselines_never_repeat_generation_one(tmp_path, optimizer):
+    """On ``problem=uniform`` generation 1 is itself uniform in the box: random search's
+    proposals must come from a stream of their own, not repeat it (every draw is new)."""
+    cfg = set_(stub_config(tmp_path, optimizer), optimizer__pop_size=10, budget__evaluations=50)
+    assert run(cfg).episodes_simulated == 50

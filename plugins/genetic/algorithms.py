@@ -25,7 +25,6 @@ from pymoo.core.population import Population
 from pymoo.core.problem import Problem
 from pymoo.core.sampling import Sampling
 from pymoo.core.termination import NoTermination
-from pymoo.operators.sampling.rnd import FloatRandomSampling
 from pymoo.operators.selection.rnd import RandomSelection
 from pymoo.operators.selection.tournament import TournamentSelection
 from pymoo.util.display.single import SingleObjectiveOutput
@@ -120,22 +119,17 @@ def compare_by_cv_and_fitness(pop, P, random_state=None, **kwargs):
 
 
 class InitialThenRandomSearch(RandomSearch):
-    """Random search: the given population first, then ``sampling`` (uniform in the bounds)."""
+    """Random search: the given population first, then ``pop_size`` draws of ``sampling``."""
 
     def __init__(
         self,
         initial_population: np.ndarray,
         pop_size: int,
+        sampling: Sampling,
         seed: int | None = None,
-        sampling: Sampling | None = None,
         **kwargs: Any,
     ):
-        super().__init__(
-            n_points_per_iteration=pop_size,
-            sampling=sampling or FloatRandomSampling(),
-            seed=seed,
-            **kwargs,
-        )
+        super().__init__(n_points_per_iteration=pop_size, sampling=sampling, seed=seed, **kwargs)
         self.initial_population = initial_population
 
     def _initialize_infill(self):
@@ -164,10 +158,11 @@ class LabelledDE(DE):
 
 
 class InitialDistributionSampling(Sampling):
-    """Draws from the problem's initial distribution with a generator of its own.
+    """Draws with ``sample(n, rng)`` from a generator of its own, seeded from ``(seed, 1)``.
 
     Not pymoo's ``random_state``: that starts from ``seed`` exactly as the core's draw of
-    generation 1 does, so the first resample would repeat generation 1 gene for gene.
+    generation 1 does, so the first resample (or, on a problem whose generation 1 is uniform
+    in the box, the first random search) would repeat generation 1 gene for gene.
     """
 
     def __init__(self, sample: Callable[[int, np.random.Generator], np.ndarray], seed: int):
@@ -177,6 +172,17 @@ class InitialDistributionSampling(Sampling):
 
     def _do(self, problem, n_samples, *args, **kwargs):
         return np.asarray(self.sample(n_samples, self.rng), dtype=float)
+
+
+@dataclass(frozen=True)
+class UniformInBox:
+    """Uniform draws within the gene bounds (random search's proposal), as a picklable callable."""
+
+    lower: np.ndarray
+    upper: np.ndarray
+
+    def __call__(self, n: int, rng: np.random.Generator) -> np.ndarray:
+        return rng.uniform(self.lower, self.upper, size=(n, len(self.lower)))
 
 
 def build_resample(
@@ -217,7 +223,8 @@ def build_baseline(
         algorithm = SeededCMAES(X0, seed=seed, pop_size=pop_size, **options)
     elif plugin == "random_search":
         X0 = _initial_population(layout, initial_population, None)
-        algorithm = InitialThenRandomSearch(X0, pop_size, seed=seed, **options)
+        uniform = InitialDistributionSampling(UniformInBox(layout.lower, layout.upper), seed)
+        algorithm = InitialThenRandomSearch(X0, pop_size, seed=seed, sampling=uniform, **options)
     else:
         X0 = _initial_population(layout, initial_population, pop_size)
         if plugin == "pymoo_ga":
