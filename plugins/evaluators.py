@@ -227,20 +227,18 @@ def in_multirun() -> bool:
 
 
 class _PipelineActor:
-    """A Ray actor holding one evaluation pipeline (one Drake diagram) for its lifetime."""
+    """A Ray actor keeping its evaluation pipelines (Drake diagrams) for its lifetime."""
 
-    def __init__(self, plain_cfg: dict) -> None:
-        self.pipeline = EvaluationPipeline(OmegaConf.create(plain_cfg))
-
-    def evaluate(self, chromosome: np.ndarray) -> Evaluation:
-        return self.pipeline.evaluate(chromosome)
+    def evaluate(self, key: str, sections: dict, chromosome: np.ndarray) -> Evaluation:
+        return worker_pipeline(key, sections).evaluate(chromosome)
 
 
 class RayEvaluator:
     """Long-lived Ray actors, one CPU each, fed through ``ray.util.ActorPool`` in order.
 
     Joins the cluster at ``evaluator.address`` or starts a local Ray with ``workers``
-    CPUs; an actor that dies makes its chromosome a failed evaluation.
+    CPUs; an actor that dies makes its chromosome a failed evaluation. In a multirun, Ray and
+    the actors stay up for the sweep's next job, as the process evaluator's pool does.
     """
 
     def __init__(self, cfg: DictConfig) -> None:
@@ -248,6 +246,9 @@ class RayEvaluator:
         from ray.util import ActorPool
 
         self.ray = ray
+        self.sections = pipeline_sections(cfg)
+        self.key = pipeline_key(self.sections)
+        self.shared = in_multirun()
         self.started_ray = not ray.is_initialized()
         if self.started_ray:
             local = {} if cfg.evaluator.address else {"num_cpus": cfg.evaluator.workers or None}
@@ -258,16 +259,22 @@ class RayEvaluator:
                 **local,
             )
         workers = cfg.evaluator.workers or int(ray.cluster_resources().get("CPU", 1))
-        actor = ray.remote(num_cpus=1)(_PipelineActor)
-        plain_cfg = OmegaConf.to_container(cfg, resolve=True)
-        self.actors = [actor.remote(plain_cfg) for _ in range(workers)]
+        self.actors = _sweep_actors.get(workers) if self.shared else None
+        if self.actors is None:
+            actor = ray.remote(num_cpus=1)(_PipelineActor)
+            self.actors = [actor.remote() for _ in range(workers)]
+            if self.shared:
+                _sweep_actors[workers] = self.actors
         self.pool = ActorPool(self.actors)
 
     def evaluate(self, chromosomes: np.ndarray) -> list[Evaluation]:
         from ray.exceptions import RayActorError
 
         results = []
-        jobs = self.pool.map(lambda actor, x: actor.evaluate.remote(x), list(chromosomes))
+        key, sections = self.key, self.sections
+        jobs = self.pool.map(
+            lambda actor, x: actor.evaluate.remote(key, sections, x), list(chromosomes)
+        )
         while True:
             try:
                 results.append(next(jobs))
@@ -277,10 +284,16 @@ class RayEvaluator:
                 results.append(failed_evaluation(f"ray actor died: {error}".splitlines()[0]))
 
     def close(self) -> None:
+        if self.shared:  # Ray shuts the actors down when the sweep's process exits
+            return
         for actor in self.actors:
             self.ray.kill(actor)
         if self.started_ray:
             self.ray.shutdown()
+
+
+#: Actor count -> the actors that the jobs of this process's multirun share.
+_sweep_actors: dict[int, list] = {}
 
 
 @hookimpl

@@ -23,6 +23,7 @@ from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
 from gaitbench import __version__
+from gaitbench.checks import ranged
 from gaitbench.hookspecs import TrackerUnavailable, hookimpl
 from gaitbench.lineage import FILE as LINEAGE_FILE
 
@@ -55,6 +56,11 @@ class MlflowTrackerConfig:
     #: Also log the Meshcat page, replay.html: 3.2 MB per run, nearly all of it the same
     #: library code; ``python -m gaitbench replay <run id>`` renders it on demand instead.
     replay_html: bool = False
+    #: Which runs draw their pictures (convergence.png, best_step.png, the replay's):
+    #: ``single_runs`` skips them in the jobs of a multirun, where they cost more than the rest
+    #: of a short job's bookkeeping and the sweep's report draws the comparison; ``replay <run
+    #: id>`` draws any run's on demand (docs/performance.md, "Per-job cost").
+    figures: str = ranged("single_runs", choices=("always", "single_runs", "never"))
 
 
 def resolve_tracking_uri(uri: str | None) -> str:
@@ -151,18 +157,23 @@ def _git_commit() -> str:
         return "unknown"
 
 
-def _sweep_parent_id() -> str | None:
-    """The parent run id the multirun callback left in the sweep directory, if any."""
+def _in_multirun() -> bool:
     try:
         from hydra.core.hydra_config import HydraConfig
         from hydra.types import RunMode
 
-        hydra_cfg = HydraConfig.get()
-    except (ImportError, ValueError):
+        return HydraConfig.get().mode == RunMode.MULTIRUN
+    except (ImportError, ValueError):  # not inside a Hydra job
+        return False
+
+
+def _sweep_parent_id() -> str | None:
+    """The parent run id the multirun callback left in the sweep directory, if any."""
+    if not _in_multirun():
         return None
-    if hydra_cfg.mode != RunMode.MULTIRUN:
-        return None
-    marker = Path(hydra_cfg.sweep.dir) / PARENT_ID_FILE
+    from hydra.core.hydra_config import HydraConfig
+
+    marker = Path(HydraConfig.get().sweep.dir) / PARENT_ID_FILE
     return marker.read_text().strip() if marker.is_file() else None
 
 
@@ -322,6 +333,9 @@ class MlflowTracker:
             )
         )
         client.log_artifact(self.run_id, str(best_file))
+        policy = self.cfg.get("figures", "single_runs")
+        if policy == "never" or (policy == "single_runs" and _in_multirun()):
+            return
         client.log_artifact(self.run_id, str(plot_convergence(result, out / "convergence.png")))
         plot_step = getattr(run.gait, "plot_step", None)
         if plot_step is not None:

@@ -109,6 +109,10 @@ class TestRunLogsToMlflow:
             ("ga4", "1"),
         }
         assert all(r.info.status == "FINISHED" for r in runs)
+        for child in children:  # a sweep's jobs leave their pictures to the report (figures=)
+            artifacts = {a.path for a in client.list_artifacts(child.info.run_id)}
+            assert "best_chromosome.json" in artifacts
+            assert not {"convergence.png", "best_step.png", "replay"} & artifacts
 
         parent = parents[0].info.run_id
         report = cli(

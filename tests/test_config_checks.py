@@ -98,6 +98,7 @@ BAD = {
     "tracker.experiment": "''",
     "tracker.log_replay": "maybe",
     "tracker.replay_html": "maybe",
+    "tracker.figures": "nope",
 }
 
 #: Leaf keys (or prefixes ending in ".") for which any value of the schema's type is valid.
