@@ -243,7 +243,6 @@ class RayEvaluator:
 
     def __init__(self, cfg: DictConfig) -> None:
         import ray
-        from ray.util import ActorPool
 
         self.ray = ray
         self.sections = pipeline_sections(cfg)
@@ -258,14 +257,23 @@ class RayEvaluator:
                 log_to_driver=False,
                 **local,
             )
-        workers = cfg.evaluator.workers or int(ray.cluster_resources().get("CPU", 1))
-        self.actors = _sweep_actors.get(workers) if self.shared else None
+        self.workers = cfg.evaluator.workers or int(ray.cluster_resources().get("CPU", 1))
+        self.actors = _sweep_actors.get(self.workers) if self.shared else None
         if self.actors is None:
-            actor = ray.remote(num_cpus=1)(_PipelineActor)
-            self.actors = [actor.remote() for _ in range(workers)]
-            if self.shared:
-                _sweep_actors[workers] = self.actors
+            self._new_actors()
+        else:
+            from ray.util import ActorPool
+
+            self.pool = ActorPool(self.actors)
+
+    def _new_actors(self) -> None:
+        from ray.util import ActorPool
+
+        actor = self.ray.remote(num_cpus=1)(_PipelineActor)
+        self.actors = [actor.remote() for _ in range(self.workers)]
         self.pool = ActorPool(self.actors)
+        if self.shared:
+            _sweep_actors[self.workers] = self.actors
 
     def evaluate(self, chromosomes: np.ndarray) -> list[Evaluation]:
         from ray.exceptions import RayActorError
@@ -275,13 +283,20 @@ class RayEvaluator:
         jobs = self.pool.map(
             lambda actor, x: actor.evaluate.remote(key, sections, x), list(chromosomes)
         )
+        died = False
         while True:
             try:
                 results.append(next(jobs))
             except StopIteration:
-                return results
+                break
             except RayActorError as error:
+                died = True
                 results.append(failed_evaluation(f"ray actor died: {error}".splitlines()[0]))
+        if died:  # the next batch, and the sweep's next job, get a full set of live actors
+            for actor in self.actors:
+                self.ray.kill(actor)
+            self._new_actors()
+        return results
 
     def close(self) -> None:
         if self.shared:  # Ray shuts the actors down when the sweep's process exits
