@@ -4,6 +4,7 @@ import os
 import signal
 import threading
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -94,3 +95,60 @@ def test_episode_over_the_wall_clock_limit_fails_alone(population):
         assert not any(e.failed for e in evaluator.evaluate(population[:2]))
     finally:
         evaluator.close()
+
+
+def processes_with(marker: str) -> list[int]:
+    """Live processes whose environment holds ``marker``: a command and all it started."""
+    found = []
+    for environ in Path("/proc").glob("[0-9]*/environ"):
+        try:
+            if marker.encode() in environ.read_bytes():
+                found.append(int(environ.parent.name))
+        except OSError:  # gone meanwhile, or not ours to read
+            continue
+    return found
+
+
+@pytest.mark.slow
+def test_sweep_jobs_share_workers_with_the_results_of_their_own(cli, quick, tmp_path, store):
+    """The jobs of a multirun share one pool (workers keep their pipelines), and each job's
+    result is bit-identical to the same job run alone; no worker outlives the sweep."""
+    import json
+    import uuid
+
+    from mlflow.tracking import MlflowClient
+
+    job = [*quick[:-1], "evaluator=process", "evaluator.workers=2", "tracker.log_replay=false"]
+    marker = f"GAITBENCH_TEST_MARK={uuid.uuid4()}"
+    key, value = marker.split("=")
+    sweep = cli(
+        ["--multirun", "seed=0,1", "optimizer=ga2,ga4", *job, f"tracker.tracking_uri={store}"],
+        tmp_path,
+        timeout=900,
+        env={key: value},
+    )
+    assert sweep.returncode == 0, sweep.stderr[-3000:]
+    assert processes_with(marker) == [], "a worker outlived the sweep"
+    client = MlflowClient(store)
+    runs = client.search_runs([client.get_experiment_by_name("gaitbench").experiment_id])
+    for child in [r for r in runs if "mlflow.parentRunId" in r.data.tags]:
+        seed, optimizer = child.data.tags["seed"], child.data.tags["optimizer"]
+        alone = tmp_path / f"alone-{optimizer}-{seed}"
+        single = cli(
+            [
+                f"seed={seed}",
+                f"optimizer={optimizer}",
+                *job,
+                f"output_dir={alone}",
+                f"tracker.tracking_uri=sqlite:///{tmp_path}/alone.db",
+            ],
+            tmp_path,
+        )
+        assert single.returncode == 0, single.stderr[-3000:]
+        swept = json.loads(
+            (Path(child.data.tags["gaitbench.output_dir"]) / "best_chromosome.json").read_text()
+        )
+        expected = json.loads((alone / "best_chromosome.json").read_text())
+        for best in (swept, expected):
+            best["evaluation"].pop("wall_seconds")  # the one figure that is a measurement
+        assert swept == expected
