@@ -296,8 +296,10 @@ class MlflowTracker:
             lineage = run.output_dir / LINEAGE_FILE  # the core writes it just before
             if lineage.is_file():
                 self.client.log_artifact(self.run_id, str(lineage))
+            # So that resume=<run id> works from another machine; a finished run is not resumed,
+            # and its checkpoint (the biggest artifact) stays in its folder only.
             checkpoint = run.output_dir / CHECKPOINT_ARTIFACT
-            if checkpoint.is_file():  # so that resume=<run id> works from another machine
+            if status != "FINISHED" and checkpoint.is_file():
                 self.client.log_artifact(self.run_id, str(checkpoint))
         finally:
             self.client.set_terminated(self.run_id, status=status)
