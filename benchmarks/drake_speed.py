@@ -17,9 +17,10 @@ import time
 
 import numpy as np
 from gaitbench_plugins.drake import default_sim_config
-from gaitbench_plugins.drake.simulator import DrakeSimulator, walk_ready_positions
+from gaitbench_plugins.drake.simulator import DrakeSimulator
 from gaitbench_plugins.poly_tfs import default_gait_config, make_gait_model
 
+from gaitbench.robot import WALK_READY
 from gaitbench.trajectory import JointTrajectory
 
 SECONDS = 15.0
@@ -36,7 +37,7 @@ def rss_megabytes() -> float:
 
 def standing_trajectory() -> JointTrajectory:
     times = np.arange(0.0, SECONDS + 1e-9, 0.01)
-    positions = np.tile(walk_ready_positions(), (times.size, 1))
+    positions = np.tile(WALK_READY, (times.size, 1))
     return JointTrajectory(times, positions, np.zeros_like(positions), 0.96)
 
 
@@ -91,7 +92,7 @@ def main() -> None:
     build = time_call(lambda: DrakeSimulator(cfg), args.repeats)
 
     update_seconds = time_call(lambda: simulator.set_trajectory(reference), 20)
-    reset_seconds = time_call(lambda: simulator.reset(walk_ready_positions()), 200)
+    reset_seconds = time_call(lambda: simulator.reset(WALK_READY), 200)
 
     print(f"settings: {dict(cfg)}")
     print(f"standing : {episode_speed(simulator, standing_trajectory(), args.repeats)}")

@@ -17,12 +17,10 @@ from typing import Any
 
 import numpy as np
 
+from gaitbench import robot
 from gaitbench.episode import Episode
-from gaitbench.trajectory import LEG_JOINTS, JointTrajectory
-
-#: Torso-origin height above the soles with straight legs (darwin-op.md): no fall threshold
-#: can lie above it.
-STANDING_TORSO_HEIGHT = 0.3417
+from gaitbench.robot import LEG_JOINTS, STANDING_TORSO_HEIGHT
+from gaitbench.trajectory import JointTrajectory
 
 START_POSTURES = ("first_knot", "walk_ready")
 
@@ -44,19 +42,18 @@ class SharedSimConfig:
     #: ... or the torso's z axis tilts more than this from vertical (deg).
     fall_tilt_deg: float = 45.0
     #: Servo position gain (N·m/rad) and velocity gain (N·m·s/rad): kp (q_d - q) + kd (v_d - v).
-    kp: float = 20.0
-    kd: float = 0.5
+    kp: float = robot.SERVO_KP
+    kd: float = robot.SERVO_KD
     #: Servo torque clamp (N·m): MX-28 stall torque at 12 V.
-    effort_limit: float = 2.5
+    effort_limit: float = robot.STALL_TORQUE
     #: Commanded joint speeds are clipped to this (rad/s): MX-28 no-load speed at 12 V.
-    velocity_limit: float = 5.76
-    #: Reflected rotor inertia of each leg servo (kg·m²): rotor inertia × gear ratio² (193:1),
-    #: added to the joint's inertia. An estimate for the MX-28 (docs/simulator.md); without it
-    #: the PD acts on the bare, tiny distal-link inertias and episodes depend on the time step.
-    armature: float = 0.0033
+    velocity_limit: float = robot.NO_LOAD_SPEED
+    #: Reflected rotor inertia of each leg servo (kg·m²), added to the joint's inertia; without
+    #: it the PD acts on the bare, tiny distal-link inertias and episodes depend on the time step.
+    armature: float = robot.SERVO_ARMATURE
     #: Every link mass and inertia is multiplied by this: the source URDF totals 3.11 kg, the
     #: robot is usually quoted at 2.9 kg.
-    mass_scale: float = 2.9 / 3.11
+    mass_scale: float = robot.QUOTED_MASS / robot.URDF_MASS
     #: "first_knot": start in the trajectory's first commanded posture, so the robot starts
     #: exactly where the gait begins; "walk_ready": the walking engine's ready posture.
     start_posture: str = "first_knot"

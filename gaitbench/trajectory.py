@@ -9,12 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-#: The 12 driven leg joints, in the order every trajectory and simulator uses.
-LEG_JOINTS: tuple[str, ...] = tuple(
-    f"{side}_{joint}"
-    for side in ("l", "r")
-    for joint in ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
-)
+from gaitbench.robot import LEG_JOINTS
 
 
 @dataclass(frozen=True)

@@ -5,11 +5,12 @@ import math
 import numpy as np
 import pytest
 from gaitbench_plugins.drake import check_sim_config, default_sim_config
-from gaitbench_plugins.drake.simulator import DrakeSimulator, walk_ready_positions
+from gaitbench_plugins.drake.simulator import DrakeSimulator
 from pydrake.geometry import Role
 
 from gaitbench.plugins import build_registry, make_plugin_manager
-from gaitbench.trajectory import LEG_JOINTS, JointTrajectory
+from gaitbench.robot import LEG_JOINTS, WALK_READY
+from gaitbench.trajectory import JointTrajectory
 
 KNOT_SECONDS = 0.01
 CYCLE_SECONDS = 0.96
@@ -18,7 +19,7 @@ CYCLE_SECONDS = 0.96
 def held_posture(seconds: float, deltas: dict[str, float] | None = None) -> JointTrajectory:
     """The walk-ready posture, with ``deltas`` (rad) added over the first second, then held."""
     times = np.arange(0.0, seconds + 1e-9, KNOT_SECONDS)
-    positions = np.tile(walk_ready_positions(), (times.size, 1))
+    positions = np.tile(WALK_READY, (times.size, 1))
     ramp = np.clip(times, 0.0, 1.0)
     for name, delta in (deltas or {}).items():
         positions[:, LEG_JOINTS.index(name)] += delta * ramp

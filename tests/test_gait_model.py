@@ -5,10 +5,10 @@ import json
 import numpy as np
 import pytest
 from gaitbench_plugins.poly_tfs import default_gait_config, engine, make_gait_model
-from gaitbench_plugins.poly_tfs.model import JOINT_LOWER, JOINT_UPPER, MIRROR, WALK_READY
+from gaitbench_plugins.poly_tfs.model import MIRROR
 
 from gaitbench.genome import FRONTAL, SAGITTAL
-from gaitbench.trajectory import LEG_JOINTS
+from gaitbench.robot import JOINT_LOWER, JOINT_UPPER, LEG_JOINTS, WALK_READY
 
 T = 0.48
 #: Fit error bounds (rad RMS at the samples): polynomial joints, sagittal Fourier, roll.

@@ -10,12 +10,12 @@ from gaitbench_plugins.drake.simulator import DrakeSimulator
 from gaitbench_plugins.mujoco import check_sim_config, default_sim_config
 from gaitbench_plugins.mujoco.simulator import MujocoSimulator
 from gaitbench_plugins.poly_tfs import default_gait_config, make_gait_model
-from gaitbench_plugins.poly_tfs.model import WALK_READY
 from mlflow.tracking import MlflowClient
 
 from gaitbench.config import compose
 from gaitbench.plugins import registry
-from gaitbench.trajectory import LEG_JOINTS, JointTrajectory
+from gaitbench.robot import LEG_JOINTS, WALK_READY
+from gaitbench.trajectory import JointTrajectory
 
 EPISODE_SECONDS = 3.0
 

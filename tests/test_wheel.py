@@ -42,6 +42,7 @@ def test_wheel_runs_outside_the_checkout(cli, quick, wheel_site, tmp_path, store
         text=True,
     )
     assert all(line.startswith(str(wheel_site)) for line in probe.stdout.split()), probe.stdout
+    assert (wheel_site / "gaitbench" / "robot" / "darwin_op.urdf").is_file()
     out = cli(
         [*quick, f"tracker.tracking_uri={store}", f"output_dir={tmp_path}/out"], tmp_path, env=env
     )

@@ -11,12 +11,10 @@ from __future__ import annotations
 
 import time
 import xml.etree.ElementTree as ElementTree
-from importlib import resources
 from typing import Any
 
 import numpy as np
 from gaitbench_plugins.drake import check_sim_config
-from gaitbench_plugins.poly_tfs.model import WALK_READY
 from pydrake.geometry import (
     AddContactMaterial,
     AddRigidHydroelasticProperties,
@@ -36,36 +34,18 @@ from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
 from pydrake.trajectories import BsplineTrajectory
 
 from gaitbench.episode import Episode
+from gaitbench.robot import DRAKE_NAMESPACE, FEET, LEG_JOINTS, TORSO, WALK_READY, urdf
 from gaitbench.supervisor import Supervisor, guarded_episode, stop_times
-from gaitbench.trajectory import LEG_JOINTS, JointTrajectory
-
-MODEL_FILE = "darwin_op.urdf"
-TORSO = "torso"
-FEET = ("l_foot", "r_foot")
-DRAKE_NAMESPACE = "http://drake.mit.edu"
-
-
-def walk_ready_positions() -> np.ndarray:
-    """The ready posture in LEG_JOINTS order (the gait model's, the one definition)."""
-    return WALK_READY.copy()
+from gaitbench.trajectory import JointTrajectory
 
 
 def model_text(mass_scale: float, friction: float) -> str:
-    """The packaged URDF with every mass and inertia scaled and the foot friction set.
+    """The robot's URDF with every mass and inertia scaled and the foot friction set.
 
-    Scaling mass and inertia by the same factor keeps each link's geometry; friction is written
-    into the feet so that Drake's combination rule (2 µ1 µ2 / (µ1 + µ2)) with an equal ground
-    value gives exactly ``friction``.
+    Friction is written into the feet so that Drake's combination rule (2 µ1 µ2 / (µ1 + µ2))
+    with an equal ground value gives exactly ``friction``.
     """
-    ElementTree.register_namespace("drake", DRAKE_NAMESPACE)
-    text = resources.files("gaitbench_plugins.drake").joinpath(MODEL_FILE).read_text()
-    robot = ElementTree.fromstring(text)
-    for inertial in robot.iter("inertial"):
-        mass = inertial.find("mass")
-        mass.set("value", repr(float(mass.get("value")) * mass_scale))
-        inertia = inertial.find("inertia")
-        for key, value in inertia.attrib.items():
-            inertia.set(key, repr(float(value) * mass_scale))
+    robot = urdf(mass_scale)
     for tag in ("mu_dynamic", "mu_static"):
         for element in robot.iter(f"{{{DRAKE_NAMESPACE}}}{tag}"):
             element.set("value", repr(float(friction)))
@@ -153,7 +133,7 @@ class DrakeSimulator:
             [plant.GetJointByName(n, self.model).position_upper_limits()[0] for n in LEG_JOINTS]
         )
 
-        ready = walk_ready_positions()
+        ready = WALK_READY
         self.trajectory_source = builder.AddSystem(
             TrajectorySource(
                 self._desired_state_trajectory(
@@ -240,7 +220,7 @@ class DrakeSimulator:
     def start_positions(self, trajectory: JointTrajectory) -> np.ndarray:
         """Leg joint angles (LEG_JOINTS order) the episode starts from."""
         if self.cfg.start_posture == "walk_ready":
-            return walk_ready_positions()
+            return WALK_READY.copy()
         return trajectory.positions[0, self._trajectory_columns(trajectory)]
 
     def _trajectory_columns(self, trajectory: JointTrajectory) -> list[int]:

@@ -1,29 +1,26 @@
-"""The MuJoCo episode runner: the Drake plugin's robot and servo law, the shared episode rules.
+"""The MuJoCo episode runner: Drake's robot and servo law, the shared episode rules.
 
-The model is generated from the Drake plugin's URDF (the one description of the robot): MuJoCo
-compiles it, and :func:`build_model` adds what a URDF cannot say (floating base, ground,
-servos, contact softness). It is compiled once per process; an episode is ``mj_resetData``
+The model is generated from the robot's URDF (``gaitbench.robot``, its one description):
+MuJoCo compiles it, and :func:`build_model` adds what a URDF cannot say (floating base,
+ground, servos, contact softness). It is compiled once per process; an episode is ``mj_resetData``
 plus a posture, so repeated episodes are bit-identical.
 """
 
 from __future__ import annotations
 
 import time
-from importlib import resources
+import xml.etree.ElementTree as ElementTree
 from typing import Any
 
 import mujoco
 import numpy as np
 from gaitbench_plugins.mujoco import check_sim_config
-from gaitbench_plugins.poly_tfs.model import WALK_READY
 
 from gaitbench.episode import Episode
+from gaitbench.robot import FEET, LEG_JOINTS, TORSO, WALK_READY, urdf
 from gaitbench.supervisor import Supervisor, guarded_episode, stop_times
-from gaitbench.trajectory import LEG_JOINTS, JointTrajectory
+from gaitbench.trajectory import JointTrajectory
 
-MODEL_PACKAGE, MODEL_FILE = "gaitbench_plugins.drake", "darwin_op.urdf"
-TORSO = "torso"
-FEET = ("l_foot", "r_foot")
 INTEGRATORS = {
     "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
     "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
@@ -34,24 +31,14 @@ CONES = {"pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL, "elliptic": mujoco.mjtCon
 BAD_NUMERICS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS)
 
 
-def urdf_text() -> str:
-    """The URDF that the Drake plugin loads, unchanged."""
-    return resources.files(MODEL_PACKAGE).joinpath(MODEL_FILE).read_text()
-
-
 def build_spec(sim_cfg: Any) -> mujoco.MjSpec:
     """The URDF as an MjSpec, with mass scale, floating torso, ground, servos and contact.
 
-    Masses and inertias are scaled as the Drake plugin scales them. MuJoCo's URDF import fuses
-    the fixed arm and head links into the torso (``fusestatic``): identical motion, 11 % cheaper
-    steps than 22 separate bodies.
+    MuJoCo's URDF import fuses the fixed arm and head links into the torso (``fusestatic``):
+    identical motion, 11 % cheaper steps than 22 separate bodies.
     """
-    spec = mujoco.MjSpec.from_string(urdf_text())
-    scale = float(sim_cfg.mass_scale)
-    for body in spec.bodies:
-        if body.name != "world":
-            body.mass *= scale
-            body.fullinertia = [value * scale for value in body.fullinertia]
+    text = ElementTree.tostring(urdf(float(sim_cfg.mass_scale)), encoding="unicode")
+    spec = mujoco.MjSpec.from_string(text)
     spec.body(TORSO).add_freejoint()
 
     spec.option.timestep = float(sim_cfg.time_step)

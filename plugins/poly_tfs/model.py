@@ -18,21 +18,13 @@ import numpy as np
 from gaitbench_plugins.poly_tfs import PARAMETERISATIONS
 
 from gaitbench.genome import FRONTAL, SAGITTAL, GeneLayout
-from gaitbench.trajectory import LEG_JOINTS, JointTrajectory
+from gaitbench.robot import JOINT_LOWER, JOINT_UPPER, LEG_JOINTS, WALK_READY
+from gaitbench.trajectory import JointTrajectory
 
 #: Per-leg joint order inside a step's role vector (support leg then swing leg).
 LEG = ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
 #: Mirror of one leg's angles onto the other: roll and yaw flip, pitch joints keep their sign.
 MIRROR = np.array([-1.0, -1.0, 1.0, 1.0, 1.0, -1.0])
-#: Darwin-OP walk-ready posture (robots/darwin-op.md), LEG_JOINTS order; the start ramp begins here.
-WALK_READY = np.array(
-    [0.0, 0.015, -0.631, 0.928, -0.524, -0.015, 0.0, -0.015, -0.631, 0.928, -0.524, 0.015]
-)
-#: Joint limits (rad) as rotations about +axis, LEG_JOINTS order (robots/darwin-op.md, source A').
-JOINT_LOWER = np.array(
-    [-2.5, -0.93, -1.68, 0.0, -1.39, -1.02, -0.66, -1.01, -1.77, 0.0, -1.38, -0.68]
-)
-JOINT_UPPER = np.array([0.69, 1.0, 0.5, 2.25, 1.22, 0.6, 2.42, 1.01, 0.45, 2.25, 1.24, 1.04])
 
 REFERENCE_PATH = Path(__file__).with_name("reference.json")
 
