@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from omegaconf import OmegaConf
 
-from gaitbench.supervisor import (
+from gaitbench.simulation import (
     SharedSimConfig,
     Supervisor,
     check_shared_sim_config,
@@ -147,7 +147,7 @@ class TestChecks:
 def test_imports_no_engine():
     """MuJoCo workers must not pay for pydrake: the shared rules import neither engine."""
     code = (
-        "import sys, gaitbench.supervisor; "
+        "import sys, gaitbench.simulation; "
         "print(sorted({m.split('.')[0] for m in sys.modules} & {'pydrake', 'mujoco'}))"
     )
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)

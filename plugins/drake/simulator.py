@@ -35,7 +35,7 @@ from pydrake.trajectories import BsplineTrajectory
 
 from gaitbench.episode import Episode
 from gaitbench.robot import DRAKE_NAMESPACE, FEET, LEG_JOINTS, TORSO, WALK_READY, urdf
-from gaitbench.supervisor import Supervisor, guarded_episode, stop_times
+from gaitbench.simulation import Supervisor, guarded_episode, stop_times
 from gaitbench.trajectory import JointTrajectory
 
 

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 from gaitbench.hookspecs import hookimpl
-from gaitbench.supervisor import (
+from gaitbench.simulation import (
     SharedSimConfig,
     check_choices,
     check_positive,

@@ -18,7 +18,7 @@ from gaitbench_plugins.mujoco import check_sim_config
 
 from gaitbench.episode import Episode
 from gaitbench.robot import FEET, LEG_JOINTS, TORSO, WALK_READY, urdf
-from gaitbench.supervisor import Supervisor, guarded_episode, stop_times
+from gaitbench.simulation import Supervisor, guarded_episode, stop_times
 from gaitbench.trajectory import JointTrajectory
 
 INTEGRATORS = {
