@@ -1,25 +1,27 @@
-"""The paper's episode rules, shared by every simulator plugin so that engines cannot drift apart.
+"""The engine-independent episode, shared by every simulator plugin so that engines cannot drift.
 
-Engine-independent (numpy only, no pydrake or mujoco import, so a MuJoCo worker never pays for
-Drake): the config fields every engine shares and their check, where an episode stops, which
-trajectories can be simulated, and :class:`Supervisor`, which an engine feeds at every stop
-and which decides fall / goal / timeout and builds the :class:`~gaitbench.episode.Episode`.
-An engine only builds its model, resets it, advances it to the next stop and reads the state.
+numpy only (no pydrake or mujoco import, so a MuJoCo worker never pays for Drake): the config
+fields every engine shares and their check, where an episode stops, which trajectories can be
+simulated, :class:`Supervisor`, which decides fall / goal / timeout at every stop and builds the
+:class:`~gaitbench.episode.Episode`, and :class:`Engine`, the episode loop around them. An
+engine plugin subclasses :class:`Engine` and only builds its model, loads the servo targets,
+resets, advances to the next stop and reads the state (docs/architecture.md, "Adding an engine").
 """
 
 from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Iterable, Mapping
+from abc import ABC, abstractmethod
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar, TypeVar
 
 import numpy as np
 
 from gaitbench import robot
 from gaitbench.episode import Episode
-from gaitbench.robot import LEG_JOINTS, STANDING_TORSO_HEIGHT
+from gaitbench.robot import LEG_JOINTS, STANDING_TORSO_HEIGHT, WALK_READY
 from gaitbench.trajectory import JointTrajectory
 
 START_POSTURES = ("first_knot", "walk_ready")
@@ -239,3 +241,105 @@ class Supervisor:
                 "max_torso_tilt_deg": math.degrees(math.acos(min(1.0, self.least_cos_tilt))),
             },
         )
+
+
+Orientation = TypeVar("Orientation")
+
+
+def stand_on_soles(
+    orientations: Sequence[Orientation], heights: Sequence[Sequence[float]], sphere_radius: float
+) -> tuple[Orientation, float]:
+    """The torso pose over x = y = 0 that stands the robot on its soles: no drop, no penetration.
+
+    With the torso at the origin, ``orientations[f]`` is the torso orientation that puts foot f
+    flat and ``heights[f]`` the height of each foot's lowest sphere centre under it. The first
+    foot that is then the lower one stands flat (both, in the ready posture); the torso height
+    returned rests the lowest sphere on the ground. Engines compute both in their own arithmetic.
+    """
+    lower = [foot for foot, under in enumerate(heights) if under[foot] <= min(under) + 1e-9]
+    standing = lower[0] if lower else len(heights) - 1
+    return orientations[standing], sphere_radius - min(heights[standing])
+
+
+@dataclass(frozen=True)
+class RobotState:
+    """What the supervisor reads at a stop, the same from every engine."""
+
+    #: Torso origin (x, y, z) in the world (m).
+    base: np.ndarray
+    #: Torso orientation R_WB (3 x 3); its last column is the torso's z axis in the world.
+    orientation: np.ndarray
+    #: Leg joint angles (rad), LEG_JOINTS order.
+    joints: np.ndarray
+
+
+class Engine(ABC):
+    """One engine's robot, built once per process; :meth:`run_episode` is the shared episode.
+
+    A subclass fills in the engine's part: :meth:`build`, :meth:`load`, :meth:`reset`,
+    :meth:`advance_to`, :meth:`state_is_finite` and :meth:`read_state`. The trajectory checks,
+    the joints' mapping by name, the start posture (``start_posture``), the stop schedule, the
+    NaN check, the supervisor and turning the engine's ``errors`` into failed episodes are here,
+    so that every engine runs the same episode.
+    """
+
+    #: The simulator's plugin name: it prefixes an engine error in a failed episode's reason.
+    name: ClassVar[str]
+    #: What the engine raises for a gait it cannot simulate (solver failure, bad numerics).
+    errors: ClassVar[tuple[type[BaseException], ...]]
+
+    def __init__(self, sim_cfg: Any) -> None:
+        """Build the model once; ``build_seconds`` is what that cost."""
+        self.cfg = sim_cfg
+        build_start = time.perf_counter()
+        self.build()
+        self.build_seconds = time.perf_counter() - build_start
+
+    @abstractmethod
+    def build(self) -> None:
+        """Build the robot and its servos from ``self.cfg``; every episode reuses them."""
+
+    @abstractmethod
+    def load(self, trajectory: JointTrajectory, stops: np.ndarray) -> np.ndarray:
+        """Hand the servos ``trajectory``'s targets (its joints in LEG_JOINTS order) for an
+        episode that stops at ``stops``; returns the commanded angles at the stops (stops x 12),
+        which the tracking error is measured against."""
+
+    @abstractmethod
+    def reset(self, leg_positions: np.ndarray) -> None:
+        """Restore the initial state at t = 0 with the legs at ``leg_positions`` (LEG_JOINTS
+        order), standing on the soles (:func:`stand_on_soles`)."""
+
+    @abstractmethod
+    def advance_to(self, t: float) -> None:
+        """Simulate on until time ``t`` (s)."""
+
+    @abstractmethod
+    def state_is_finite(self) -> bool:
+        """Whether the engine's whole state is still finite (no NaN, no numerical reset)."""
+
+    @abstractmethod
+    def read_state(self) -> RobotState:
+        """The robot's state now."""
+
+    def run_episode(self, trajectory: JointTrajectory) -> Episode:
+        """Simulate one episode; a gait that cannot be simulated gives a failed Episode."""
+        return guarded_episode(trajectory, self._simulate, self.errors, self.name)
+
+    def _simulate(self, trajectory: JointTrajectory, wall_start: float) -> Episode:
+        cfg = self.cfg
+        trajectory = trajectory.in_order(LEG_JOINTS)
+        stops = stop_times(float(cfg.max_seconds), float(cfg.path_rate), trajectory.cycle_seconds)
+        q_desired = self.load(trajectory, stops)
+        self.reset(WALK_READY if cfg.start_posture == "walk_ready" else trajectory.positions[0])
+        supervisor = Supervisor(cfg, trajectory.cycle_seconds, self.read_state().base)
+        for stop, q_d in zip(stops.tolist(), q_desired, strict=True):
+            self.advance_to(stop)
+            if not self.state_is_finite():
+                return Episode.failed(
+                    f"state became NaN before t = {stop:.3f} s", time.perf_counter() - wall_start
+                )
+            state = self.read_state()
+            if supervisor.observe(stop, state.base, state.orientation[2, 2], state.joints - q_d):
+                break
+        return supervisor.episode(time.perf_counter() - wall_start)

@@ -33,6 +33,17 @@ class JointTrajectory:
         if self.positions.shape != shape or self.velocities.shape != shape:
             raise ValueError(f"trajectory arrays must have shape {shape}")
 
+    def in_order(self, joints: tuple[str, ...]) -> JointTrajectory:
+        """The same targets with the columns in ``joints`` order (simulators map by name)."""
+        columns = [self.joints.index(name) for name in joints]
+        return JointTrajectory(
+            self.times,
+            self.positions[:, columns],
+            self.velocities[:, columns],
+            self.cycle_seconds,
+            joints=joints,
+        )
+
     def at(self, t: float) -> np.ndarray:
         """Positions at time ``t`` by linear interpolation (for tests and plots)."""
         return np.array(

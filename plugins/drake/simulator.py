@@ -9,7 +9,6 @@ never does either.
 
 from __future__ import annotations
 
-import time
 import xml.etree.ElementTree as ElementTree
 from typing import Any
 
@@ -33,9 +32,8 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
 from pydrake.trajectories import BsplineTrajectory
 
-from gaitbench.episode import Episode
 from gaitbench.robot import DRAKE_NAMESPACE, FEET, LEG_JOINTS, TORSO, WALK_READY, urdf
-from gaitbench.simulation import Supervisor, guarded_episode, stop_times
+from gaitbench.simulation import Engine, RobotState, stand_on_soles
 from gaitbench.trajectory import JointTrajectory
 
 
@@ -52,8 +50,12 @@ def model_text(mass_scale: float, friction: float) -> str:
     return ElementTree.tostring(robot, encoding="unicode")
 
 
-class DrakeSimulator:
+class DrakeSimulator(Engine):
     """One diagram per process; ``run_episode`` resets it and replays a trajectory."""
+
+    name = "drake"
+    #: Drake reports solver failures and bad numerics as RuntimeError or ValueError.
+    errors = (RuntimeError, ValueError)
 
     def __init__(
         self,
@@ -69,7 +71,6 @@ class DrakeSimulator:
         diagram's; without either the diagram is exactly the optimisation one.
         """
         check_sim_config(sim_cfg)
-        self.cfg = sim_cfg
         #: How far ahead (s) the servo targets are read: one step for the symplectic servo.
         self.target_lead = (
             float(sim_cfg.time_step) if sim_cfg.servo_discretization == "symplectic" else 0.0
@@ -79,13 +80,12 @@ class DrakeSimulator:
         self.frame_rate = float(frame_rate)
         self.visualizer = None
         self.state_log = None
-        build_start = time.perf_counter()
-        self._build()
-        self.build_seconds = time.perf_counter() - build_start
+        super().__init__(sim_cfg)
 
     # --- construction ---------------------------------------------------------------
 
-    def _build(self) -> None:
+    def build(self) -> None:
+        """Plant, scene graph and trajectory source, with the servo gains and limits set."""
         cfg = self.cfg
         builder = DiagramBuilder()
         plant_config = MultibodyPlantConfig(
@@ -217,22 +217,23 @@ class DrakeSimulator:
 
     # --- episode --------------------------------------------------------------------
 
-    def start_positions(self, trajectory: JointTrajectory) -> np.ndarray:
-        """Leg joint angles (LEG_JOINTS order) the episode starts from."""
-        if self.cfg.start_posture == "walk_ready":
-            return WALK_READY.copy()
-        return trajectory.positions[0, self._trajectory_columns(trajectory)]
+    def set_trajectory(self, trajectory: JointTrajectory) -> BsplineTrajectory:
+        """Swap the trajectory (LEG_JOINTS order) into the source, no rebuild; returns the
+        desired-state spline."""
+        desired = self._desired_state_trajectory(
+            trajectory.times, trajectory.positions, trajectory.velocities
+        )
+        self.trajectory_source.UpdateTrajectory(desired)
+        return desired
 
-    def _trajectory_columns(self, trajectory: JointTrajectory) -> list[int]:
-        """Trajectory columns in LEG_JOINTS order (a trajectory may order its joints otherwise)."""
-        return [trajectory.joints.index(name) for name in LEG_JOINTS]
+    def load(self, trajectory: JointTrajectory, stops: np.ndarray) -> np.ndarray:
+        desired = self.set_trajectory(trajectory)
+        # The source's value at t - lead is the target at t, in actuator order.
+        q_desired = [desired.value(stop - self.target_lead)[: len(LEG_JOINTS), 0] for stop in stops]
+        return np.array(q_desired)[:, np.argsort(self.actuator_columns)]
 
     def reset(self, leg_positions: np.ndarray) -> None:
-        """Restore the initial Context, then stand the robot on its soles over x = y = 0.
-
-        The torso is oriented so that the lower foot is flat (both, in the ready posture) and
-        lowered until the lowest foot sphere touches the ground: no drop, no penetration.
-        """
+        """Restore the initial Context, then stand the robot on its soles over x = y = 0."""
         self.context.SetTimeStateAndParametersFrom(self.default_context)
         if self.state_log is not None:
             self.state_log.FindMutableLog(self.context).Clear()
@@ -241,68 +242,27 @@ class DrakeSimulator:
         self.plant.SetPositions(self.plant_context, q)
         self.plant.SetFreeBodyPose(self.plant_context, self.torso, RigidTransform())
         # With the torso at the world origin, poses in world are poses in the torso frame B.
-        p_BS_feet = [
-            self.plant.EvalBodyPoseInWorld(self.plant_context, foot).multiply(centers.T)
-            for foot, centers in zip(self.foot_bodies, self.foot_sphere_centers, strict=True)
+        X_BF = [
+            self.plant.EvalBodyPoseInWorld(self.plant_context, foot) for foot in self.foot_bodies
         ]
-        for foot in self.foot_bodies:
-            R_WB = self.plant.EvalBodyPoseInWorld(self.plant_context, foot).rotation().inverse()
-            heights = [R_WB.multiply(p_BS)[2].min() for p_BS in p_BS_feet]
-            if heights[self.foot_bodies.index(foot)] <= min(heights) + 1e-9:
-                break
-        base_height = self.foot_sphere_radius - min(heights)
+        p_BS_feet = [
+            X.multiply(centers.T) for X, centers in zip(X_BF, self.foot_sphere_centers, strict=True)
+        ]
+        flat = [X.rotation().inverse() for X in X_BF]
+        heights = [[R_WB.multiply(p_BS)[2].min() for p_BS in p_BS_feet] for R_WB in flat]
+        R_WB, base_height = stand_on_soles(flat, heights, self.foot_sphere_radius)
         self.plant.SetFreeBodyPose(
             self.plant_context, self.torso, RigidTransform(R_WB, [0.0, 0.0, base_height])
         )
         self.simulator.Initialize()
 
-    def run_episode(self, trajectory: JointTrajectory) -> Episode:
-        """Simulate one episode; a gait that cannot be simulated gives a failed Episode."""
-        # Drake reports solver failures and bad numerics as RuntimeError or ValueError.
-        return guarded_episode(trajectory, self._simulate, (RuntimeError, ValueError), "drake")
+    def advance_to(self, t: float) -> None:
+        self.simulator.AdvanceTo(t)
 
-    def set_trajectory(self, trajectory: JointTrajectory) -> BsplineTrajectory:
-        """Swap the trajectory into the source (no rebuild); returns the desired-state spline."""
-        columns = self._trajectory_columns(trajectory)
-        desired = self._desired_state_trajectory(
-            trajectory.times, trajectory.positions[:, columns], trajectory.velocities[:, columns]
-        )
-        self.trajectory_source.UpdateTrajectory(desired)
-        return desired
+    def state_is_finite(self) -> bool:
+        return bool(np.all(np.isfinite(self.plant.GetPositionsAndVelocities(self.plant_context))))
 
-    def _simulate(self, trajectory: JointTrajectory, wall_start: float) -> Episode:
-        desired = self.set_trajectory(trajectory)
-        self.reset(self.start_positions(trajectory))
-        q_desired_rows = slice(0, len(LEG_JOINTS))
-        supervisor = Supervisor(
-            self.cfg,
-            trajectory.cycle_seconds,
-            self.torso.EvalPoseInWorld(self.plant_context).translation(),
-        )
-        stops = stop_times(
-            float(self.cfg.max_seconds), float(self.cfg.path_rate), trajectory.cycle_seconds
-        )
-        for stop in stops:
-            self.simulator.AdvanceTo(stop)
-            state = self.plant.GetPositionsAndVelocities(self.plant_context)
-            if not np.all(np.isfinite(state)):
-                return Episode.failed(
-                    f"state became NaN before t = {stop:.3f} s", time.perf_counter() - wall_start
-                )
-            X_WB = self.torso.EvalPoseInWorld(self.plant_context)
-            q_error = (
-                state[self.joint_position_indices]
-                - desired.value(stop - self.target_lead)[q_desired_rows, 0][
-                    self._inverse_actuator_columns
-                ]
-            )
-            if supervisor.observe(
-                stop, X_WB.translation(), X_WB.rotation().matrix()[2, 2], q_error
-            ):
-                break
-        return supervisor.episode(time.perf_counter() - wall_start)
-
-    @property
-    def _inverse_actuator_columns(self) -> np.ndarray:
-        """Maps actuator-ordered rows back to LEG_JOINTS order."""
-        return np.argsort(self.actuator_columns)
+    def read_state(self) -> RobotState:
+        X_WB = self.torso.EvalPoseInWorld(self.plant_context)
+        joints = self.plant.GetPositions(self.plant_context)[self.joint_position_indices]
+        return RobotState(X_WB.translation(), X_WB.rotation().matrix(), joints)
