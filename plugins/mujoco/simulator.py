@@ -8,7 +8,6 @@ plus a posture, so repeated episodes are bit-identical.
 
 from __future__ import annotations
 
-import time
 import xml.etree.ElementTree as ElementTree
 from typing import Any
 
@@ -16,9 +15,8 @@ import mujoco
 import numpy as np
 from gaitbench_plugins.mujoco import check_sim_config
 
-from gaitbench.episode import Episode
-from gaitbench.robot import FEET, LEG_JOINTS, TORSO, WALK_READY, urdf
-from gaitbench.simulation import Supervisor, guarded_episode, stop_times
+from gaitbench.robot import FEET, LEG_JOINTS, TORSO, urdf
+from gaitbench.simulation import Engine, RobotState, stand_on_soles
 from gaitbench.trajectory import JointTrajectory
 
 INTEGRATORS = {
@@ -27,7 +25,7 @@ INTEGRATORS = {
     "euler": mujoco.mjtIntegrator.mjINT_EULER,
 }
 CONES = {"pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL, "elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC}
-#: MuJoCo replaces a non-finite acceleration by a reset and counts this warning: a failed episode.
+#: The warnings MuJoCo counts when it resets a non-finite state: a failed episode.
 BAD_NUMERICS = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQPOS)
 
 
@@ -84,17 +82,20 @@ def hold(times: np.ndarray, values: np.ndarray, at: np.ndarray) -> np.ndarray:
     return np.stack([np.interp(at, times, values[:, j]) for j in range(values.shape[1])], axis=1)
 
 
-class MujocoSimulator:
+class MujocoSimulator(Engine):
     """One compiled model per process; ``run_episode`` resets it and replays a trajectory."""
+
+    name = "mujoco"
+    errors = (mujoco.FatalError, ValueError)
 
     def __init__(self, sim_cfg: Any) -> None:
         check_sim_config(sim_cfg)
-        self.cfg = sim_cfg
-        build_start = time.perf_counter()
-        self.model = build_model(sim_cfg)
-        self.data = mujoco.MjData(self.model)
-        self.build_seconds = time.perf_counter() - build_start
-        model = self.model
+        super().__init__(sim_cfg)
+
+    def build(self) -> None:
+        """The compiled model, its data, and where the legs, torso and foot spheres are in it."""
+        self.model = model = build_model(self.cfg)
+        self.data = mujoco.MjData(model)
         self.torso = model.body(TORSO).id
         self.joint_qpos = np.array([model.jnt_qposadr[model.joint(n).id] for n in LEG_JOINTS])
         self.actuator_columns = np.array(
@@ -110,80 +111,57 @@ class MujocoSimulator:
         self.foot_bodies = [model.body(foot).id for foot in FEET]
         (self.foot_sphere_radius,) = set(model.geom_size[np.concatenate(self.foot_geoms), 0])
 
-    def start_positions(self, trajectory: JointTrajectory) -> np.ndarray:
-        """Leg joint angles (LEG_JOINTS order) the episode starts from."""
-        if self.cfg.start_posture == "walk_ready":
-            return WALK_READY.copy()
-        return trajectory.positions[0, [trajectory.joints.index(n) for n in LEG_JOINTS]]
+    def load(self, trajectory: JointTrajectory, stops: np.ndarray) -> np.ndarray:
+        """Per-step actuator inputs q_d + (kd / kp) v_d up to the last stop, speeds clipped to
+        the servo's."""
+        dt = self.model.opt.timestep
+        times = np.arange(round(stops[-1] / dt)) * dt
+        limit = float(self.cfg.velocity_limit)
+        q_desired = hold(trajectory.times, trajectory.positions, times)
+        v_desired = np.clip(hold(trajectory.times, trajectory.velocities, times), -limit, limit)
+        controls = q_desired + float(self.cfg.kd) / float(self.cfg.kp) * v_desired
+        self.controls = np.ascontiguousarray(controls[:, self.actuator_columns])
+        return hold(trajectory.times, trajectory.positions, stops)
 
     def reset(self, leg_positions: np.ndarray) -> None:
-        """Reset the data, then stand the robot on its soles over x = y = 0, as Drake does.
-
-        The torso is oriented so that the lower foot is flat and lowered until the lowest foot
-        sphere touches the ground: no drop, no penetration.
-        """
+        """Reset the data, then stand the robot on its soles over x = y = 0, as Drake does."""
         model, data = self.model, self.data
         mujoco.mj_resetData(model, data)
+        self.step = 0
         data.qpos[self.joint_qpos] = leg_positions
         data.qpos[:7] = [0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0]
         mujoco.mj_kinematics(model, data)
         # With the torso at the world origin, world coordinates are torso coordinates.
         centres = [data.geom_xpos[geoms] for geoms in self.foot_geoms]
-        for foot in self.foot_bodies:
-            R_WB = data.xmat[foot].reshape(3, 3).T
-            heights = [(centre @ R_WB.T)[:, 2].min() for centre in centres]
-            if heights[self.foot_bodies.index(foot)] <= min(heights) + 1e-9:
-                break
+        flat = [data.xmat[foot].reshape(3, 3).T for foot in self.foot_bodies]
+        heights = [[(centre @ R_WB.T)[:, 2].min() for centre in centres] for R_WB in flat]
+        R_WB, base_height = stand_on_soles(flat, heights, self.foot_sphere_radius)
         quaternion = np.zeros(4)
         mujoco.mju_mat2Quat(quaternion, R_WB.flatten())
-        data.qpos[:3] = [0.0, 0.0, self.foot_sphere_radius - min(heights)]
+        data.qpos[:3] = [0.0, 0.0, base_height]
         data.qpos[3:7] = quaternion
         mujoco.mj_forward(model, data)
 
-    def run_episode(self, trajectory: JointTrajectory) -> Episode:
-        """Simulate one episode; a gait that cannot be simulated gives a failed Episode."""
-        return guarded_episode(
-            trajectory, self._simulate, (mujoco.FatalError, ValueError), "mujoco"
+    def advance_to(self, t: float) -> None:
+        """Step with each step's precomputed servo input; MuJoCo's time step divides the stops."""
+        stop_step = round(t / self.model.opt.timestep)
+        model, data, ctrl = self.model, self.data, self.data.ctrl
+        for step in range(self.step, stop_step):
+            ctrl[:] = self.controls[step]
+            mujoco.mj_step(model, data)
+        self.step = stop_step
+
+    def state_is_finite(self) -> bool:
+        """MuJoCo replaces a non-finite acceleration by a reset and counts a warning: not finite."""
+        data = self.data
+        if any(data.warning[w].number for w in BAD_NUMERICS):
+            return False
+        return bool(np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel)))
+
+    def read_state(self) -> RobotState:
+        data = self.data
+        return RobotState(
+            data.xpos[self.torso].copy(),
+            data.xmat[self.torso].reshape(3, 3).copy(),
+            data.qpos[self.joint_qpos],
         )
-
-    def _controls(self, trajectory: JointTrajectory, times: np.ndarray) -> np.ndarray:
-        """Per-step actuator inputs q_d + (kd / kp) v_d, speeds clipped to the servo's."""
-        columns = [trajectory.joints.index(name) for name in LEG_JOINTS]
-        limit = float(self.cfg.velocity_limit)
-        q_desired = hold(trajectory.times, trajectory.positions[:, columns], times)
-        v_desired = np.clip(
-            hold(trajectory.times, trajectory.velocities[:, columns], times), -limit, limit
-        )
-        controls = q_desired + float(self.cfg.kd) / float(self.cfg.kp) * v_desired
-        return np.ascontiguousarray(controls[:, self.actuator_columns])
-
-    def _simulate(self, trajectory: JointTrajectory, wall_start: float) -> Episode:
-        cfg, model, data = self.cfg, self.model, self.data
-        self.reset(self.start_positions(trajectory))
-        dt = model.opt.timestep
-        stops = stop_times(float(cfg.max_seconds), float(cfg.path_rate), trajectory.cycle_seconds)
-        stop_steps = np.round(stops / dt).astype(int)
-        controls = self._controls(trajectory, np.arange(stop_steps[-1]) * dt)
-        columns = [trajectory.joints.index(name) for name in LEG_JOINTS]
-        q_desired_at_stops = hold(trajectory.times, trajectory.positions[:, columns], stops)
-
-        supervisor = Supervisor(cfg, trajectory.cycle_seconds, data.xpos[self.torso].copy())
-        first_step = 0
-        ctrl = data.ctrl
-        for stop_index, (stop, stop_step) in enumerate(zip(stops, stop_steps, strict=True)):
-            for step in range(first_step, stop_step):
-                ctrl[:] = controls[step]
-                mujoco.mj_step(model, data)
-            first_step = stop_step
-            if any(data.warning[w].number for w in BAD_NUMERICS) or not (
-                np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel))
-            ):
-                return Episode.failed(
-                    f"state became NaN before t = {stop:.3f} s", time.perf_counter() - wall_start
-                )
-            q_error = data.qpos[self.joint_qpos] - q_desired_at_stops[stop_index]
-            if supervisor.observe(
-                float(stop), data.xpos[self.torso].copy(), data.xmat[self.torso][8], q_error
-            ):
-                break
-        return supervisor.episode(time.perf_counter() - wall_start)
