@@ -21,10 +21,13 @@ import numpy as np
 
 from gaitbench import robot
 from gaitbench.episode import Episode
+from gaitbench.hookspecs import hookimpl
 from gaitbench.robot import LEG_JOINTS, STANDING_TORSO_HEIGHT, WALK_READY
 from gaitbench.trajectory import JointTrajectory
 
 START_POSTURES = ("first_knot", "walk_ready")
+#: The largest time step (s) an engine accepts.
+MAX_TIME_STEP = 0.02
 
 
 @dataclass
@@ -70,11 +73,11 @@ def check_positive(cfg: Any, keys: Iterable[str]) -> None:
             raise ValueError(f"sim.{key} must be > 0, got {cfg[key]}")
 
 
-def fill_legacy_sim_keys(cfg: Any, plugin: str, legacy: Mapping[str, Any]) -> None:
-    """Give a logged run of simulator ``plugin`` the ``legacy`` values of keys it predates."""
-    if cfg.sim.plugin == plugin:
-        for key, value in legacy.items():
-            cfg.sim.setdefault(key, value)
+def check_time_step(cfg: Any) -> None:
+    """Reject an engine's ``time_step`` outside (0, MAX_TIME_STEP]."""
+    check_positive(cfg, ("time_step",))
+    if float(cfg.time_step) > MAX_TIME_STEP:
+        raise ValueError(f"sim.time_step must be in (0, {MAX_TIME_STEP}] s, got {cfg.time_step}")
 
 
 def check_choices(cfg: Any, choices: Mapping[str, Iterable[str]]) -> None:
@@ -343,3 +346,60 @@ class Engine(ABC):
             if supervisor.observe(stop, state.base, state.orientation[2, 2], state.joints - q_d):
                 break
         return supervisor.episode(time.perf_counter() - wall_start)
+
+
+# --- the plugin side -----------------------------------------------------------------
+
+
+def structured_config(schema: type, **overrides: Any) -> Any:
+    """A structured (typed) DictConfig of ``schema``'s defaults, for scripts and tests without
+    Hydra."""
+    from omegaconf import OmegaConf
+
+    cfg = OmegaConf.structured(schema)
+    for key, value in overrides.items():
+        cfg[key] = value
+    return cfg
+
+
+def simulator_hooks(
+    name: str,
+    factory: Callable[..., Engine],
+    schema: type,
+    check: Callable[[Any], None],
+    legacy: Mapping[str, Any],
+) -> dict[str, Callable[..., None]]:
+    """The hooks every simulator plugin implements alike, by hook name, for ``sim=<name>``.
+
+    They register ``factory`` as simulator ``name`` and ``schema`` as the config option
+    ``sim/<name>_schema``, run ``check`` on ``cfg.sim`` when ``sim.plugin`` is ``name``, and
+    give a logged run of ``name`` the ``legacy`` values of the keys it predates (what it ran
+    with). A plugin module takes them as its own: ``globals().update(simulator_hooks(...))``.
+    """
+
+    @hookimpl
+    def gaitbench_register_simulators(register: Callable[..., None]) -> None:
+        register(name, factory)
+
+    @hookimpl
+    def gaitbench_register_configs(register: Callable[..., None]) -> None:
+        register("sim", f"{name}_schema", schema)
+
+    @hookimpl
+    def gaitbench_check_config(cfg: Any) -> None:
+        if cfg.sim.plugin == name:
+            check(cfg.sim)
+
+    @hookimpl
+    def gaitbench_upgrade_run_config(cfg: Any) -> None:
+        if cfg.sim.plugin == name:
+            for key, value in legacy.items():
+                cfg.sim.setdefault(key, value)
+
+    hooks = (
+        gaitbench_register_simulators,
+        gaitbench_register_configs,
+        gaitbench_check_config,
+        gaitbench_upgrade_run_config,
+    )
+    return {hook.__name__: hook for hook in hooks}

@@ -7,17 +7,16 @@ config composition do not pay for Drake; :func:`make_simulator` imports it lazil
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-from gaitbench.hookspecs import hookimpl
 from gaitbench.simulation import (
     SharedSimConfig,
     check_choices,
-    check_positive,
     check_shared_sim_config,
-    fill_legacy_sim_keys,
+    check_time_step,
+    simulator_hooks,
+    structured_config,
 )
 
 if TYPE_CHECKING:
@@ -26,7 +25,7 @@ if TYPE_CHECKING:
 CONTACT_MODELS = ("point", "hydroelastic")
 DISCRETE_SOLVERS = ("sap",)
 SERVO_DISCRETIZATIONS = ("symplectic", "backward_euler")
-#: What runs logged before these keys existed simulated with.
+#: What runs logged before these keys existed (the servo armature and step) simulated with.
 LEGACY_VALUES = {"armature": 0.0, "servo_discretization": "backward_euler"}
 
 
@@ -64,12 +63,8 @@ class DrakeSimConfig(SharedSimConfig, DrakeEngineConfig):
 def check_sim_config(cfg: Any) -> None:
     """Reject settings that would make episodes meaningless, naming the key and what is allowed."""
     check_shared_sim_config(cfg)
-    check_positive(cfg, ("time_step",))
-    if not float(cfg.near_rigid_threshold) >= 0.0:
-        raise ValueError(f"sim.near_rigid_threshold must be >= 0, got {cfg.near_rigid_threshold}")
-    if float(cfg.time_step) > 0.02:
-        raise ValueError(f"sim.time_step must be in (0, 0.02] s, got {cfg.time_step}")
-    if float(cfg.near_rigid_threshold) > 1.0:
+    check_time_step(cfg)
+    if not 0.0 <= float(cfg.near_rigid_threshold) <= 1.0:
         raise ValueError(
             f"sim.near_rigid_threshold must be in [0, 1], got {cfg.near_rigid_threshold}"
         )
@@ -106,13 +101,8 @@ def check_symplectic_servo(cfg: Any) -> None:
 
 
 def default_sim_config(**overrides: Any) -> Any:
-    """A structured (typed) DictConfig of the defaults, for scripts and tests without Hydra."""
-    from omegaconf import OmegaConf
-
-    cfg = OmegaConf.structured(DrakeSimConfig)
-    for key, value in overrides.items():
-        cfg[key] = value
-    return cfg
+    """Drake's defaults as a typed DictConfig, for scripts and tests without Hydra."""
+    return structured_config(DrakeSimConfig, **overrides)
 
 
 def make_simulator(sim_cfg: Any, meshcat: Any = None, log_states: bool = False) -> DrakeSimulator:
@@ -126,24 +116,8 @@ def make_simulator(sim_cfg: Any, meshcat: Any = None, log_states: bool = False) 
     return DrakeSimulator(sim_cfg, meshcat=meshcat, log_states=log_states)
 
 
-@hookimpl
-def gaitbench_register_simulators(register: Callable[..., None]) -> None:
-    register("drake", make_simulator)
-
-
-@hookimpl
-def gaitbench_register_configs(register: Callable[..., None]) -> None:
-    register("sim", "drake_schema", DrakeSimConfig)
-
-
-@hookimpl
-def gaitbench_upgrade_run_config(cfg: Any) -> None:
-    """A Drake run logged before the servo armature and step existed ran without them."""
-    fill_legacy_sim_keys(cfg, "drake", LEGACY_VALUES)
-
-
-@hookimpl
-def gaitbench_check_config(cfg: Any) -> None:
-    """Check ``cfg.sim`` when the Drake simulator is selected."""
-    if cfg.sim.plugin == "drake":
-        check_sim_config(cfg.sim)
+# The hooks gaitbench_register_simulators, gaitbench_register_configs, gaitbench_check_config
+# and gaitbench_upgrade_run_config, as every simulator plugin has them.
+globals().update(
+    simulator_hooks("drake", make_simulator, DrakeSimConfig, check_sim_config, LEGACY_VALUES)
+)

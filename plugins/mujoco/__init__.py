@@ -6,17 +6,17 @@ generates the MuJoCo model from the Drake plugin's URDF. See docs/mujoco.md.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-from gaitbench.hookspecs import hookimpl
 from gaitbench.simulation import (
     SharedSimConfig,
     check_choices,
     check_positive,
     check_shared_sim_config,
-    fill_legacy_sim_keys,
+    check_time_step,
+    simulator_hooks,
+    structured_config,
 )
 
 if TYPE_CHECKING:
@@ -24,7 +24,7 @@ if TYPE_CHECKING:
 
 INTEGRATORS = ("implicitfast", "implicit", "euler")
 CONES = ("pyramidal", "elliptic")
-#: What runs logged before these keys existed simulated with.
+#: What runs logged before these keys existed (the servo armature) simulated with.
 LEGACY_VALUES = {"armature": 0.0}
 #: Without the servo armature MuJoCo's explicit servo spring on the light distal links is
 #: unstable beyond this step (s): the reference walk falls at 2 ms (docs/mujoco.md).
@@ -62,9 +62,8 @@ class MujocoSimConfig(SharedSimConfig, MujocoEngineConfig):
 def check_sim_config(cfg: Any) -> None:
     """Reject settings that would make episodes meaningless, naming the key and what is allowed."""
     check_shared_sim_config(cfg)
-    check_positive(cfg, ("time_step", "solref_timeconst", "solref_dampratio"))
-    if float(cfg.time_step) > 0.02:
-        raise ValueError(f"sim.time_step must be in (0, 0.02] s, got {cfg.time_step}")
+    check_time_step(cfg)
+    check_positive(cfg, ("solref_timeconst", "solref_dampratio"))
     # MuJoCo silently raises a time constant below two steps to two steps: refuse instead.
     if float(cfg.solref_timeconst) < 2 * float(cfg.time_step):
         raise ValueError(
@@ -80,13 +79,8 @@ def check_sim_config(cfg: Any) -> None:
 
 
 def default_sim_config(**overrides: Any) -> Any:
-    """A structured (typed) DictConfig of the defaults, for scripts and tests without Hydra."""
-    from omegaconf import OmegaConf
-
-    cfg = OmegaConf.structured(MujocoSimConfig)
-    for key, value in overrides.items():
-        cfg[key] = value
-    return cfg
+    """MuJoCo's defaults as a typed DictConfig, for scripts and tests without Hydra."""
+    return structured_config(MujocoSimConfig, **overrides)
 
 
 def make_simulator(sim_cfg: Any) -> MujocoSimulator:
@@ -96,24 +90,8 @@ def make_simulator(sim_cfg: Any) -> MujocoSimulator:
     return MujocoSimulator(sim_cfg)
 
 
-@hookimpl
-def gaitbench_register_simulators(register: Callable[..., None]) -> None:
-    register("mujoco", make_simulator)
-
-
-@hookimpl
-def gaitbench_register_configs(register: Callable[..., None]) -> None:
-    register("sim", "mujoco_schema", MujocoSimConfig)
-
-
-@hookimpl
-def gaitbench_upgrade_run_config(cfg: Any) -> None:
-    """A MuJoCo run logged before the servo armature existed ran without it."""
-    fill_legacy_sim_keys(cfg, "mujoco", LEGACY_VALUES)
-
-
-@hookimpl
-def gaitbench_check_config(cfg: Any) -> None:
-    """Check ``cfg.sim`` when the MuJoCo simulator is selected."""
-    if cfg.sim.plugin == "mujoco":
-        check_sim_config(cfg.sim)
+# The hooks gaitbench_register_simulators, gaitbench_register_configs, gaitbench_check_config
+# and gaitbench_upgrade_run_config, as every simulator plugin has them.
+globals().update(
+    simulator_hooks("mujoco", make_simulator, MujocoSimConfig, check_sim_config, LEGACY_VALUES)
+)
