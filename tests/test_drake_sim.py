@@ -9,7 +9,7 @@ from gaitbench_plugins.drake.simulator import DrakeSimulator
 from pydrake.geometry import Role
 
 from gaitbench.plugins import build_registry, make_plugin_manager
-from gaitbench.robot import LEG_JOINTS, WALK_READY
+from gaitbench.robot import JOINT_LOWER, JOINT_UPPER, LEG_JOINTS, WALK_READY
 from gaitbench.trajectory import JointTrajectory
 
 KNOT_SECONDS = 0.01
@@ -33,9 +33,13 @@ def simulator() -> DrakeSimulator:
 
 
 class TestConfig:
-    def test_defaults_pass_the_check(self):
-        """The default configuration is valid."""
-        check_sim_config(default_sim_config())
+    def test_the_check_accepts_steps_up_to_20_ms(self):
+        """The defaults pass; so does the largest step, 20 ms, which the symplectic servo still
+        steps stably with the armature; a step beyond it is refused, naming the range."""
+        assert check_sim_config(default_sim_config()) is None
+        assert check_sim_config(default_sim_config(time_step=0.02)) is None
+        with pytest.raises(ValueError, match=r"sim\.time_step must be in \(0, 0\.02\] s"):
+            check_sim_config(default_sim_config(time_step=0.021))
 
     @pytest.mark.parametrize(
         "key,value,allowed",
@@ -89,6 +93,11 @@ class TestModel:
         actuators = [plant.get_joint_actuator(i) for i in plant.GetJointActuatorIndices()]
         assert all(actuator.has_controller() for actuator in actuators)
         assert all(actuator.effort_limit() == pytest.approx(2.5) for actuator in actuators)
+
+    def test_joint_limits_are_the_robots(self, simulator):
+        """The plant's leg joint limits are gaitbench.robot's, which the gait model clips to."""
+        np.testing.assert_array_equal(simulator.joint_lower, JOINT_LOWER)
+        np.testing.assert_array_equal(simulator.joint_upper, JOINT_UPPER)
 
     def test_each_leg_joint_carries_the_servo_armature(self, simulator):
         """The reflected rotor inertia adds exactly ``armature`` to each leg joint's entry on the

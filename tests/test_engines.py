@@ -1,5 +1,6 @@
-"""Both engines reproduce, bit for bit, the episodes they simulated before the shared base.
+"""Both engines on the shared base (gaitbench.simulation.Engine) and their plugins' hooks.
 
+Both reproduce, bit for bit, the episodes they simulated before the shared base:
 ``fixtures/engine_episodes.json`` holds the records of the reference gait and perturbed copies
 (walking, falling, reaching the goal) as the engines produced them at the commit before issue
 15's refactor (6ae64d6). Regenerate it only for an intended change of the physics:
@@ -17,6 +18,11 @@ from gaitbench_plugins.drake.simulator import DrakeSimulator
 from gaitbench_plugins.mujoco import default_sim_config as mujoco_config
 from gaitbench_plugins.mujoco.simulator import MujocoSimulator
 from gaitbench_plugins.poly_tfs import default_gait_config, make_gait_model
+from omegaconf import OmegaConf
+
+from gaitbench.config import compose
+from gaitbench.plugins import make_plugin_manager
+from gaitbench.robot import LEG_JOINTS, WALK_READY
 
 FIXTURE = Path(__file__).parent / "fixtures" / "engine_episodes.json"
 #: Engine settings of each recorded case: the defaults (15 s), and 6-s episodes from the other
@@ -75,7 +81,7 @@ def test_episodes_equal_the_recorded_ones_bit_for_bit(case, recorded):
 
 
 def test_the_recorded_episodes_cover_every_ending(recorded):
-    """The fixture exercises goal, fall and timeout in both engines, so equality means much."""
+    """The fixture holds goals and falls in both engines, and timeouts, so equality means much."""
     endings = {
         case: {row["termination"] for row in rows} for case, rows in recorded["episodes"].items()
     }
@@ -83,6 +89,113 @@ def test_the_recorded_episodes_cover_every_ending(recorded):
     assert "timeout" in endings["drake_walk_ready_backward_euler"] | endings["mujoco_walk_ready"]
     distances = [row["distance"] for rows in recorded["episodes"].values() for row in rows]
     assert all(math.isfinite(distance) for distance in distances)
+
+
+def ready_posture(**deltas: float) -> np.ndarray:
+    """The walk-ready posture with ``deltas`` (rad) added to the named joints."""
+    posture = WALK_READY.copy()
+    for name, delta in deltas.items():
+        posture[LEG_JOINTS.index(name)] += delta
+    return posture
+
+
+#: The right leg drawn up 2 cm: the left foot must stand, flat.
+RIGHT_LEG_BENT = ready_posture(r_hip_pitch=-0.2, r_knee=0.4, r_ankle_pitch=-0.2)
+
+
+def soles(simulator) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """Each foot's sphere centre heights and z axis in the world, as the engine has them now."""
+    if isinstance(simulator, DrakeSimulator):
+        plant, context = simulator.plant, simulator.plant_context
+        poses = [plant.EvalBodyPoseInWorld(context, foot) for foot in simulator.foot_bodies]
+        heights = [
+            X.multiply(c.T)[2] for X, c in zip(poses, simulator.foot_sphere_centers, strict=True)
+        ]
+        return heights, [X.rotation().matrix()[:, 2] for X in poses]
+    data = simulator.data
+    heights = [data.geom_xpos[geoms][:, 2] for geoms in simulator.foot_geoms]
+    return heights, [data.xmat[foot].reshape(3, 3)[:, 2] for foot in simulator.foot_bodies]
+
+
+@pytest.mark.parametrize(
+    "engine,config", [(DrakeSimulator, drake_config), (MujocoSimulator, mujoco_config)]
+)
+@pytest.mark.parametrize("posture,right_lift", [(WALK_READY, 0.0), (RIGHT_LEG_BENT, 0.015)])
+def test_reset_rests_the_robot_on_its_soles(engine, config, posture, right_lift):
+    """After reset the lowest foot sphere touches the ground (no drop, no penetration), one sole
+    is exactly flat and the torso is over x = y = 0. In the ready posture both soles lie within
+    0.1 mm of the ground (its angles are rounded); with the right leg drawn up the left sole
+    stands flat and the right foot hangs clear."""
+    simulator = engine(config())
+    simulator.reset(np.array(posture))
+    heights, z_axes = soles(simulator)
+    radius = simulator.foot_sphere_radius
+    assert min(foot.min() for foot in heights) == pytest.approx(radius, abs=1e-12)
+    flat = [np.allclose(z_axis, [0.0, 0.0, 1.0], rtol=0.0, atol=1e-12) for z_axis in z_axes]
+    assert any(flat)
+    np.testing.assert_allclose(simulator.read_state().base[:2], 0.0, atol=1e-12)
+    left, right = heights
+    if right_lift:
+        assert flat[0]
+        np.testing.assert_allclose(left, radius, atol=1e-12)
+        assert right.min() > radius + right_lift
+    else:
+        np.testing.assert_allclose(np.concatenate(heights), radius, atol=1e-4)
+
+
+def test_a_state_that_blows_up_fails_the_episode(tmp_path, monkeypatch):
+    """An explicit servo far too stiff for its step: MuJoCo resets the diverging state and
+    warns (in MUJOCO_LOG.TXT, kept out of the checkout), which the shared NaN check turns into
+    a failed episode at the next stop."""
+    monkeypatch.chdir(tmp_path)
+    cfg = mujoco_config(
+        integrator="euler",
+        kp=1e9,
+        kd=1e3,
+        effort_limit=1e12,
+        time_step=0.01,
+        solref_timeconst=0.02,
+        armature=1e-4,
+        max_seconds=2.0,
+    )
+    gait = make_gait_model(default_gait_config())
+    episode = MujocoSimulator(cfg).run_episode(gait.trajectory(gait.reference(), 2.0))
+    assert episode.termination == "failed"
+    assert episode.failure == "state became NaN before t = 0.250 s"
+    assert "Nan, Inf or huge value in QACC" in (tmp_path / "MUJOCO_LOG.TXT").read_text()
+
+
+@pytest.fixture(scope="module")
+def plugins() -> dict:
+    manager = make_plugin_manager()
+    return {name: manager.get_plugin(name) for name in ("drake", "mujoco")}
+
+
+class TestPluginHooks:
+    """simulator_hooks gives each engine plugin the same four hooks, gated by its name."""
+
+    def test_each_registers_its_factory_and_schema(self, plugins):
+        for name, plugin in plugins.items():
+            simulators, configs = [], []
+            plugin.gaitbench_register_simulators(register=lambda *a, out=simulators: out.append(a))
+            plugin.gaitbench_register_configs(register=lambda *a, out=configs: out.append(a))
+            assert simulators == [(name, plugin.make_simulator)]
+            assert [(group, option) for group, option, _ in configs] == [("sim", f"{name}_schema")]
+
+    def test_each_checks_only_its_own_sim_config(self, plugins):
+        """MuJoCo's check refuses sim=mujoco with too soft a contact step; Drake's ignores it."""
+        cfg = compose(["sim=mujoco", "sim.solref_timeconst=0.001"])
+        plugins["drake"].gaitbench_check_config(cfg=cfg)
+        with pytest.raises(ValueError, match=r"sim\.solref_timeconst"):
+            plugins["mujoco"].gaitbench_check_config(cfg=cfg)
+
+    def test_each_fills_only_its_own_legacy_keys(self, plugins):
+        """A logged Drake run without the armature keys gets Drake's legacy values only."""
+        cfg = OmegaConf.create({"sim": {"plugin": "drake", "time_step": 0.008}})
+        plugins["mujoco"].gaitbench_upgrade_run_config(cfg=cfg)
+        assert "armature" not in cfg.sim
+        plugins["drake"].gaitbench_upgrade_run_config(cfg=cfg)
+        assert (cfg.sim.armature, cfg.sim.servo_discretization) == (0.0, "backward_euler")
 
 
 def capture() -> None:

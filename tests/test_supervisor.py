@@ -8,10 +8,12 @@ import numpy as np
 import pytest
 from omegaconf import OmegaConf
 
+from gaitbench import robot
 from gaitbench.simulation import (
     SharedSimConfig,
     Supervisor,
     check_shared_sim_config,
+    stand_on_soles,
     stop_times,
     trajectory_problem,
 )
@@ -118,8 +120,21 @@ def checked(**overrides) -> None:
 
 
 class TestChecks:
-    def test_defaults_pass(self):
-        checked()
+    def test_the_defaults_are_the_robots_figures(self):
+        """The servo and mass defaults are gaitbench.robot's: MX-28 at 12 V, 2.9 kg."""
+        defaults = SharedSimConfig()
+        assert (defaults.kp, defaults.kd) == (20.0, 0.5)
+        assert (defaults.effort_limit, defaults.velocity_limit) == (2.5, 5.76)
+        assert defaults.armature == robot.SERVO_ARMATURE == 0.0033
+        assert defaults.mass_scale * robot.URDF_MASS == pytest.approx(2.9)
+
+    def test_fall_height_must_stay_below_the_standing_torso(self):
+        """The check accepts the defaults and a fall height just under the straight-leg torso
+        height, and refuses that height itself."""
+        assert checked() is None
+        assert checked(fall_height=robot.STANDING_TORSO_HEIGHT - 1e-6) is None
+        with pytest.raises(ValueError, match=r"sim\.fall_height must be in \(0, 0\.3417\)"):
+            checked(fall_height=robot.STANDING_TORSO_HEIGHT)
 
     @pytest.mark.parametrize(
         "key,value",
@@ -144,11 +159,30 @@ class TestChecks:
         assert "positions contain NaN" in trajectory_problem(nan)
 
 
-def test_imports_no_engine():
-    """MuJoCo workers must not pay for pydrake: the shared rules import neither engine."""
+class TestStandOnSoles:
+    FLAT_LEFT, FLAT_RIGHT = "left flat", "right flat"
+
+    def test_the_foot_that_is_lower_when_flat_stands(self):
+        """Flat on the left foot the right one would be lower: the right foot stands, and the
+        torso rises until its lowest sphere (centre -0.32) touches the ground."""
+        orientations = [self.FLAT_LEFT, self.FLAT_RIGHT]
+        heights = [[-0.30, -0.31], [-0.29, -0.32]]
+        assert stand_on_soles(orientations, heights, 0.005) == (self.FLAT_RIGHT, 0.325)
+
+    def test_with_both_feet_level_the_first_stands(self):
+        """In the ready posture both soles are level: the left foot's orientation is taken."""
+        orientations = [self.FLAT_LEFT, self.FLAT_RIGHT]
+        heights = [[-0.317, -0.317], [-0.317, -0.317]]
+        assert stand_on_soles(orientations, heights, 0.005) == (self.FLAT_LEFT, 0.322)
+
+
+def test_the_core_imports_no_engine_and_no_plugin():
+    """MuJoCo workers must not pay for pydrake: the robot and the shared episode import neither
+    engine, no plugin and no tracker."""
     code = (
-        "import sys, gaitbench.simulation; "
-        "print(sorted({m.split('.')[0] for m in sys.modules} & {'pydrake', 'mujoco'}))"
+        "import sys, gaitbench.robot, gaitbench.simulation; "
+        "print(sorted({m.split('.')[0] for m in sys.modules} & "
+        "{'pydrake', 'mujoco', 'gaitbench_plugins', 'mlflow'}))"
     )
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert result.returncode == 0 and result.stdout.strip() == "[]", result.stderr
