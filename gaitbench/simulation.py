@@ -256,8 +256,10 @@ def stand_on_soles(
 
     With the torso at the origin, ``orientations[f]`` is the torso orientation that puts foot f
     flat and ``heights[f]`` the height of each foot's lowest sphere centre under it. The first
-    foot that is then the lower one stands flat (both, in the ready posture); the torso height
-    returned rests the lowest sphere on the ground. Engines compute both in their own arithmetic.
+    foot that is then the lower one is set flat; if none is, the last (in the ready posture the
+    rounded angles tilt the soles 0.8 mrad against each other, and both lie within 0.1 mm of
+    the ground). The torso height returned rests the lowest sphere on the ground. Engines
+    compute both inputs in their own arithmetic, which keeps their episodes as they were.
     """
     lower = [foot for foot, under in enumerate(heights) if under[foot] <= min(under) + 1e-9]
     standing = lower[0] if lower else len(heights) - 1
