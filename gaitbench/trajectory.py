@@ -9,12 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-#: The 12 driven leg joints, in the order every trajectory and simulator uses.
-LEG_JOINTS: tuple[str, ...] = tuple(
-    f"{side}_{joint}"
-    for side in ("l", "r")
-    for joint in ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
-)
+from gaitbench.robot import LEG_JOINTS
 
 
 @dataclass(frozen=True)
@@ -37,6 +32,17 @@ class JointTrajectory:
         shape = (self.times.size, len(self.joints))
         if self.positions.shape != shape or self.velocities.shape != shape:
             raise ValueError(f"trajectory arrays must have shape {shape}")
+
+    def in_order(self, joints: tuple[str, ...]) -> JointTrajectory:
+        """The same targets with the columns in ``joints`` order (simulators map by name)."""
+        columns = [self.joints.index(name) for name in joints]
+        return JointTrajectory(
+            self.times,
+            self.positions[:, columns],
+            self.velocities[:, columns],
+            self.cycle_seconds,
+            joints=joints,
+        )
 
     def at(self, t: float) -> np.ndarray:
         """Positions at time ``t`` by linear interpolation (for tests and plots)."""

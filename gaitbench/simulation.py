@@ -1,30 +1,33 @@
-"""The paper's episode rules, shared by every simulator plugin so that engines cannot drift apart.
+"""The engine-independent episode, shared by every simulator plugin so that engines cannot drift.
 
-Engine-independent (numpy only, no pydrake or mujoco import, so a MuJoCo worker never pays for
-Drake): the config fields every engine shares and their check, where an episode stops, which
-trajectories can be simulated, and :class:`Supervisor`, which an engine feeds at every stop
-and which decides fall / goal / timeout and builds the :class:`~gaitbench.episode.Episode`.
-An engine only builds its model, resets it, advances it to the next stop and reads the state.
+numpy only (no pydrake or mujoco import, so a MuJoCo worker never pays for Drake): the config
+fields every engine shares and their check, where an episode stops, which trajectories can be
+simulated, :class:`Supervisor`, which decides fall / goal / timeout at every stop and builds the
+:class:`~gaitbench.episode.Episode`, and :class:`Engine`, the episode loop around them. An
+engine plugin subclasses :class:`Engine` and only builds its model, loads the servo targets,
+resets, advances to the next stop and reads the state (docs/architecture.md, "Adding an engine").
 """
 
 from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Iterable, Mapping
+from abc import ABC, abstractmethod
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar, TypeVar
 
 import numpy as np
 
+from gaitbench import robot
 from gaitbench.episode import Episode
-from gaitbench.trajectory import LEG_JOINTS, JointTrajectory
-
-#: Torso-origin height above the soles with straight legs (darwin-op.md): no fall threshold
-#: can lie above it.
-STANDING_TORSO_HEIGHT = 0.3417
+from gaitbench.hookspecs import hookimpl
+from gaitbench.robot import LEG_JOINTS, STANDING_TORSO_HEIGHT, WALK_READY
+from gaitbench.trajectory import JointTrajectory
 
 START_POSTURES = ("first_knot", "walk_ready")
+#: The largest time step (s) an engine accepts.
+MAX_TIME_STEP = 0.02
 
 
 @dataclass
@@ -44,19 +47,18 @@ class SharedSimConfig:
     #: ... or the torso's z axis tilts more than this from vertical (deg).
     fall_tilt_deg: float = 45.0
     #: Servo position gain (N·m/rad) and velocity gain (N·m·s/rad): kp (q_d - q) + kd (v_d - v).
-    kp: float = 20.0
-    kd: float = 0.5
+    kp: float = robot.SERVO_KP
+    kd: float = robot.SERVO_KD
     #: Servo torque clamp (N·m): MX-28 stall torque at 12 V.
-    effort_limit: float = 2.5
+    effort_limit: float = robot.STALL_TORQUE
     #: Commanded joint speeds are clipped to this (rad/s): MX-28 no-load speed at 12 V.
-    velocity_limit: float = 5.76
-    #: Reflected rotor inertia of each leg servo (kg·m²): rotor inertia × gear ratio² (193:1),
-    #: added to the joint's inertia. An estimate for the MX-28 (docs/simulator.md); without it
-    #: the PD acts on the bare, tiny distal-link inertias and episodes depend on the time step.
-    armature: float = 0.0033
+    velocity_limit: float = robot.NO_LOAD_SPEED
+    #: Reflected rotor inertia of each leg servo (kg·m²), added to the joint's inertia; without
+    #: it the PD acts on the bare, tiny distal-link inertias and episodes depend on the time step.
+    armature: float = robot.SERVO_ARMATURE
     #: Every link mass and inertia is multiplied by this: the source URDF totals 3.11 kg, the
     #: robot is usually quoted at 2.9 kg.
-    mass_scale: float = 2.9 / 3.11
+    mass_scale: float = robot.QUOTED_MASS / robot.URDF_MASS
     #: "first_knot": start in the trajectory's first commanded posture, so the robot starts
     #: exactly where the gait begins; "walk_ready": the walking engine's ready posture.
     start_posture: str = "first_knot"
@@ -71,11 +73,11 @@ def check_positive(cfg: Any, keys: Iterable[str]) -> None:
             raise ValueError(f"sim.{key} must be > 0, got {cfg[key]}")
 
 
-def fill_legacy_sim_keys(cfg: Any, plugin: str, legacy: Mapping[str, Any]) -> None:
-    """Give a logged run of simulator ``plugin`` the ``legacy`` values of keys it predates."""
-    if cfg.sim.plugin == plugin:
-        for key, value in legacy.items():
-            cfg.sim.setdefault(key, value)
+def check_time_step(cfg: Any) -> None:
+    """Reject an engine's ``time_step`` outside (0, MAX_TIME_STEP]."""
+    check_positive(cfg, ("time_step",))
+    if float(cfg.time_step) > MAX_TIME_STEP:
+        raise ValueError(f"sim.time_step must be in (0, {MAX_TIME_STEP}] s, got {cfg.time_step}")
 
 
 def check_choices(cfg: Any, choices: Mapping[str, Iterable[str]]) -> None:
@@ -242,3 +244,164 @@ class Supervisor:
                 "max_torso_tilt_deg": math.degrees(math.acos(min(1.0, self.least_cos_tilt))),
             },
         )
+
+
+Orientation = TypeVar("Orientation")
+
+
+def stand_on_soles(
+    orientations: Sequence[Orientation], heights: Sequence[Sequence[float]], sphere_radius: float
+) -> tuple[Orientation, float]:
+    """The torso pose over x = y = 0 that stands the robot on its soles: no drop, no penetration.
+
+    With the torso at the origin, ``orientations[f]`` is the torso orientation that puts foot f
+    flat and ``heights[f]`` the height of each foot's lowest sphere centre under it. The first
+    foot that is then the lower one is set flat; if none is, the last (in the ready posture the
+    rounded angles tilt the soles 0.8 mrad against each other, and both lie within 0.1 mm of
+    the ground). The torso height returned rests the lowest sphere on the ground. Engines
+    compute both inputs in their own arithmetic, which keeps their episodes as they were.
+    """
+    lower = [foot for foot, under in enumerate(heights) if under[foot] <= min(under) + 1e-9]
+    standing = lower[0] if lower else len(heights) - 1
+    return orientations[standing], sphere_radius - min(heights[standing])
+
+
+@dataclass(frozen=True)
+class RobotState:
+    """What the supervisor reads at a stop, the same from every engine."""
+
+    #: Torso origin (x, y, z) in the world (m).
+    base: np.ndarray
+    #: Torso orientation R_WB (3 x 3); its last column is the torso's z axis in the world.
+    orientation: np.ndarray
+    #: Leg joint angles (rad), LEG_JOINTS order.
+    joints: np.ndarray
+
+
+class Engine(ABC):
+    """One engine's robot, built once per process; :meth:`run_episode` is the shared episode.
+
+    A subclass fills in the engine's part: :meth:`build`, :meth:`load`, :meth:`reset`,
+    :meth:`advance_to`, :meth:`state_is_finite` and :meth:`read_state`. The trajectory checks,
+    the joints' mapping by name, the start posture (``start_posture``), the stop schedule, the
+    NaN check, the supervisor and turning the engine's ``errors`` into failed episodes are here,
+    so that every engine runs the same episode.
+    """
+
+    #: The simulator's plugin name: it prefixes an engine error in a failed episode's reason.
+    name: ClassVar[str]
+    #: What the engine raises for a gait it cannot simulate (solver failure, bad numerics).
+    errors: ClassVar[tuple[type[BaseException], ...]]
+
+    def __init__(self, sim_cfg: Any) -> None:
+        """Build the model once; ``build_seconds`` is what that cost."""
+        self.cfg = sim_cfg
+        build_start = time.perf_counter()
+        self.build()
+        self.build_seconds = time.perf_counter() - build_start
+
+    @abstractmethod
+    def build(self) -> None:
+        """Build the robot and its servos from ``self.cfg``; every episode reuses them."""
+
+    @abstractmethod
+    def load(self, trajectory: JointTrajectory, stops: np.ndarray) -> np.ndarray:
+        """Hand the servos ``trajectory``'s targets (its joints in LEG_JOINTS order) for an
+        episode that stops at ``stops``; returns the commanded angles at the stops (stops x 12),
+        which the tracking error is measured against."""
+
+    @abstractmethod
+    def reset(self, leg_positions: np.ndarray) -> None:
+        """Restore the initial state at t = 0 with the legs at ``leg_positions`` (LEG_JOINTS
+        order), standing on the soles (:func:`stand_on_soles`)."""
+
+    @abstractmethod
+    def advance_to(self, t: float) -> None:
+        """Simulate on until time ``t`` (s)."""
+
+    @abstractmethod
+    def state_is_finite(self) -> bool:
+        """Whether the engine's whole state is still finite (no NaN, no numerical reset)."""
+
+    @abstractmethod
+    def read_state(self) -> RobotState:
+        """The robot's state now."""
+
+    def run_episode(self, trajectory: JointTrajectory) -> Episode:
+        """Simulate one episode; a gait that cannot be simulated gives a failed Episode."""
+        return guarded_episode(trajectory, self._simulate, self.errors, self.name)
+
+    def _simulate(self, trajectory: JointTrajectory, wall_start: float) -> Episode:
+        cfg = self.cfg
+        trajectory = trajectory.in_order(LEG_JOINTS)
+        stops = stop_times(float(cfg.max_seconds), float(cfg.path_rate), trajectory.cycle_seconds)
+        q_desired = self.load(trajectory, stops)
+        self.reset(WALK_READY if cfg.start_posture == "walk_ready" else trajectory.positions[0])
+        supervisor = Supervisor(cfg, trajectory.cycle_seconds, self.read_state().base)
+        for stop, q_d in zip(stops.tolist(), q_desired, strict=True):
+            self.advance_to(stop)
+            if not self.state_is_finite():
+                return Episode.failed(
+                    f"state became NaN before t = {stop:.3f} s", time.perf_counter() - wall_start
+                )
+            state = self.read_state()
+            if supervisor.observe(stop, state.base, state.orientation[2, 2], state.joints - q_d):
+                break
+        return supervisor.episode(time.perf_counter() - wall_start)
+
+
+# --- the plugin side -----------------------------------------------------------------
+
+
+def structured_config(schema: type, **overrides: Any) -> Any:
+    """A structured (typed) DictConfig of ``schema``'s defaults, for scripts and tests without
+    Hydra."""
+    from omegaconf import OmegaConf
+
+    cfg = OmegaConf.structured(schema)
+    for key, value in overrides.items():
+        cfg[key] = value
+    return cfg
+
+
+def simulator_hooks(
+    name: str,
+    factory: Callable[..., Engine],
+    schema: type,
+    check: Callable[[Any], None],
+    legacy: Mapping[str, Any],
+) -> dict[str, Callable[..., None]]:
+    """The hooks every simulator plugin implements alike, by hook name, for ``sim=<name>``.
+
+    They register ``factory`` as simulator ``name`` and ``schema`` as the config option
+    ``sim/<name>_schema``, run ``check`` on ``cfg.sim`` when ``sim.plugin`` is ``name``, and
+    give a logged run of ``name`` the ``legacy`` values of the keys it predates (what it ran
+    with). A plugin module takes them as its own: ``globals().update(simulator_hooks(...))``.
+    """
+
+    @hookimpl
+    def gaitbench_register_simulators(register: Callable[..., None]) -> None:
+        register(name, factory)
+
+    @hookimpl
+    def gaitbench_register_configs(register: Callable[..., None]) -> None:
+        register("sim", f"{name}_schema", schema)
+
+    @hookimpl
+    def gaitbench_check_config(cfg: Any) -> None:
+        if cfg.sim.plugin == name:
+            check(cfg.sim)
+
+    @hookimpl
+    def gaitbench_upgrade_run_config(cfg: Any) -> None:
+        if cfg.sim.plugin == name:
+            for key, value in legacy.items():
+                cfg.sim.setdefault(key, value)
+
+    hooks = (
+        gaitbench_register_simulators,
+        gaitbench_register_configs,
+        gaitbench_check_config,
+        gaitbench_upgrade_run_config,
+    )
+    return {hook.__name__: hook for hook in hooks}
