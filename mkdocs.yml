@@ -35,6 +35,7 @@ nav:
   - Performance: performance.md
   - Results:
       - Overview: results/README.md
+      - Benchmark, paper problem, 15 seeds: results/suite_paper/report.md
       - Paper protocol (salehi2018): results/salehi2018/report.md
       - Paper protocol, 10 seeds: results/salehi2018_10seeds/report.md
       - Speed preset: results/speed/report.md
