@@ -24,6 +24,7 @@ hydra:
   sweep:
     dir: multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}-${oc.env:GAITBENCH_LAUNCH_ID,0}
   callbacks:
-    # One parent MLflow run per multirun; every job becomes its nested child.
-    mlflow_sweep:
-      _target_: gaitbench_plugins.mlflow_tracker.MlflowSweepCallback
+    # The sweep hooks (gaitbench_sweep_start/end): the MLflow tracker opens one parent run per
+    # multirun, and every job becomes its nested child.
+    sweep:
+      _target_: gaitbench.sweep.SweepCallback

@@ -25,10 +25,10 @@ LAUNCH_ID_ENV = "GAITBENCH_LAUNCH_ID"
 
 #: ``python -m gaitbench <command> ...``: modules whose ``main(argv)`` runs the command.
 SUBCOMMANDS = {
-    "report": "gaitbench.report",
-    "replay": "gaitbench.replay",
-    "crosscheck": "gaitbench.crosscheck",
-    "export": "gaitbench.export",
+    "report": "gaitbench.commands.report",
+    "replay": "gaitbench.commands.replay",
+    "crosscheck": "gaitbench.commands.crosscheck",
+    "export": "gaitbench.commands.export",
 }
 
 

@@ -16,7 +16,6 @@ imports light: import pydrake, mlflow or ray inside the factories you register.
 from __future__ import annotations
 
 from collections.abc import Callable
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import pluggy
@@ -95,6 +94,30 @@ def gaitbench_register_trackers(register: Callable[..., None]) -> None:
 
 
 @hookspec
+def gaitbench_register_run_stores(register: Callable[..., None]) -> None:
+    """Register run stores (how the commands and ``resume=<run id>`` read tracked runs back).
+
+    :param register: call ``register(name, factory)`` with the name of the tracker whose runs
+        it reads; ``factory(tracker_cfg, location)`` returns a
+        :class:`gaitbench.results.store.RunStore`. ``location`` (a command's ``--tracking-uri``)
+        replaces where ``tracker_cfg`` says the store is, when it is not None.
+    """
+
+
+@hookspec
+def gaitbench_register_recorders(register: Callable[..., None]) -> None:
+    """Register recorders: the optional capability of a simulator to show an episode
+    (``python -m gaitbench replay``, and the pictures logged with every run).
+
+    :param register: call ``register(sim_name, factory)``; ``factory(sim_cfg, page: bool)``
+        returns a simulator (``run_episode(trajectory) -> Episode``, bit-identical to the
+        plain one) that also records, with ``recording(goal_distance) -> Recording``
+        (:class:`gaitbench.replay.Recording`: neutral stick-figure ``Frames`` and, with
+        ``page``, a self-contained HTML animation). A simulator without one has no replay.
+    """
+
+
+@hookspec
 def gaitbench_register_configs(register: Callable[..., None]) -> None:
     """Contribute Hydra config options.
 
@@ -139,15 +162,14 @@ def gaitbench_resolve_config(cfg: Any) -> None:
 
 
 @hookspec
-def gaitbench_find_checkpoint(run_id: str, cfg: Any, workdir: Path) -> str | None:
-    """Return the checkpoint of a tracked run, for ``resume=<run id>``.
+def gaitbench_sweep_start(config: Any) -> None:
+    """A Hydra multirun begins (``config`` holds ``hydra.sweep.dir``): e.g. a tracker opens
+    the parent run its jobs nest under. Called by :class:`gaitbench.sweep.SweepCallback`."""
 
-    :param run_id: what the user passed as ``resume=``; a tracker that does not
-        know it returns ``None``.
-    :param cfg: the config of the resuming command: its ``tracker`` section names the store.
-    :param workdir: where to put a copy if the checkpoint has to be downloaded.
-    :raises ValueError: the store cannot be reached (one line, naming it).
-    """
+
+@hookspec
+def gaitbench_sweep_end(config: Any) -> None:
+    """A Hydra multirun ended: every job has returned."""
 
 
 class TrackerUnavailable(RuntimeError):

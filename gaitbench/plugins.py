@@ -32,6 +32,8 @@ KINDS: dict[str, str] = {
     "optimizer": "gaitbench_register_optimizers",
     "evaluator": "gaitbench_register_evaluators",
     "tracker": "gaitbench_register_trackers",
+    "run_store": "gaitbench_register_run_stores",
+    "recorder": "gaitbench_register_recorders",
 }
 
 

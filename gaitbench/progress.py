@@ -72,6 +72,6 @@ class ProgressReporter:
             ("artifacts", str(run.output_dir)),
         ):
             table.add_row(label, value)
-        if "mlflow_run_id" in run.state:
-            table.add_row("MLflow run", run.state["mlflow_run_id"])
+        for label, value in run.tracked_as.items():
+            table.add_row(label, value)
         self.console.print(table)

@@ -1,50 +1,48 @@
-"""See a run's best gait: ``python -m gaitbench replay <MLflow run id>``.
+"""Replaying a run's best gait, engine-neutrally: simulate it again with the simulator's recorder
+(the optional capability ``gaitbench_register_recorders``; Drake's is in
+``gaitbench_plugins.drake.recording``) and draw what it recorded.
 
-Researchers would rather watch a gait than read its 87 coefficients. The replay reads the run's
-``config.yaml`` and ``best_chromosome.json`` back from MLflow, simulates the best chromosome
-again in the main process with a Meshcat visualizer in the diagram (which only publishes, so
-the outcome is bit-identical to the logged evaluation, and checked to be), and writes:
+The recorder only observes, so the outcome is bit-identical to the logged evaluation, and
+checked to be. :func:`render` writes:
 
-- ``replay.html``: the recorded Meshcat animation, self-contained (three.js inlined), offline;
+- ``replay.html``: the recorder's animation (Drake: Meshcat, three.js inlined), offline;
 - ``filmstrip.png``: stick figures of the robot, side and front view, across the episode;
 - ``torso_path.png``: the torso's path seen from above, with the 170 cm target line;
 - ``joints.png``: the paper's Fig. 2 for the best chromosome against the reference samples.
 
-The files are logged to the run under ``replay/``. The tracker calls :func:`render` at the end
-of every run for the two cheap pictures only: the page is 3 MB, nearly all of it the same
-library code, so it is rendered on demand here (or per run with ``tracker.replay_html=true``).
-Heavy modules (pydrake, mlflow, matplotlib) are imported only when needed.
+Every run renders the two cheap pictures at its end (:mod:`gaitbench.results.artifacts`): the
+page is 3 MB, nearly all of it the same library code, so ``python -m gaitbench replay`` renders
+it on demand (or every run with ``tracker.replay_html=true``). matplotlib is imported only when
+drawing.
 """
 
 from __future__ import annotations
 
-import argparse
 import gc
-import json
-import sys
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 
-from gaitbench.config import upgraded_run_config
+from gaitbench import plugins
 from gaitbench.evaluation import Evaluation, EvaluationPipeline
+from gaitbench.results.schema import REPLAY_DIR
 
 #: Where the replay's files go among the run's artifacts.
-ARTIFACT_PATH = "replay"
+ARTIFACT_PATH = REPLAY_DIR
 #: Evaluation fields that must come out of the re-simulation exactly as they were logged.
 COMPARED = ("fitness", "termination", "distance", "lateral_drift", "sim_seconds")
 #: Stick-figure panels per row of the filmstrip.
 FILMSTRIP_FRAMES = 10
+#: The leg joints a stick figure shows, hip to ankle, and the sides (the robot's joint prefixes).
 LEG_CHAIN = ("hip_pitch", "knee", "ankle_pitch")
 LEG_COLORS = {"l": "tab:blue", "r": "tab:red"}
 
 
 class ReplayError(Exception):
-    """A user error (unknown run, missing artifact, unsupported simulator): one line, exit 2."""
+    """A user error (a simulator without a recorder): one line, exit 2."""
 
 
 @dataclass
@@ -74,6 +72,26 @@ class Frames:
     soles: dict[str, np.ndarray]  # side -> (frames, 4, 3) sole corners, in polygon order
 
 
+@dataclass
+class Recording:
+    """What a recorder kept of its last episode."""
+
+    frames: Frames
+    #: A self-contained HTML animation, when one was asked for.
+    html: str | None = None
+
+
+def recorder(sim: str) -> Any:
+    """The recorder factory of simulator ``sim``; :class:`ReplayError` if it has none."""
+    registry = plugins.registry()
+    if sim not in registry.entries["recorder"]:
+        able = ", ".join(registry.names("recorder")) or "none"
+        raise ReplayError(
+            f"sim={sim} cannot record an episode, so it has no replay; sims that can: {able}"
+        )
+    return registry.get("recorder", sim)
+
+
 def differences(logged: dict, replayed: Evaluation) -> list[str]:
     """The compared fields whose replayed value is not exactly the logged one."""
     row = replayed.as_row()
@@ -97,13 +115,12 @@ def render(
     ``best_step.png``): it is the slowest picture. ``html=False`` skips the Meshcat page, and
     with it the Meshcat server: the pictures need only the logged states.
     """
-    if cfg.sim.plugin != "drake":
-        raise ReplayError(f"replay needs sim=drake (Meshcat); this run used sim={cfg.sim.plugin}")
+    factory = recorder(cfg.sim.plugin)
     out_dir.mkdir(parents=True, exist_ok=True)
     page = out_dir / "replay.html" if html else None
-    evaluation, frames, gait = record(cfg, np.asarray(chromosome, dtype=float), page)
-    # The diagram and Meshcat sit in reference cycles: collect them now, so the server's port
-    # and thread go with this replay rather than pile up over a multirun's jobs.
+    evaluation, frames, gait = record(cfg, np.asarray(chromosome, dtype=float), page, factory)
+    # A recorder may sit in reference cycles (Drake's diagram and Meshcat do): collect it now, so
+    # a server's port and thread go with this replay rather than pile up over a multirun's jobs.
     gc.collect()
     title = (
         f"{cfg.optimizer.get('name', cfg.optimizer.plugin)}: {evaluation.termination}, "
@@ -120,85 +137,20 @@ def render(
 
 
 def record(
-    cfg: DictConfig, chromosome: np.ndarray, html: Path | None
+    cfg: DictConfig, chromosome: np.ndarray, html: Path | None, factory: Any = None
 ) -> tuple[Evaluation, Frames, Any]:
-    """Simulate logging the states, and write the Meshcat HTML to ``html`` unless it is None;
-    return the outcome, the stick-figure frames and the gait model."""
-    from gaitbench_plugins.drake import make_simulator
-
+    """Simulate with the recorder of ``cfg.sim`` and write its HTML animation to ``html`` unless
+    it is None; return the outcome, the stick-figure frames and the gait model."""
     # The pipeline is the optimisation's own (same gait, fitness and failure handling); only
-    # its simulator is swapped for one that also logs states and, for the page, drives
-    # Meshcat, bound to loopback.
+    # its simulator is swapped for the recorder.
+    factory = factory or recorder(cfg.sim.plugin)
     pipeline = EvaluationPipeline(cfg)
-    meshcat = None
+    simulator = pipeline.simulator = factory(cfg.sim, html is not None)
+    evaluation = pipeline.evaluate(chromosome)
+    recording = simulator.recording(float(cfg.sim.goal_distance))
     if html is not None:
-        from pydrake.geometry import Meshcat, MeshcatParams
-
-        meshcat = Meshcat(MeshcatParams(host="localhost"))
-    simulator = pipeline.simulator = make_simulator(cfg.sim, meshcat=meshcat, log_states=True)
-    if meshcat is None:
-        evaluation = pipeline.evaluate(chromosome)
-    else:
-        simulator.visualizer.StartRecording(set_transforms_while_recording=False)
-        evaluation = pipeline.evaluate(chromosome)
-        simulator.visualizer.StopRecording()
-        simulator.visualizer.PublishRecording()
-        _decorate_scene(meshcat, float(cfg.sim.goal_distance))
-        html.write_text(meshcat.StaticHtml())
-    return evaluation, stick_frames(simulator), pipeline.gait
-
-
-def _decorate_scene(meshcat: Any, goal_distance: float) -> None:
-    """A red line across the floor at the goal distance, and a camera seeing the whole walk."""
-    from pydrake.geometry import Box, Rgba
-    from pydrake.math import RigidTransform
-
-    meshcat.SetObject("/gaitbench/target", Box(0.01, 0.8, 0.002), Rgba(0.85, 0.1, 0.1, 1.0))
-    meshcat.SetTransform("/gaitbench/target", RigidTransform([goal_distance, 0.0, 0.001]))
-    middle = goal_distance / 2
-    meshcat.SetCameraPose(
-        camera_in_world=np.array([middle, -1.6, 0.7]), target_in_world=np.array([middle, 0, 0.15])
-    )
-
-
-def stick_frames(simulator: Any) -> Frames:
-    """Joint and sole positions of every logged frame of the simulator's last episode."""
-    from pydrake.math import RigidTransform
-
-    times, positions = simulator.logged_states()
-    plant, model = simulator.plant, simulator.model
-    context = plant.CreateDefaultContext()
-    torso, neck, head = (plant.GetBodyByName(name, model) for name in ("torso", "neck", "head"))
-    joints = {
-        side: [plant.GetJointByName(f"{side}_{name}", model).frame_on_child() for name in LEG_CHAIN]
-        for side in LEG_COLORS
-    }
-    corners = {}
-    for side, foot, centers in zip(
-        LEG_COLORS, simulator.foot_bodies, simulator.foot_sphere_centers, strict=True
-    ):
-        middle = centers.mean(axis=0)
-        order = np.argsort(np.arctan2(centers[:, 1] - middle[1], centers[:, 0] - middle[0]))
-        sole = centers[order] - [0.0, 0.0, simulator.foot_sphere_radius]
-        corners[side] = (foot, sole)
-    points: dict[str, list] = {"torso": [], "neck": [], "head": []}
-    legs: dict[str, list] = {side: [] for side in LEG_COLORS}
-    soles: dict[str, list] = {side: [] for side in LEG_COLORS}
-    for q in positions:
-        plant.SetPositions(context, model, q)
-        for name, body in (("torso", torso), ("neck", neck), ("head", head)):
-            points[name].append(plant.EvalBodyPoseInWorld(context, body).translation())
-        for side in LEG_COLORS:
-            legs[side].append([f.CalcPoseInWorld(context).translation() for f in joints[side]])
-            foot, sole = corners[side]
-            X_WF: RigidTransform = plant.EvalBodyPoseInWorld(context, foot)
-            soles[side].append(X_WF.multiply(sole.T).T)
-    return Frames(
-        times=times,
-        **{name: np.array(values) for name, values in points.items()},
-        legs={side: np.array(values) for side, values in legs.items()},
-        soles={side: np.array(values) for side, values in soles.items()},
-    )
+        html.write_text(recording.html)
+    return evaluation, recording.frames, pipeline.gait
 
 
 def _pyplot():
@@ -283,89 +235,3 @@ def plot_torso_path(frames: Frames, goal_distance: float, path: Path, title: str
     fig.savefig(path, dpi=100)
     plt.close(fig)
     return path
-
-
-# --- the command -------------------------------------------------------------------------------
-
-
-def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="python -m gaitbench replay",
-        description="Re-simulate a run's best chromosome; write an HTML animation and pictures.",
-    )
-    parser.add_argument("run_id", help="the MLflow run id of one optimisation run")
-    parser.add_argument(
-        "--tracking-uri", help="MLflow store (default: $MLFLOW_TRACKING_URI or ./mlflow.db)"
-    )
-    parser.add_argument("--out", type=Path, help="output folder (default: replays/<run id>)")
-    return parser
-
-
-def _client(uri: str) -> Any:
-    """An MlflowClient, after failing fast on a server that is down or a missing sqlite file."""
-    from gaitbench_plugins.mlflow_tracker import check_reachable
-
-    if uri.startswith(("http://", "https://")):
-        try:
-            check_reachable(uri)
-        except ValueError as error:
-            raise ReplayError(str(error)) from None
-    elif uri.startswith("sqlite:///") and not Path(uri[len("sqlite:///") :]).is_file():
-        raise ReplayError(f"no MLflow store at {uri} (set --tracking-uri or MLFLOW_TRACKING_URI)")
-    from mlflow.tracking import MlflowClient
-
-    return MlflowClient(tracking_uri=uri)
-
-
-def load_run(client: Any, run_id: str) -> tuple[DictConfig, np.ndarray, dict]:
-    """The run's config, best chromosome and the best evaluation as it was logged."""
-    from mlflow.exceptions import MlflowException
-
-    try:
-        client.get_run(run_id)
-    except MlflowException:
-        raise ReplayError(f"no run {run_id!r} in this store") from None
-    with tempfile.TemporaryDirectory() as folder:
-        try:
-            config = client.download_artifacts(run_id, "config.yaml", folder)
-            best = client.download_artifacts(run_id, "best_chromosome.json", folder)
-        except (MlflowException, OSError):
-            raise ReplayError(
-                f"run {run_id} has no config.yaml and best_chromosome.json (did it finish?)"
-            ) from None
-        cfg = upgraded_run_config(OmegaConf.load(config))
-        saved = json.loads(Path(best).read_text())
-    return cfg, np.array(list(saved["genes"].values()), dtype=float), saved["evaluation"]
-
-
-def main(argv: list[str] | None = None) -> None:
-    """``python -m gaitbench replay``: exit 2 with one line on a user error, 1 on a mismatch."""
-    from gaitbench_plugins.mlflow_tracker import resolve_tracking_uri
-
-    args = _parser().parse_args(argv)
-    uri = resolve_tracking_uri(args.tracking_uri)
-    try:
-        client = _client(uri)
-        cfg, chromosome, logged = load_run(client, args.run_id)
-        out_dir = (args.out or Path("replays") / args.run_id).resolve()
-        replay = render(cfg, chromosome, out_dir)
-    except ReplayError as error:
-        print(f"gaitbench replay: error: {error}", file=sys.stderr)
-        raise SystemExit(2) from None
-    for path in replay.files:
-        client.log_artifact(args.run_id, str(path), ARTIFACT_PATH)
-    evaluation = replay.evaluation
-    print(
-        f"Replayed run {args.run_id}: {evaluation.termination}, distance {evaluation.distance!r} m,"
-        f" fitness {evaluation.fitness!r}"
-    )
-    for path in replay.files:
-        print(f"  {path}")
-    print(f"Logged to run {args.run_id} under artifacts/{ARTIFACT_PATH}/")
-    mismatch = differences(logged, evaluation)
-    if mismatch:
-        print("gaitbench replay: the outcome differs from the logged one:", file=sys.stderr)
-        for line in mismatch:
-            print(f"  {line}", file=sys.stderr)
-        raise SystemExit(1)
-    print("Outcome identical to the logged evaluation (" + ", ".join(COMPARED) + ").")

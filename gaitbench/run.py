@@ -25,8 +25,9 @@ from gaitbench import plugins
 from gaitbench.checks import check_section
 from gaitbench.evaluation import Evaluation
 from gaitbench.genome import GeneLayout
-
-CHECKPOINT_NAME = "checkpoint.pkl"
+from gaitbench.results.artifacts import RunFiles
+from gaitbench.results.schema import CHECKPOINT
+from gaitbench.results.store import StoreError, open_store
 
 
 class ConfigError(ValueError):
@@ -50,6 +51,11 @@ class RunInfo:
     state: dict = field(default_factory=dict)
     #: The evaluations made before this start: a resumed run's checkpoint holds them.
     evaluations: list[Evaluation] = field(default_factory=list)
+    #: Files the run wrote for trackers to send: path -> folder among the run's artifacts
+    #: ("" for the top level); filled by :class:`gaitbench.results.artifacts.RunFiles`.
+    files: dict[Path, str] = field(default_factory=dict)
+    #: What the tracker calls this run, as label -> value lines of the terminal summary.
+    tracked_as: dict[str, str] = field(default_factory=dict)
 
 
 @dataclass
@@ -228,22 +234,20 @@ def load_checkpoint(path: Path) -> tuple[DictConfig, _Progress]:
 def resolve_resume(target: str, cfg: DictConfig, workdir: Path) -> tuple[Path, bool]:
     """A checkpoint path, or the run id of a tracked run, as ``(checkpoint, found_by_run_id)``.
 
-    A run id is looked up in the store this command's config names (``tracker.*``); a
-    tracker that has to download the checkpoint puts it in ``workdir``.
+    A run id is looked up in the run store of this command's tracker (``tracker.*``), which
+    puts a checkpoint it has to download in ``workdir``.
     """
     path = Path(target)
     if path.is_dir():
-        path = path / CHECKPOINT_NAME
+        path = path / CHECKPOINT
     if path.is_file():
         return path, False
-    hook = plugins.plugin_manager().hook.gaitbench_find_checkpoint
     try:
-        found = hook(run_id=target, cfg=cfg, workdir=workdir)
-    except ValueError as error:  # the store is unreachable, say
+        found = open_store(cfg.tracker).find_checkpoint(target, workdir)
+    except StoreError as error:  # the store is unreachable, say
         raise ConfigError(f"resume={target!r}: {error}") from None
-    for candidate in found:
-        if candidate and Path(candidate).is_file():
-            return Path(candidate), True
+    if found is not None and Path(found).is_file():
+        return Path(found), True
     raise ConfigError(
         f"resume={target!r}: no checkpoint file of that name, and no run with that id and a "
         "checkpoint in the tracker's store (set tracker.tracking_uri=... to the store it ran in)"
@@ -292,7 +296,7 @@ def run(cfg: DictConfig, extra_plugins: list[object] = ()) -> RunResult:
         check_config(cfg)
         plugins.plugin_manager().hook.gaitbench_resolve_config(cfg=cfg)
         output_dir = output_dir_of(cfg)
-        if (output_dir / CHECKPOINT_NAME).exists():
+        if (output_dir / CHECKPOINT).exists():
             raise ConfigError(
                 f"output_dir={str(output_dir)!r} already holds a run's checkpoint: "
                 f"continue it with resume={output_dir}, or choose another folder"
@@ -321,7 +325,7 @@ def run(cfg: DictConfig, extra_plugins: list[object] = ()) -> RunResult:
 
     pm = plugins.plugin_manager()
     tracker = plugins.get("tracker", cfg.tracker.plugin)(cfg.tracker)
-    run_objects = [tracker, *extra_plugins]
+    run_objects = [RunFiles(), tracker, *extra_plugins]
     for obj in run_objects:
         pm.register(obj)
     status, result = "FAILED", None
@@ -333,7 +337,7 @@ def run(cfg: DictConfig, extra_plugins: list[object] = ()) -> RunResult:
             raise ConfigError(str(error)) from None
         progress.tracker_state = dict(info.state)
         evaluator = plugins.get("evaluator", cfg.evaluator.plugin)(cfg)
-        result = _optimise(info, progress, evaluator, pm, output_dir / CHECKPOINT_NAME)
+        result = _optimise(info, progress, evaluator, pm, output_dir / CHECKPOINT)
         verdict = failure_verdict(result.evaluations, float(cfg.get("max_failed_share", 0.5)))
         if verdict:
             result = None  # a FAILED run has no result (gaitbench_run_end's contract)

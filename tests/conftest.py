@@ -74,15 +74,18 @@ def log_tracked_run(
     pop: int,
     chromosome: list[float],
 ) -> str:
-    """One finished run written through the real MLflow tracker's lifecycle hooks, called as
-    the run loop calls them, with ``fitness`` as its evaluations in order (``pop`` per
-    generation) and a config with the ``problem`` and ``budget`` sections; returns the run id."""
+    """One finished run written through the real MLflow tracker's lifecycle hooks, beside the
+    run's own files (``RunFiles``), dispatched by a plugin manager as in the run loop, with
+    ``fitness`` as its evaluations in order (``pop`` per generation) and a config with the
+    ``problem`` and ``budget`` sections; returns the run id."""
     import numpy as np
-    from gaitbench_plugins.mlflow_tracker import MlflowTracker
+    from gaitbench_plugins.mlflow.tracker import MlflowTracker
     from omegaconf import OmegaConf
 
     from gaitbench.evaluation import Evaluation
     from gaitbench.genome import GeneLayout
+    from gaitbench.plugins import make_plugin_manager
+    from gaitbench.results.artifacts import RunFiles
     from gaitbench.run import GenerationSummary, RunInfo, RunResult
 
     tracker_cfg = {"plugin": "mlflow", "tracking_uri": uri, "experiment": experiment}
@@ -116,7 +119,10 @@ def log_tracked_run(
     out.mkdir(parents=True)
     info = RunInfo(cfg, layout, seed, out, gait=object())
     tracker = MlflowTracker(cfg.tracker)
-    tracker.gaitbench_run_start(run=info)
+    hooks = make_plugin_manager(load_entry_points=False)
+    hooks.register(RunFiles())
+    hooks.register(tracker)
+    hooks.hook.gaitbench_run_start(run=info)
     best_x = np.array(chromosome, dtype=float)
     evaluations, generations = [], []
     for generation, start in enumerate(range(0, len(fitness), pop), start=1):
@@ -134,7 +140,7 @@ def log_tracked_run(
             for offset, value in enumerate(fitness[start : start + pop])
         ]
         for evaluation in batch:
-            tracker.gaitbench_evaluation_end(run=info, evaluation=evaluation)
+            hooks.hook.gaitbench_evaluation_end(run=info, evaluation=evaluation)
         evaluations += batch
         best = max(evaluations, key=lambda e: e.fitness)
         summary = GenerationSummary(
@@ -150,7 +156,7 @@ def log_tracked_run(
             distinct_share=1.0,
             failures=0,
         )
-        tracker.gaitbench_generation_end(run=info, generation=summary)
+        hooks.hook.gaitbench_generation_end(run=info, generation=summary)
         generations.append(summary)
     result = RunResult(
         best_fitness=best.fitness,
@@ -164,7 +170,7 @@ def log_tracked_run(
         episode_wall_seconds=0.01 * len(evaluations),
         output_dir=out,
     )
-    tracker.gaitbench_run_end(run=info, status="FINISHED", result=result)
+    hooks.hook.gaitbench_run_end(run=info, status="FINISHED", result=result)
     return tracker.run_id
 
 

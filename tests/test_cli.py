@@ -5,7 +5,7 @@ import json
 import pytest
 from mlflow.tracking import MlflowClient
 
-from gaitbench.report import confidence_interval
+from gaitbench.analysis.stats import confidence_interval
 
 
 class TestComposition:

@@ -11,8 +11,8 @@ import sys
 import numpy as np
 import pytest
 
-from gaitbench import export
 from gaitbench.analysis import ioh_export
+from gaitbench.commands import export
 
 TARGETS = [0.2, 0.4, 0.6]
 #: (optimizer, problem, seed) -> fitness per evaluation (2 per generation); a cached duplicate

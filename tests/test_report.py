@@ -1,8 +1,8 @@
-"""The comparison report: Eq. 4, Holm, Vargha–Delaney A, and whole reports on a real MLflow store.
+"""The comparison report: Eq. 4, Holm, Vargha–Delaney A, and whole reports from a run store.
 
-The synthetic sweeps are written with ``MlflowClient`` into a sqlite store in a temporary
-folder, with exactly the tags, metrics and artifacts the MLflow tracker logs, so the report
-reads them the way it reads a real multirun.
+The synthetic sweeps are :class:`RunRecord` s (their evaluations written to and read back from
+``evaluations.csv`` with the schema's own writer and parser) in an in-memory run store, which
+the report reads through the same interface as the MLflow store.
 """
 
 from __future__ import annotations
@@ -12,16 +12,13 @@ import math
 import os
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from gaitbench import report
-from gaitbench.report import (
-    ReportError,
-    collect,
+from gaitbench.analysis.report import collect, write_report
+from gaitbench.analysis.stats import (
     confidence_interval,
     ecdf,
     first_generation_reaching,
@@ -29,8 +26,14 @@ from gaitbench.report import (
     holm,
     median_iqr,
     vargha_delaney_a,
-    write_report,
 )
+from gaitbench.commands import report
+from gaitbench.evaluation import Evaluation
+from gaitbench.results import schema
+from gaitbench.results.artifacts import write_evaluations
+from gaitbench.results.memory import MemoryRun, MemoryRunStore
+from gaitbench.results.schema import RunRecord
+from gaitbench.results.store import StoreError
 
 #: Best-so-far fitness per generation of each synthetic run: (optimizer, seed) -> curve.
 CURVES = {
@@ -120,132 +123,106 @@ def test_first_goal_and_ecdf():
     np.testing.assert_allclose(ecdf([3, math.inf], [0, 2, 3, 10]), [0, 0, 0.5, 0.5])
 
 
-# --- a synthetic sweep in a real MLflow store ---------------------------------------------------
+# --- a synthetic sweep in an in-memory run store -----------------------------------------------
 
 
-def _evaluation_rows(curve: list[float], seed: int) -> list[dict]:
-    """POP rows per generation; one of them holds the best so far, a goal when ≥ 0.6."""
-    rows = []
+def _evaluations(curve: list[float], seed: int, folder: Path) -> list[dict]:
+    """POP evaluations per generation; one holds the best so far, a goal when ≥ 0.6; written
+    to evaluations.csv and read back as a store reads it."""
+    evaluations = []
     for generation, best in enumerate(curve, start=1):
         for slot in range(POP):
             star = slot == (generation + seed) % POP
             fitness = best if star else best - 0.05 * (slot + 1)
             goal = star and fitness >= 0.6
-            rows.append(
-                {
-                    "fitness": fitness,
-                    "termination": "goal" if goal else ("timeout" if slot % 2 else "fell"),
-                    "distance": 1.7 * fitness,
-                    "lateral_drift": 0.01 * slot,
-                    "sim_seconds": 9.0 if goal else 15.0,
-                    "wall_seconds": 2.0,
-                    "goal_time": 9.0 if goal else None,
-                    "fall_time": None,
-                    "tracking_rms": 0.02,
-                    "failure": None,
-                    "generation": generation,
-                    "chromosome_id": len(rows),
-                    "cached": False,
-                    "speed": 1.7 * fitness / (9.0 if goal else 15.0),
-                }
+            evaluations.append(
+                Evaluation(
+                    fitness=fitness,
+                    termination="goal" if goal else ("timeout" if slot % 2 else "fell"),
+                    distance=1.7 * fitness,
+                    lateral_drift=0.01 * slot,
+                    sim_seconds=9.0 if goal else 15.0,
+                    wall_seconds=2.0,
+                    goal_time=9.0 if goal else None,
+                    tracking_rms=0.02,
+                    generation=generation,
+                    chromosome_id=len(evaluations),
+                )
             )
-    return rows
+    folder.mkdir(parents=True)
+    table = write_evaluations(
+        [schema.evaluation_row(e) for e in evaluations], folder / schema.EVALUATIONS
+    )
+    with open(table, newline="") as handle:
+        return [schema.parse_row(row) for row in csv.DictReader(handle)]
 
 
-def _log_job(client, experiment: str, parent: str | None, name: str, seed: int, folder: Path):
-    from mlflow.entities import Metric, Param
-
+def _job(experiment: str, parent: str | None, name: str, seed: int, folder: Path) -> MemoryRun:
     curve = CURVES[(name, seed)]
-    tags = {
-        "optimizer": name,
-        "sim": "drake",
-        "gait": "poly_tfs",
-        "fitness": "salehi2018_forward",
-        "seed": str(seed),
-        "gaitbench.version": "0.1.0",
-        "git.commit": "0123456789abcdef",
-    }
-    if parent:
-        tags["mlflow.parentRunId"] = parent
-    run_id = client.create_run(experiment, tags=tags, run_name=f"{name}-seed{seed}").info.run_id
-    params = {"optimizer.pop_size": POP, "optimizer.generations": len(curve), "seed": seed}
-    client.log_batch(run_id, params=[Param(k, str(v)) for k, v in params.items()])
-    now = int(time.time() * 1000)
-    metrics = []
-    for generation, best in enumerate(curve, start=1):
-        stats = {
+    run_id = f"{experiment}-{name}-{seed}"
+    rows = _evaluations(curve, seed, folder / run_id)
+    best_row = max(rows, key=lambda r: r["fitness"])
+    generations = np.arange(1, len(curve) + 1)
+    best = np.array(curve, dtype=float)
+    record = RunRecord(
+        run_id=run_id,
+        optimizer=name,
+        seed=str(seed),
+        fitness="salehi2018_forward",
+        sim="drake",
+        pop_size=str(POP),
+        generations=str(len(curve)),
+        commit="0123456789abcdef",
+        final={
+            "final_best_fitness": curve[-1],
+            "best_distance": best_row["distance"],
+            "best_speed": best_row["speed"],
+            "best_lateral_drift": best_row["lateral_drift"],
+            "best_goal_time": best_row["goal_time"],
+            "evaluations_requested": float(POP * len(curve)),
+            "episodes_simulated": float(POP * len(curve)),
+            "run_wall_seconds": 30.0,
+            "episode_wall_seconds": 24.0,
+        },
+        curves={
             "best_fitness": best,
             "max_fitness": best,
             "mean_fitness": best - 0.1,
             "min_fitness": best - 0.2,
-            "evaluations": POP * generation,
-            "episodes_simulated": POP * generation,
-            "wall_seconds": 10.0 * generation,
-            "distinct_share": 1.0,
-            "failures": 0,
-        }
-        metrics += [Metric(k, float(v), now, generation) for k, v in stats.items()]
-        metrics.append(Metric("best_fitness_by_evaluations", best, now, POP * generation))
-    rows = _evaluation_rows(curve, seed)
-    best_row = max(rows, key=lambda r: r["fitness"])
-    final = {
-        "final_best_fitness": curve[-1],
-        "best_distance": best_row["distance"],
-        "best_speed": best_row["speed"],
-        "best_lateral_drift": best_row["lateral_drift"],
-        "best_goal_time": best_row["goal_time"] or math.nan,
-        "evaluations_requested": POP * len(curve),
-        "episodes_simulated": POP * len(curve),
-        "run_wall_seconds": 30.0,
-        "episode_wall_seconds": 24.0,
-    }
-    metrics += [Metric(k, float(v), now, 0) for k, v in final.items()]
-    client.log_batch(run_id, metrics=metrics)
-    table = folder / run_id / "evaluations.csv"
-    table.parent.mkdir(parents=True)
-    with open(table, "w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
-    client.log_artifact(run_id, str(table))
-    client.set_terminated(run_id, "FINISHED")
-    return run_id
+        },
+        anytime=((POP * generations).astype(float), best),
+        evaluations=rows,
+        start_ms=1_000 * seed,
+        end_ms=1_000 * seed + 30_000,
+        params={"optimizer.pop_size": str(POP), "optimizer.generations": str(len(curve))},
+        tags={"optimizer": name, "seed": str(seed), "sim": "drake"},
+    )
+    return MemoryRun(run_id, experiment, record, parent=parent)
 
 
-def _experiment(client, uri: str, name: str, folder: Path, nested: bool):
+def _experiment(store: MemoryRunStore, name: str, folder: Path, nested: bool):
     """2 optimisers x 2 seeds x 3 generations and one killed job, nested under a parent or not."""
-    from gaitbench_plugins.mlflow_tracker import experiment_id
-
-    experiment = experiment_id(client, name, uri)
     parent = None
     if nested:
-        parent = client.create_run(
-            experiment, run_name="sweep", tags={"gaitbench.sweep_dir": str(folder)}
-        ).info.run_id
+        parent = store.add(MemoryRun(f"{name}-sweep", name, end_ms=40_000)).run_id
     for optimizer, seed in CURVES:
-        _log_job(client, experiment, parent, optimizer, seed, folder / "files" / name)
-    tags = {"optimizer": "ga2", "seed": "0"}
-    if parent:
-        tags["mlflow.parentRunId"] = parent
-    killed = client.create_run(experiment, tags=tags).info.run_id
-    client.set_terminated(killed, "KILLED")
-    if parent:
-        client.set_terminated(parent, "FINISHED")
-    return parent, killed
+        store.add(_job(name, parent, optimizer, seed, folder / "files" / name))
+    killed = _job(name, parent, "ga1", 0, folder / "killed" / name)
+    killed.run_id = killed.record.run_id = f"{name}-killed"
+    killed.status = "KILLED"
+    store.add(killed)
+    return parent, killed.run_id
 
 
 @pytest.fixture(scope="module")
 def sweep(tmp_path_factory):
-    """One sqlite store (made once: creating it is the slow part) with two experiments:
-    ``gaitbench`` holds a multirun (parent + children), ``loose`` top-level runs."""
-    from mlflow.tracking import MlflowClient
-
+    """One in-memory store with two experiments: ``gaitbench`` holds a multirun (parent +
+    children), ``loose`` top-level runs."""
     folder = tmp_path_factory.mktemp("sweep")
-    uri = f"sqlite:///{folder / 'mlflow.db'}"
-    client = MlflowClient(tracking_uri=uri)
-    parent, killed = _experiment(client, uri, "gaitbench", folder, nested=True)
-    _experiment(client, uri, "loose", folder, nested=False)
-    return folder, uri, client, parent, killed
+    store = MemoryRunStore()
+    parent, killed = _experiment(store, "gaitbench", folder, nested=True)
+    _experiment(store, "loose", folder, nested=False)
+    return folder, store, parent, killed
 
 
 def _table_rows(markdown: str, heading: str) -> dict[str, list[str]]:
@@ -261,34 +238,28 @@ def _table_rows(markdown: str, heading: str) -> dict[str, list[str]]:
     return rows
 
 
-def _recomputed(client, parent: str) -> dict[str, dict]:
-    """Table 3 numbers straight from the runs, without the report's code."""
+def _recomputed(store: MemoryRunStore, parent: str) -> dict[str, dict]:
+    """Table 3 numbers straight from the stored runs, without the report's code."""
     from scipy import stats
 
-    experiment = client.get_run(parent).info.experiment_id
-    children = client.search_runs([experiment], f"tags.mlflow.parentRunId = '{parent}'")
-    by_optimizer: dict[str, list] = {}
-    for child in children:
-        if child.info.status == "FINISHED":
-            by_optimizer.setdefault(child.data.tags["optimizer"], []).append(child)
+    by_optimizer: dict[str, list[RunRecord]] = {}
+    for run in store.runs.values():
+        if run.parent == parent and run.status == "FINISHED":
+            by_optimizer.setdefault(run.record.optimizer, []).append(run.record)
     expected = {}
-    for name, runs in by_optimizer.items():
-        finals = np.array([r.data.metrics["final_best_fitness"] for r in runs])
+    for name, records in by_optimizer.items():
+        finals = np.array([r.final["final_best_fitness"] for r in records])
         n = finals.size
         half = stats.t.ppf(0.975, n - 1) * finals.std(ddof=1) / math.sqrt(n)
-        histories = []
-        for r in runs:
-            history = client.get_metric_history(r.info.run_id, "best_fitness")
-            histories.append([m.value for m in sorted(history, key=lambda m: m.step)])
-        mean_curve = np.mean(histories, axis=0)
+        mean_curve = np.mean([r.curves["best_fitness"] for r in records], axis=0)
         reached = [g for g, v in enumerate(mean_curve, start=1) if v >= 0.6]
         expected[name] = {
             "mean": f"{finals.mean():.6f}",
             "half": f"{half:.6f}",
             "median": f"{np.median(finals):.6f}",
             "reaching": str(reached[0]) if reached else "–",
-            "pop": str(runs[0].data.params["optimizer.pop_size"]),
-            "generations": str(runs[0].data.params["optimizer.generations"]),
+            "pop": records[0].params["optimizer.pop_size"],
+            "generations": records[0].params["optimizer.generations"],
         }
     return expected
 
@@ -296,17 +267,17 @@ def _recomputed(client, parent: str) -> dict[str, dict]:
 @pytest.fixture(scope="module")
 def made(sweep, tmp_path_factory):
     """The report of the synthetic sweep, made through the command's entry point."""
-    _, uri, client, parent, _ = sweep
+    _, store, parent, _ = sweep
     out = tmp_path_factory.mktemp("report")
-    report.main([parent, "--tracking-uri", uri, "--out", str(out)])
-    return out, client, parent
+    report.main([parent, "--out", str(out)], store=store)
+    return out, store, parent
 
 
 class TestFullReport:
     def test_table3_matches_the_runs(self, made):
-        out, client, parent = made
+        out, store, parent = made
         rows = _table_rows((out / "report.md").read_text(), "## Table 3")
-        expected = _recomputed(client, parent)
+        expected = _recomputed(store, parent)
         assert set(rows) == set(expected) == {"ga1", "ga4"}
         for name, want in expected.items():
             row = rows[name]
@@ -339,11 +310,10 @@ class TestFullReport:
         assert "Table 3" in page and page.count("data:image/png;base64,") == 7
 
     def test_report_is_logged_to_the_parent(self, made):
-        _, client, parent = made
-        logged = {Path(a.path).name for a in client.list_artifacts(parent, report.ARTIFACT_PATH)}
-        assert {"report.md", "report.html", "figures"} <= logged
-        figures = {Path(a.path).name for a in client.list_artifacts(parent, "report/figures")}
-        assert "fig5_convergence.png" in figures
+        _, store, parent = made
+        logged = set(store.runs[parent].artifacts)
+        assert {"report/report.md", "report/report.html"} <= logged
+        assert "report/figures/fig5_convergence.png" in logged
 
     def test_beyond_the_paper(self, made):
         """Goals: ga4 reaches 170 cm in generation 2 of both seeds, at evaluations 7 and 8."""
@@ -359,8 +329,8 @@ class TestFullReport:
 
 
 def test_collect_groups_and_skips(sweep):
-    folder, uri, client, parent, killed = sweep
-    data = collect(client, parent, uri)
+    folder, store, parent, killed = sweep
+    data = collect(store, parent)
     assert list(data.groups()) == ["ga1", "ga4"]
     assert [r.seed for r in data.groups()["ga4"]] == ["0", "1"]
     assert data.skipped == [(killed, "KILLED")]
@@ -370,8 +340,8 @@ def test_collect_groups_and_skips(sweep):
 
 def test_experiment_of_top_level_runs(sweep, tmp_path):
     """An experiment name reports its top-level job runs and logs nothing back."""
-    _, uri, client, _, _ = sweep
-    data = collect(client, "loose", uri)
+    _, store, _, _ = sweep
+    data = collect(store, "loose")
     assert data.parent_id is None and len(data.runs) == 4 and len(data.skipped) == 1
     paths = write_report(data, tmp_path / "out")
     assert paths["markdown"].is_file() and paths["html"].is_file()
@@ -379,8 +349,8 @@ def test_experiment_of_top_level_runs(sweep, tmp_path):
 
 def test_speed_preset_adds_best_speeds(sweep, tmp_path):
     """With the speed fitness: each optimiser's best speed, and the paper flagged incomparable."""
-    _, uri, client, parent, _ = sweep
-    data = collect(client, parent, uri)
+    _, store, parent, _ = sweep
+    data = collect(store, parent)
     for record in data.runs:
         record.fitness = "speed"
     markdown = write_report(data, tmp_path)["markdown"].read_text()
@@ -392,8 +362,8 @@ def test_speed_preset_adds_best_speeds(sweep, tmp_path):
 
 def test_crosscheck_gap_per_optimiser(sweep, tmp_path):
     """Cross-checked runs get a table of the transfer gap per optimiser, from their metrics."""
-    _, uri, client, parent, _ = sweep
-    data = collect(client, parent, uri)
+    _, store, parent, _ = sweep
+    data = collect(store, parent)
     assert "Cross-simulator check" not in write_report(data, tmp_path)["markdown"].read_text()
     ga4 = data.groups()["ga4"]
     for index, record in enumerate(ga4):
@@ -416,23 +386,23 @@ def test_crosscheck_gap_per_optimiser(sweep, tmp_path):
 
 
 def test_experiment_of_sweeps_names_their_parents(sweep):
-    _, uri, client, parent, _ = sweep
-    with pytest.raises(ReportError, match=parent):
-        collect(client, "gaitbench", uri)
+    _, store, parent, _ = sweep
+    with pytest.raises(StoreError, match=parent):
+        collect(store, "gaitbench")
 
 
 def test_sweep_without_children_is_an_error(sweep):
-    _, uri, client, _, _ = sweep
-    experiment = client.get_experiment_by_name("loose").experiment_id
-    empty = client.create_run(experiment, tags={"gaitbench.sweep_dir": "/nowhere"}).info.run_id
-    with pytest.raises(ReportError, match="has no child runs"):
-        collect(client, empty, uri)
+    _, store, _, _ = sweep
+    empty = store.add(MemoryRun("empty-sweep", "loose")).run_id
+    with pytest.raises(StoreError, match="has no child runs"):
+        collect(store, empty)
+    del store.runs[empty]
 
 
 def test_unknown_target_exits_2(sweep, capsys):
-    _, uri, _, _, _ = sweep
+    _, store, _, _ = sweep
     with pytest.raises(SystemExit) as exit_info:
-        report.main(["nosuchid", "--tracking-uri", uri])
+        report.main(["nosuchid"], store=store)
     assert exit_info.value.code == 2
     assert "'nosuchid' is neither a run id nor an experiment name" in capsys.readouterr().err
 
@@ -449,10 +419,12 @@ def _cli(args: list[str], cwd: Path) -> subprocess.CompletedProcess:
     )
 
 
-def test_cli_bad_run_id(sweep):
+def test_cli_bad_run_id(tmp_path):
     """The default store is ./mlflow.db; a bad id is one clear line, exit 2, no traceback."""
-    folder = sweep[0]
-    result = _cli(["nosuchid"], folder)
+    from mlflow.tracking import MlflowClient
+
+    MlflowClient(tracking_uri=f"sqlite:///{tmp_path}/mlflow.db").search_experiments()
+    result = _cli(["nosuchid"], tmp_path)
     assert result.returncode == 2
     assert "Traceback" not in result.stderr
     errors = [line for line in result.stderr.splitlines() if "error" in line.lower()]
@@ -472,7 +444,7 @@ def test_cli_missing_store_creates_nothing(tmp_path):
 def test_help_is_fast_and_light():
     """--help must not import mlflow, matplotlib or scipy."""
     code = (
-        "import sys; from gaitbench import report\n"
+        "import sys; from gaitbench.commands import report\n"
         "try:\n    report.main(['--help'])\nexcept SystemExit:\n    pass\n"
         "heavy = [m for m in ('mlflow', 'matplotlib', 'scipy') if m in sys.modules]\n"
         "assert not heavy, heavy"

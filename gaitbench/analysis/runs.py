@@ -3,7 +3,7 @@
 Runs carry ``problem.name``, ``problem.targets`` and ``budget.evaluations`` in their logged
 config (params). Runs logged before those existed are one problem named after their fitness
 plugin, with the default ladder of that fitness and ``pop_size x generations`` as budget.
-Works on :class:`gaitbench.report.RunRecord` (duck-typed), so nothing here imports MLflow.
+Works on :class:`gaitbench.results.schema.RunRecord` (duck-typed).
 """
 
 from __future__ import annotations

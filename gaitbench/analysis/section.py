@@ -1,7 +1,7 @@
 """The report's benchmark section: verdict, fixed-target tables, runtime ECDF, anytime curves,
 paired tests, Friedman with its critical-difference diagram, and power.
 
-:func:`analyse` computes everything once from a :class:`gaitbench.report.ReportData`;
+:func:`analyse` computes everything once from a :class:`gaitbench.analysis.report.ReportData`;
 :func:`plot` draws the figures and :func:`blocks` renders the section in the report's blocks.
 """
 
@@ -11,22 +11,18 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from gaitbench.analysis import benchmark as bm
+from gaitbench.analysis.document import DASH, Block, Figure, Table, _fmt
+from gaitbench.analysis.figures import _new_figure, _save
 from gaitbench.analysis.runs import ProblemRun, by_problem, paired_table, problem_run
-from gaitbench.report import (
-    DASH,
-    Block,
-    Figure,
-    ReportData,
-    Table,
-    _fmt,
-    _new_figure,
-    _save,
-    ecdf,
-)
+from gaitbench.analysis.stats import ecdf
+
+if TYPE_CHECKING:
+    from gaitbench.analysis.report import ReportData
 
 
 @dataclass

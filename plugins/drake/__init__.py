@@ -132,6 +132,18 @@ def gaitbench_register_simulators(register: Callable[..., None]) -> None:
 
 
 @hookimpl
+def gaitbench_register_recorders(register: Callable[..., None]) -> None:
+    """Drake can replay an episode (``gaitbench replay``): plugins/drake/recording.py."""
+
+    def make_recorder(sim_cfg: Any, page: bool) -> Any:
+        from gaitbench_plugins.drake.recording import DrakeRecorder
+
+        return DrakeRecorder(sim_cfg, page)
+
+    register("drake", make_recorder)
+
+
+@hookimpl
 def gaitbench_register_configs(register: Callable[..., None]) -> None:
     register("sim", "drake_schema", DrakeSimConfig)
 

@@ -1,17 +1,16 @@
 """The MLflow tracker: one MLflow run per job, nested under one parent per Hydra multirun.
 
 It is a plugin like any other: the run registers a tracker object whose methods
-implement the lifecycle hooks. It talks to MLflow through ``MlflowClient`` with
-explicit run ids, so several runs in one process (tests, sequential sweeps)
-never share hidden "active run" state.
+implement the lifecycle hooks. It only writes: the files it sends are the ones every run
+writes (:mod:`gaitbench.results.artifacts`), the names it logs them under are
+:mod:`gaitbench.results.schema`'s, and :mod:`gaitbench_plugins.mlflow.store` reads them back.
+It talks to MLflow through ``MlflowClient`` with explicit run ids, so several runs in one
+process (tests, sequential sweeps) never share hidden "active run" state.
 """
 
 from __future__ import annotations
 
-import csv
-import json
 import os
-import sys
 import time
 import urllib.error
 import urllib.request
@@ -19,17 +18,19 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from hydra.experimental.callback import Callback
 from omegaconf import DictConfig, OmegaConf
 
 from gaitbench import __version__
 from gaitbench.hookspecs import TrackerUnavailable, hookimpl
+from gaitbench.results import schema
 
 PARENT_ID_FILE = "mlflow_parent_run_id"
 CHECKPOINT_TAG = "gaitbench.checkpoint"
 OUTPUT_DIR_TAG = "gaitbench.output_dir"
-CHECKPOINT_ARTIFACT = "checkpoint.pkl"
+#: The run's id in ``RunInfo.state``, and so in its checkpoint (a resumed run goes on in it).
 STATE_RUN_ID = "mlflow_run_id"
+#: The label of the run's id in the terminal summary.
+SUMMARY_LABEL = "MLflow run"
 #: MLflow's HTTP client retries for ~8 minutes by default. With these, a request to a server
 #: that stopped answering fails within 3 attempts x 5 s + 1 s + 2 s of backoff (+ jitter):
 #: under 20 s (docs/failures.md). Values set in the environment win.
@@ -49,7 +50,7 @@ class MlflowTrackerConfig:
     experiment: str = "gaitbench"
     run_name: str | None = None
     #: Replay the best individual at the end and log its filmstrip and torso path under
-    #: ``replay/`` (~100 kB, about a second; docs/replay.md); needs sim=drake.
+    #: ``replay/`` (~100 kB, about a second; docs/replay.md); needs a simulator that records.
     log_replay: bool = True
     #: Also log the Meshcat page, replay.html: 3.2 MB per run, nearly all of it the same
     #: library code; ``python -m gaitbench replay <run id>`` renders it on demand instead.
@@ -171,7 +172,6 @@ class MlflowTracker:
     def __init__(self, cfg: DictConfig) -> None:
         self.cfg = cfg
         self.uri = resolve_tracking_uri(cfg.tracking_uri)
-        self.rows: list[dict] = []
         self.run_id: str | None = None
         #: Generations whose metrics a killed run already logged: not logged again on resume.
         self.logged_steps: set[int] = set()
@@ -191,7 +191,7 @@ class MlflowTracker:
             self.client.update_run(self.run_id, status="RUNNING")
             history = self.client.get_metric_history(self.run_id, "best_fitness")
             self.logged_steps = {metric.step for metric in history}
-            self.rows = [evaluation.as_row() for evaluation in run.evaluations]
+            run.tracked_as[SUMMARY_LABEL] = self.run_id
             return
         cfg = run.cfg
         tags = {
@@ -203,7 +203,7 @@ class MlflowTracker:
             "seed": str(run.seed),
             "gaitbench.version": __version__,
             "git.commit": _git_commit(),
-            CHECKPOINT_TAG: str(run.output_dir / CHECKPOINT_ARTIFACT),
+            CHECKPOINT_TAG: str(run.output_dir / schema.CHECKPOINT),
             OUTPUT_DIR_TAG: str(run.output_dir),
         }
         name = self.cfg.run_name or f"{tags['optimizer']}-seed{run.seed}"
@@ -215,10 +215,9 @@ class MlflowTracker:
         self.client = client
         self.run_id = client.create_run(experiment, tags=tags, run_name=name).info.run_id
         run.state[STATE_RUN_ID] = self.run_id
+        run.tracked_as[SUMMARY_LABEL] = self.run_id
         self._log_params(OmegaConf.to_container(cfg, resolve=True))
-        config_yaml = OmegaConf.to_yaml(cfg, resolve=True)
-        (run.output_dir / "config.yaml").write_text(config_yaml)
-        client.log_artifact(self.run_id, str(run.output_dir / "config.yaml"))
+        client.log_artifact(self.run_id, str(run.output_dir / schema.CONFIG))
 
     def _log_params(self, cfg: dict) -> None:
         from mlflow.entities import Param
@@ -226,10 +225,6 @@ class MlflowTracker:
         params = [Param(key, value[:6000]) for key, value in flatten(cfg).items()]
         for start in range(0, len(params), 100):
             self.client.log_batch(self.run_id, params=params[start : start + 100])
-
-    @hookimpl
-    def gaitbench_evaluation_end(self, run, evaluation) -> None:
-        self.rows.append(evaluation.as_row())
 
     @hookimpl
     def gaitbench_generation_end(self, run, generation) -> None:
@@ -240,7 +235,7 @@ class MlflowTracker:
         metrics = [Metric(k, v, now, step) for k, v in generation.stats.items()]
         metrics.append(
             Metric(
-                "best_fitness_by_evaluations",
+                schema.ANYTIME,
                 generation.best_fitness,
                 now,
                 generation.evaluations_requested,
@@ -248,7 +243,6 @@ class MlflowTracker:
         )
         if step not in self.logged_steps:
             self._send(lambda: self.client.log_batch(self.run_id, metrics=metrics), run, step)
-        self._write_rows(run)
 
     def _send(self, request, run, generation: int) -> None:
         """Make one request to the store; a store that stopped answering stops the run."""
@@ -263,148 +257,22 @@ class MlflowTracker:
                 f"python -m gaitbench resume={self.run_id} tracker.tracking_uri={self.uri}"
             ) from None
 
-    def _write_rows(self, run) -> Path:
-        table = run.output_dir / "evaluations.csv"
-        if self.rows:
-            with open(table, "w", newline="") as handle:
-                writer = csv.DictWriter(handle, fieldnames=list(self.rows[0]))
-                writer.writeheader()
-                writer.writerows(self.rows)
-        return table
-
     @hookimpl
     def gaitbench_run_end(self, run, status, result) -> None:
+        from mlflow.entities import Metric
+
         if self.run_id is None or self.lost is not None:
             return
         try:
             if result is not None:
-                self._log_result(run, result)
-            if self.rows:
-                self.client.log_artifact(self.run_id, str(self._write_rows(run)))
-            checkpoint = run.output_dir / CHECKPOINT_ARTIFACT
-            if checkpoint.is_file():  # so that resume=<run id> works from another machine
-                self.client.log_artifact(self.run_id, str(checkpoint))
+                now = int(time.time() * 1000)
+                summary = schema.summary_metrics(result)
+                metrics = [Metric(k, v, now, 0) for k, v in summary.items()]
+                self.client.log_batch(self.run_id, metrics=metrics)
+            for path, folder in run.files.items():
+                self.client.log_artifact(self.run_id, str(path), folder or None)
         finally:
             self.client.set_terminated(self.run_id, status=status)
-
-    def _log_result(self, run, result) -> None:
-        from mlflow.entities import Metric
-
-        client, out = self.client, run.output_dir
-        best = result.best_evaluation
-        summary = {
-            "final_best_fitness": result.best_fitness,
-            "best_distance": best.distance,
-            "best_speed": best.speed,
-            "best_lateral_drift": best.lateral_drift,
-            "best_goal_time": best.goal_time if best.goal_time is not None else float("nan"),
-            "evaluations_requested": float(result.evaluations_requested),
-            "episodes_simulated": float(result.episodes_simulated),
-            "run_wall_seconds": result.wall_seconds,
-            "episode_wall_seconds": result.episode_wall_seconds,
-        }
-        now = int(time.time() * 1000)
-        client.log_batch(self.run_id, metrics=[Metric(k, v, now, 0) for k, v in summary.items()])
-        best_file = out / "best_chromosome.json"
-        best_file.write_text(
-            json.dumps(
-                {
-                    "fitness": result.best_fitness,
-                    "genes": dict(
-                        zip(run.layout.names, map(float, result.best_chromosome), strict=True)
-                    ),
-                    "evaluation": best.as_row(),
-                },
-                indent=1,
-            )
-        )
-        client.log_artifact(self.run_id, str(best_file))
-        client.log_artifact(self.run_id, str(plot_convergence(result, out / "convergence.png")))
-        plot_step = getattr(run.gait, "plot_step", None)
-        if plot_step is not None:
-            client.log_artifact(
-                self.run_id, str(plot_step(result.best_chromosome, out / "best_step.png"))
-            )
-        if self.cfg.get("log_replay", True) and run.cfg.sim.plugin == "drake":
-            from gaitbench.replay import ARTIFACT_PATH, differences, render
-
-            try:
-                replay = render(
-                    run.cfg,
-                    result.best_chromosome,
-                    out / ARTIFACT_PATH,
-                    joints=False,
-                    html=self.cfg.get("replay_html", False),
-                )
-            except Exception as error:  # noqa: BLE001 - pictures must never fail a finished run
-                print(f"gaitbench: replay not logged: {error}", file=sys.stderr)
-                return
-            for path in replay.files:
-                client.log_artifact(self.run_id, str(path), ARTIFACT_PATH)
-            for line in differences(best.as_row(), replay.evaluation):
-                print(f"gaitbench: replay differs from the run's best: {line}", file=sys.stderr)
-
-
-def plot_convergence(result, path: Path) -> Path:
-    """Fig. 5 for one run: max, min, mean and best fitness per generation."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    generations = [g.generation for g in result.generations]
-    fig, ax = plt.subplots(figsize=(6, 4))
-    for key, style in (("max_fitness", "-"), ("mean_fitness", "--"), ("min_fitness", ":")):
-        ax.plot(generations, [g.stats[key] for g in result.generations], style, label=key)
-    ax.plot(
-        generations, [g.best_fitness for g in result.generations], "k-", lw=2, label="best so far"
-    )
-    ax.set_xlabel("generation")
-    ax.set_ylabel("fitness")
-    ax.legend()
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path
-
-
-class MlflowSweepCallback(Callback):
-    """Hydra callback: one parent MLflow run per multirun; each job nests under it."""
-
-    def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
-        if config.tracker.plugin != "mlflow":
-            return
-        uri = resolve_tracking_uri(config.tracker.tracking_uri)
-        check_reachable(uri)
-        client, experiment = open_store(uri, config.tracker.experiment)
-        sweep_dir = Path(config.hydra.sweep.dir)
-        sweep_dir.mkdir(parents=True, exist_ok=True)
-        name = f"sweep-{sweep_dir.name}"
-        parent = client.create_run(
-            experiment,
-            run_name=name,
-            tags={
-                "gaitbench.sweep_dir": str(sweep_dir.resolve()),
-                "gaitbench.version": __version__,
-            },
-        )
-        (sweep_dir / PARENT_ID_FILE).write_text(parent.info.run_id)
-        print(f"MLflow parent run {parent.info.run_id} ({uri})")
-
-    def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
-        marker = Path(config.hydra.sweep.dir) / PARENT_ID_FILE
-        if config.tracker.plugin != "mlflow" or not marker.is_file():
-            return
-        uri = resolve_tracking_uri(config.tracker.tracking_uri)
-        client = _client(uri)
-        parent_id = marker.read_text().strip()
-        parent = client.get_run(parent_id)
-        children = client.search_runs(
-            [parent.info.experiment_id], f"tags.mlflow.parentRunId = '{parent_id}'"
-        )
-        failed = any(child.info.status != "FINISHED" for child in children)
-        client.set_terminated(parent_id, status="FAILED" if failed or not children else "FINISHED")
-        print(runs_table_link(uri, parent.info.experiment_id))
 
 
 def runs_table_link(uri: str, experiment: str) -> str:
@@ -420,45 +288,6 @@ def gaitbench_resolve_config(cfg) -> None:
     """The store as an absolute URI: a run resumed from elsewhere goes on in the same store."""
     if cfg.tracker.plugin == "mlflow":
         cfg.tracker.tracking_uri = resolve_tracking_uri(cfg.tracker.tracking_uri)
-
-
-@hookimpl
-def gaitbench_find_checkpoint(run_id: str, cfg, workdir: Path) -> str | None:
-    """The checkpoint of run ``run_id`` in the store ``cfg.tracker`` names: the file the run
-    wrote if it is on this machine, else the copy logged to the run (downloaded to ``workdir``).
-    """
-    from mlflow.exceptions import MlflowException
-
-    if cfg.tracker.plugin != "mlflow":
-        return None
-    uri = resolve_tracking_uri(cfg.tracker.tracking_uri)
-    check_reachable(uri)
-    database = _sqlite_path(uri)
-    if database is not None and not database.is_file():
-        return None
-    client = _client(uri)
-    try:
-        run = client.get_run(run_id)
-    except MlflowException:
-        return None
-    local = run.data.tags.get(CHECKPOINT_TAG)
-    if local and Path(local).is_file():
-        return local
-    names = {artifact.path for artifact in client.list_artifacts(run_id)}
-    if CHECKPOINT_ARTIFACT not in names:
-        return None
-    workdir.mkdir(parents=True, exist_ok=True)
-    return client.download_artifacts(run_id, CHECKPOINT_ARTIFACT, str(workdir))
-
-
-@hookimpl
-def gaitbench_register_trackers(register) -> None:
-    register("mlflow", MlflowTracker)
-
-
-@hookimpl
-def gaitbench_register_configs(register) -> None:
-    register("tracker", "mlflow_schema", MlflowTrackerConfig)
 
 
 #: Where MLflow can keep runs: its own stores and SQLAlchemy's database dialects.

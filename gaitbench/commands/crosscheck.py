@@ -1,10 +1,11 @@
 """``python -m gaitbench crosscheck <run id> [sim=mujoco]``: does a run's best gait transfer?
 
 A gait that walks in one physics engine only has learned that engine's quirks. This command
-reads a tracked run's ``config.yaml`` and ``best_chromosome.json`` back from MLflow,
-re-evaluates the best chromosome in the run's own simulator and in another one (by default
-the other of ``drake`` and ``mujoco``) with the run's gait model, fitness and episode rules,
-and logs the transfer gap to the same run: metrics ``crosscheck_<sim>_fitness``,
+reads a tracked run's ``config.yaml`` and ``best_chromosome.json`` back through the tracker's
+run store, re-evaluates the best chromosome in the run's own simulator and in another one (by
+default the other registered simulator, when there is exactly one other) with the run's gait
+model, fitness and episode rules, and logs the transfer gap to the same run: metrics
+``crosscheck_<sim>_fitness``,
 ``_distance``, ``_lateral_drift``, ``_fell`` for both simulators, ``crosscheck_fitness_gap``
 and ``crosscheck_distance_gap`` (other minus own), and ``crosscheck/<sim>.json``.
 See docs/mujoco.md.
@@ -14,27 +15,27 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 import tempfile
-import time
 from dataclasses import asdict
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
-from gaitbench.config import upgraded_run_config
+from gaitbench.commands import fail, store_arguments
 
-#: Default partner of each simulator.
-OTHER_SIM = {"drake": "mujoco", "mujoco": "drake"}
+if TYPE_CHECKING:
+    from gaitbench.results.store import RunStore
+from gaitbench.results import schema
+
 #: Keys both simulators have but which each engine needs at its own value.
 ENGINE_KEYS = {"plugin", "time_step"}
-ARTIFACT_PATH = "crosscheck"
+ARTIFACT_PATH = schema.CROSSCHECK_DIR
 
 
 class CrosscheckError(Exception):
-    """A user error (unknown run, missing artifact, bad override): one line, exit status 2."""
+    """A user error (missing gene, bad override): one line, exit status 2."""
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -42,14 +43,26 @@ def _parser() -> argparse.ArgumentParser:
         prog="python -m gaitbench crosscheck",
         description="Re-evaluate a run's best chromosome in another simulator; log the gap.",
     )
-    parser.add_argument("run_id", help="MLflow run id of a finished gaitbench run")
+    parser.add_argument("run_id", help="the run id of a finished gaitbench run")
     parser.add_argument(
         "overrides",
         nargs="*",
-        help="sim=<name> (default: the other of drake/mujoco) and sim.<key>=<value>",
+        help="sim=<name> (default: the other registered simulator, if there is one other) "
+        "and sim.<key>=<value>",
     )
-    parser.add_argument("--tracking-uri", help="MLflow store (default: as the run command)")
+    store_arguments(parser)
     return parser
+
+
+def other_sim(own: str) -> str:
+    """The simulator to compare with when none is named: the only other one registered."""
+    from gaitbench import plugins
+
+    others = [name for name in plugins.registry().names("simulator") if name != own]
+    if len(others) != 1:
+        listed = ", ".join(others) or "none"
+        raise CrosscheckError(f"pass sim=<name>: the run's sim={own} has other simulators {listed}")
+    return others[0]
 
 
 def other_sim_config(run_cfg: DictConfig, overrides: list[str]) -> DictConfig:
@@ -65,11 +78,7 @@ def other_sim_config(run_cfg: DictConfig, overrides: list[str]) -> DictConfig:
         if not override.startswith(("sim=", "sim.")) or "=" not in override:
             raise CrosscheckError(f"{override!r}: only sim=<name> and sim.<key>=<value> allowed")
     chosen = [o for o in overrides if o.startswith("sim=")]
-    target = chosen[-1].split("=", 1)[1] if chosen else OTHER_SIM.get(run_cfg.sim.plugin)
-    if target is None:
-        raise CrosscheckError(
-            f"the run's sim={run_cfg.sim.plugin} has no default partner; pass sim=<name>"
-        )
+    target = chosen[-1].split("=", 1)[1] if chosen else other_sim(run_cfg.sim.plugin)
     if target == run_cfg.sim.plugin:
         raise CrosscheckError(f"sim={target} is the run's own simulator; pass another")
     explicit = {o.split("=", 1)[0] for o in overrides}
@@ -135,65 +144,33 @@ def crosscheck(run_cfg: DictConfig, best: dict, overrides: list[str]) -> dict[st
 
 
 def metrics(result: dict[str, Any]) -> dict[str, float]:
-    """The MLflow metrics of one crosscheck."""
+    """The metrics of one crosscheck, named by :mod:`gaitbench.results.schema`."""
     values = {}
     for sim, evaluation in result["evaluations"].items():
-        values[f"crosscheck_{sim}_fitness"] = evaluation["fitness"]
-        values[f"crosscheck_{sim}_distance"] = evaluation["distance"]
-        values[f"crosscheck_{sim}_lateral_drift"] = evaluation["lateral_drift"]
-        values[f"crosscheck_{sim}_fell"] = float(evaluation["termination"] == "fell")
-    values["crosscheck_fitness_gap"] = result["fitness_gap"]
-    values["crosscheck_distance_gap"] = result["distance_gap"]
+        for quantity in ("fitness", "distance", "lateral_drift"):
+            values[schema.crosscheck_metric(sim, quantity)] = evaluation[quantity]
+        values[schema.crosscheck_metric(sim, "fell")] = float(evaluation["termination"] == "fell")
+    for gap in schema.CROSSCHECK_GAPS:
+        values[schema.crosscheck_gap(gap)] = result[gap]
     return values
 
 
-def _load_run(client: Any, run_id: str, folder: Path) -> tuple[DictConfig, dict]:
-    from mlflow.exceptions import MlflowException
-
-    try:
-        client.get_run(run_id)
-    except MlflowException:
-        raise CrosscheckError(f"no run {run_id!r} in this tracking store") from None
-    files = {}
-    for name in ("config.yaml", "best_chromosome.json"):
-        try:
-            files[name] = Path(client.download_artifacts(run_id, name, str(folder)))
-        except (MlflowException, OSError):
-            raise CrosscheckError(f"run {run_id} has no {name} artifact (did it finish?)") from None
-    return upgraded_run_config(OmegaConf.load(files["config.yaml"])), json.loads(
-        files["best_chromosome.json"].read_text()
-    )
-
-
-def main(argv: list[str] | None = None) -> None:
+def main(argv: list[str] | None = None, store: RunStore | None = None) -> None:
     """``python -m gaitbench crosscheck``: exit 2 with one line on a user error."""
-    from gaitbench_plugins.mlflow_tracker import check_reachable, resolve_tracking_uri
+    from gaitbench.results.store import StoreError, command_store, load_best
 
     args = _parser().parse_args(argv)
-    uri = resolve_tracking_uri(args.tracking_uri)
     try:
-        try:
-            check_reachable(uri)
-        except ValueError as error:
-            raise CrosscheckError(str(error)) from None
-        from mlflow.entities import Metric
-        from mlflow.tracking import MlflowClient
-
-        client = MlflowClient(tracking_uri=uri)
+        store = store or command_store(args.tracker, args.tracking_uri)
         with tempfile.TemporaryDirectory() as folder:
-            run_cfg, best = _load_run(client, args.run_id, Path(folder))
+            run_cfg, best = load_best(store, args.run_id, Path(folder))
             result = crosscheck(run_cfg, best, args.overrides)
-            values = metrics(result)
-            now = int(time.time() * 1000)
-            client.log_batch(
-                args.run_id, metrics=[Metric(key, value, now, 0) for key, value in values.items()]
-            )
+            store.log_metrics(args.run_id, metrics(result))
             artifact = Path(folder) / f"{result['other_sim']}.json"
             artifact.write_text(json.dumps(result, indent=1))
-            client.log_artifact(args.run_id, str(artifact), ARTIFACT_PATH)
-    except CrosscheckError as error:
-        print(f"gaitbench crosscheck: error: {error}", file=sys.stderr)
-        raise SystemExit(2) from None
+            store.log_artifacts(args.run_id, artifact, ARTIFACT_PATH)
+    except (CrosscheckError, StoreError) as error:
+        fail("crosscheck", error)
     own, other = result["own_sim"], result["other_sim"]
     print(f"run {args.run_id}: best chromosome in {own} and {other}")
     for sim in (own, other):

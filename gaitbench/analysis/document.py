@@ -1,0 +1,113 @@
+"""The report as a document: blocks (headings, paragraphs, tables, figures) written as Markdown,
+and as one self-contained HTML page rendered from that Markdown by Python-Markdown."""
+
+from __future__ import annotations
+
+import base64
+import html
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from markdown import Markdown
+from markdown.extensions import Extension
+from markdown.treeprocessors import Treeprocessor
+
+DASH = "–"
+
+
+@dataclass
+class Table:
+    header: list[str]
+    rows: list[list[str]]
+
+
+@dataclass
+class Figure:
+    path: Path
+    caption: str
+
+
+Block = tuple[str, Any]
+
+
+def _fmt(value: float | None, digits: int = 6) -> str:
+    if value is None or not np.isfinite(value):
+        return DASH
+    return f"{value:.{digits}f}"
+
+
+def _pm(mean: float, half: float, digits: int = 3) -> str:
+    if not np.isfinite(half):
+        return _fmt(mean, digits)
+    return f"{_fmt(mean, digits)} ± {_fmt(half, digits)}"
+
+
+def _seconds(value: float) -> str:
+    if not np.isfinite(value):
+        return DASH
+    hours, rest = divmod(value, 3600)
+    return f"{value:.1f} s ({int(hours)} h {rest / 60:.1f} min)" if hours else f"{value:.1f} s"
+
+
+def _markdown(blocks: Sequence[Block], out_dir: Path) -> str:
+    lines = []
+    for kind, content in blocks:
+        if kind == "h1":
+            lines += [f"# {content}", ""]
+        elif kind == "h2":
+            lines += [f"## {content}", ""]
+        elif kind == "p":
+            lines += [content, ""]
+        elif kind == "table":
+            cells = [[cell.replace("|", "\\|") for cell in row] for row in content.rows]
+            lines.append("| " + " | ".join(content.header) + " |")
+            lines.append("|" + "---|" * len(content.header))
+            lines += ["| " + " | ".join(row) + " |" for row in cells]
+            lines.append("")
+        elif kind == "figure":
+            rel = content.path.relative_to(out_dir).as_posix()
+            lines += [f"![{content.path.stem}]({rel})", "", f"*{content.caption}*", ""]
+    return "\n".join(lines)
+
+
+_STYLE = (
+    "body{font-family:sans-serif;max-width:1200px;margin:2em auto;padding:0 1em}"
+    "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #ccc;padding:4px 8px;"
+    "text-align:right}td:first-child,th{text-align:left}img{max-width:100%}"
+    "figcaption{font-style:italic;margin-bottom:1em}"
+)
+
+
+class _EmbeddedImages(Treeprocessor):
+    """Replaces each image's relative path by its bytes (a data URI), so the page is one file
+    that also renders in a tracker's artifact view."""
+
+    def __init__(self, md: Markdown, folder: Path) -> None:
+        super().__init__(md)
+        self.folder = folder
+
+    def run(self, root: Any) -> None:
+        for image in root.iter("img"):
+            data = base64.b64encode((self.folder / image.get("src")).read_bytes()).decode()
+            image.set("src", f"data:image/png;base64,{data}")
+
+
+class _Embed(Extension):
+    def __init__(self, folder: Path) -> None:
+        super().__init__()
+        self.folder = folder
+
+    def extendMarkdown(self, md: Markdown) -> None:  # noqa: N802 - Python-Markdown's API
+        md.treeprocessors.register(_EmbeddedImages(md, self.folder), "embed_images", 0)
+
+
+def _html(text: str, title: str, folder: Path) -> str:
+    """The Markdown ``text`` (figures relative to ``folder``) as one self-contained page."""
+    body = Markdown(extensions=["tables", _Embed(folder)]).convert(text)
+    return (
+        f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{html.escape(title)}"
+        f"</title><style>{_STYLE}</style></head><body>\n{body}\n</body></html>\n"
+    )

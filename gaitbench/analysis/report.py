@@ -1,0 +1,595 @@
+"""The comparison report: Table 3, Fig. 5 and Fig. 6 of Salehi et al. (2018), and what they omit.
+
+:class:`ReportData` is a sweep as a run store reads it back (``gaitbench.results.schema.Sweep``);
+this module turns it into the report's tables and prose, with the statistics of
+:mod:`.stats`, the figures of :mod:`.figures`, the paper's numbers of :mod:`.paper` and the
+benchmark section of :mod:`.section`; :mod:`.document` writes it as Markdown and HTML. The
+command (``python -m gaitbench report``) is :mod:`gaitbench.commands.report`. See docs/report.md.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, fields
+from pathlib import Path
+
+import numpy as np
+
+from gaitbench.analysis.document import (
+    DASH,
+    Block,
+    Figure,
+    Table,
+    _fmt,
+    _html,
+    _markdown,
+    _pm,
+    _seconds,
+)
+from gaitbench.analysis.figures import (
+    plot_anytime,
+    plot_distributions,
+    plot_ecdf,
+    plot_fig5,
+    plot_fig6,
+)
+from gaitbench.analysis.paper import (
+    PAPER_TABLE3,
+    SPEED_FITNESS,
+    THRESHOLD,
+    paper_key,
+    uses_eq3,
+)
+from gaitbench.analysis.stats import (
+    ALPHA,
+    _generation_fitness,
+    _matrix,
+    confidence_interval,
+    curve_interval,
+    first_generation_reaching,
+    first_goal_evaluation,
+    median_iqr,
+    pairwise_tests,
+)
+from gaitbench.results import schema
+from gaitbench.results.schema import RunRecord, Sweep
+from gaitbench.results.store import RunStore
+
+#: Where the report goes inside the reported run's artifacts.
+ARTIFACT_PATH = schema.REPORT_DIR
+
+
+@dataclass
+class ReportData(Sweep):
+    """Everything the report shows: the sweep, read once from the run store."""
+
+    @classmethod
+    def of(cls, sweep: Sweep) -> ReportData:
+        return cls(**{f.name: getattr(sweep, f.name) for f in fields(Sweep)})
+
+    def groups(self) -> dict[str, list[RunRecord]]:
+        """Runs by optimiser: the paper's GA-1..GA-4 first, then the rest alphabetically."""
+        groups: dict[str, list[RunRecord]] = {}
+        for record in self.runs:
+            groups.setdefault(record.optimizer, []).append(record)
+        for records in groups.values():
+            records.sort(key=lambda r: (not r.seed.lstrip("-").isdigit(), _int_or(r.seed), r.seed))
+        return dict(sorted(groups.items(), key=lambda item: (paper_key(item[0]) is None, item[0])))
+
+
+def collect(store: RunStore, target: str) -> ReportData:
+    """The sweep ``target`` names (see :meth:`RunStore.sweep`), for the report."""
+    return ReportData.of(store.sweep(target))
+
+
+def _int_or(text: str) -> int:
+    try:
+        return int(text)
+    except ValueError:
+        return 0
+
+
+def _distinct(values: Sequence[str]) -> str:
+    return ", ".join(dict.fromkeys(values))
+
+
+@dataclass
+class Table3Row:
+    """One optimiser's line of Table 3, with the robust and the paper's numbers beside it."""
+
+    optimizer: str
+    pop_size: str
+    generations: str
+    repetitions: int
+    mean: float
+    half_width: float
+    median: float
+    q1: float
+    q3: float
+    reaching: int | None
+    paper: tuple[float, int | None] | None
+    #: The other reading of "converging to 0.6": the first generation whose mean best-so-far
+    #: reaches 0.6 x the best mean final fitness over the compared optimisers.
+    reaching_share: int | None = None
+
+
+def table3(data: ReportData, threshold: float = THRESHOLD) -> list[Table3Row]:
+    """Table 3 from the runs: final best fitness over repetitions, and when the mean curve
+    (best-so-far, averaged over repetitions) first reaches ``threshold``, and
+    ``threshold`` x the best mean final fitness (the reading that reproduces the paper's column).
+    """
+    rows, mean_curves = [], []
+    for name, records in data.groups().items():
+        finals = [r.metric("final_best_fitness") for r in records]
+        mean, half = confidence_interval(finals)
+        median, q1, q3 = median_iqr(finals)
+        mean_curve, _ = curve_interval(_matrix(records, "best_fitness"))
+        mean_curves.append(mean_curve)
+        key = paper_key(name)
+        rows.append(
+            Table3Row(
+                optimizer=name,
+                pop_size=_distinct([r.pop_size for r in records]),
+                generations=_distinct([r.generations for r in records]),
+                repetitions=len(records),
+                mean=mean,
+                half_width=half,
+                median=median,
+                q1=q1,
+                q3=q3,
+                reaching=first_generation_reaching(mean_curve, threshold),
+                paper=PAPER_TABLE3[key] if key else None,
+            )
+        )
+    level = relative_threshold(rows, threshold)
+    for row, mean_curve in zip(rows, mean_curves, strict=True):
+        row.reaching_share = first_generation_reaching(mean_curve, level)
+    return rows
+
+
+def relative_threshold(rows: Sequence[Table3Row], share: float = THRESHOLD) -> float:
+    """``share`` x the best mean final fitness over the rows (NaN without any)."""
+    means = [row.mean for row in rows if np.isfinite(row.mean)]
+    return share * max(means) if means else math.nan
+
+
+def _table3_block(data: ReportData) -> Table:
+    rows = table3(data)
+    header = [
+        "Optimiser",
+        "Chromosomes",
+        "Generations",
+        "Repetitions",
+        "Best fitness (mean)",
+        "95 % CI half-width (Eq. 4)",
+        "95 % CI",
+        "Median",
+        "IQR (Q1–Q3)",
+        f"Min. generation reaching {THRESHOLD}",
+        f"Min. generation reaching {THRESHOLD} × best mean (= {_fmt(relative_threshold(rows), 3)})",
+        "Paper best fitness (Webots)",
+        f"Paper min. generation reaching {THRESHOLD} (Webots)",
+    ]
+    cells = []
+    for row in rows:
+        interval = (
+            f"[{_fmt(row.mean - row.half_width)}, {_fmt(row.mean + row.half_width)}]"
+            if np.isfinite(row.half_width)
+            else DASH
+        )
+        paper_fitness, paper_generation = row.paper if row.paper else (None, None)
+        cells.append(
+            [
+                row.optimizer,
+                row.pop_size,
+                row.generations,
+                str(row.repetitions),
+                _fmt(row.mean),
+                _fmt(row.half_width),
+                interval,
+                _fmt(row.median),
+                f"{_fmt(row.q1)}–{_fmt(row.q3)}",
+                str(row.reaching) if row.reaching else DASH,
+                str(row.reaching_share) if row.reaching_share else DASH,
+                _fmt(paper_fitness) if row.paper else "n/a",
+                (str(paper_generation) if paper_generation else DASH) if row.paper else "n/a",
+            ]
+        )
+    return Table(header, cells)
+
+
+def _goal_table(data: ReportData) -> Table:
+    rows = []
+    for name, records in data.groups().items():
+        hits = np.array([first_goal_evaluation(r.evaluations) for r in records])
+        reached = np.isfinite(hits)
+        rows.append(
+            [
+                name,
+                f"{int(reached.sum())}/{len(records)}",
+                _fmt(float(np.median(hits[reached])), 1) if reached.any() else DASH,
+                _fmt(float(hits[reached].min()), 0) if reached.any() else DASH,
+            ]
+        )
+    header = [
+        "Optimiser",
+        "Repetitions reaching 170 cm",
+        "Median evaluations to first goal",
+        "Fewest evaluations",
+    ]
+    return Table(header, rows)
+
+
+def _tests_table(data: ReportData) -> Table:
+    samples = {
+        name: [r.metric("final_best_fitness") for r in records]
+        for name, records in data.groups().items()
+    }
+    rows = [
+        [
+            c.a,
+            c.b,
+            _fmt(c.u, 1),
+            _fmt(c.p, 4),
+            _fmt(c.p_holm, 4),
+            "yes" if np.isfinite(c.p_holm) and c.p_holm < ALPHA else "no",
+            _fmt(c.effect, 3),
+        ]
+        for c in pairwise_tests(samples)
+    ]
+    header = [
+        "A",
+        "B",
+        "U",
+        "p (two-sided)",
+        "p (Holm)",
+        f"significant at {ALPHA}",
+        "Vargha–Delaney A (A beats B)",
+    ]
+    return Table(header, rows)
+
+
+def _distribution_table(data: ReportData) -> Table:
+    rows = []
+    for name, records in data.groups().items():
+        first, last = _generation_fitness(records, False), _generation_fitness(records, True)
+        goals = [
+            sum(row["termination"] == "goal" for row in r.evaluations if row["generation"] == 1)
+            for r in records
+        ]
+        rows.append(
+            [
+                name,
+                str(first.size),
+                _fmt(float(np.median(first)), 3) if first.size else DASH,
+                _fmt(float(first.max()), 3) if first.size else DASH,
+                f"{sum(goals)}/{first.size}" if first.size else DASH,
+                str(last.size),
+                _fmt(float(np.median(last)), 3) if last.size else DASH,
+                _fmt(float(last.max()), 3) if last.size else DASH,
+            ]
+        )
+    header = [
+        "Optimiser",
+        "Gen. 1 evaluations",
+        "Gen. 1 median",
+        "Gen. 1 max",
+        "Gen. 1 reaching 170 cm",
+        "Last gen. evaluations",
+        "Last gen. median",
+        "Last gen. max",
+    ]
+    return Table(header, rows)
+
+
+def _best_gait_table(data: ReportData) -> Table:
+    rows = []
+    for name, records in data.groups().items():
+        best = max(records, key=lambda r: r.metric("final_best_fitness"))
+        distance = confidence_interval([r.metric("best_distance") for r in records])
+        speed = confidence_interval([r.metric("best_speed") for r in records])
+        rows.append(
+            [
+                name,
+                best.seed,
+                _fmt(best.metric("final_best_fitness")),
+                _fmt(best.metric("best_distance"), 3),
+                _fmt(best.metric("best_speed"), 3),
+                _fmt(best.metric("best_lateral_drift"), 3),
+                _fmt(best.metric("best_goal_time"), 2),
+                _pm(*distance),
+                _pm(*speed),
+            ]
+        )
+    header = [
+        "Optimiser",
+        "Best seed",
+        "Fitness",
+        "Distance (m)",
+        "Speed (m/s)",
+        "Lateral drift (m)",
+        "Time to 170 cm (s)",
+        "Distance over seeds (m, mean ± CI)",
+        "Speed over seeds (m/s, mean ± CI)",
+    ]
+    return Table(header, rows)
+
+
+def _speed_table(data: ReportData) -> Table:
+    rows = []
+    for name, records in data.groups().items():
+        speeds = [r.metric("best_speed") for r in records]
+        fastest = max(records, key=lambda r: r.metric("best_speed"))
+        rows.append(
+            [
+                name,
+                _fmt(fastest.metric("best_speed"), 3),
+                fastest.seed,
+                _fmt(fastest.metric("best_distance"), 3),
+                _pm(*confidence_interval(speeds)),
+            ]
+        )
+    return Table(
+        [
+            "Optimiser",
+            "Best walking speed (m/s)",
+            "Seed",
+            "Distance (m)",
+            "Speed over seeds (m/s, mean ± CI)",
+        ],
+        rows,
+    )
+
+
+def _other_simulator(record: RunRecord) -> str | None:
+    """The simulator a run's best gait was cross-checked in (``gaitbench crosscheck``), if any."""
+    return next((sim for sim in schema.crosschecked_sims(record.final) if sim != record.sim), None)
+
+
+def _crosscheck_table(data: ReportData) -> Table:
+    rows = []
+    for name, records in data.groups().items():
+        checked = [(r, _other_simulator(r)) for r in records]
+        checked = [(r, sim) for r, sim in checked if sim]
+        if not checked:
+            rows.append([name, f"0/{len(records)}", "–", "–", "–", "–", "–"])
+            continue
+        own = [r.metric(schema.crosscheck_metric(r.sim, "fitness")) for r, _ in checked]
+        other = [r.metric(schema.crosscheck_metric(sim, "fitness")) for r, sim in checked]
+        stays_up = sum(r.metric(schema.crosscheck_metric(sim, "fell")) == 0 for r, sim in checked)
+        gaps = [r.metric(schema.crosscheck_gap("fitness_gap")) for r, _ in checked]
+        rows.append(
+            [
+                name,
+                f"{len(checked)}/{len(records)}",
+                ", ".join(sorted({sim for _, sim in checked})),
+                _pm(*confidence_interval(own)),
+                _pm(*confidence_interval(other)),
+                _pm(*confidence_interval(gaps)),
+                f"{stays_up}/{len(checked)}",
+            ]
+        )
+    return Table(
+        [
+            "Optimiser",
+            "Runs cross-checked",
+            "Other simulator",
+            "Best fitness, own simulator (mean ± CI)",
+            "Best fitness, other simulator (mean ± CI)",
+            "Fitness gap, other − own (mean ± CI)",
+            "Best gait stays up in the other simulator",
+        ],
+        rows,
+    )
+
+
+def _wall_table(data: ReportData) -> Table:
+    rows = []
+    for name, records in data.groups().items():
+        wall = [r.metric("run_wall_seconds") for r in records]
+        rows.append(
+            [
+                name,
+                _fmt(float(np.nansum(wall)), 1),
+                _pm(*confidence_interval(wall), digits=1),
+                _fmt(float(np.nansum([r.metric("episode_wall_seconds") for r in records])), 1),
+                _fmt(float(np.nansum([r.metric("episodes_simulated") for r in records])), 0),
+                _fmt(float(np.nansum([r.metric("evaluations_requested") for r in records])), 0),
+            ]
+        )
+    header = [
+        "Optimiser",
+        "Run wall time, sum (s)",
+        "Per run (s, mean ± CI)",
+        "Episode wall time, sum (s)",
+        "Episodes simulated",
+        "Evaluations requested",
+    ]
+    return Table(header, rows)
+
+
+def _paper_problem(data: ReportData) -> ReportData:
+    """The runs of the ``paper`` problem, when the sweep has one: Table 3, Fig. 5 and Fig. 6
+    compare optimisers on the paper's protocol, not pooled over problems."""
+    from dataclasses import replace
+
+    from gaitbench.analysis.runs import PAPER_PROBLEM, problem_name
+
+    runs = [r for r in data.runs if problem_name(r) == PAPER_PROBLEM]
+    return replace(data, runs=runs) if runs else data
+
+
+def _blocks(
+    data: ReportData, figures: dict[str, Path], benchmark: Sequence[Block] = ()
+) -> list[Block]:
+    groups = data.groups()
+    fitnesses = sorted({r.fitness for r in data.runs})
+    logged = f"parent run `{data.parent_id}`" if data.parent_id else "no run (experiment report)"
+    blocks: list[Block] = [
+        ("h1", f"gaitbench report: {data.target}"),
+        (
+            "p",
+            f"Tracking URI `{data.location}`, experiment `{data.experiment_id}`, report "
+            f"logged to {logged}. {len(data.runs)} finished runs: "
+            + "; ".join(
+                f"**{n}** seeds {', '.join(r.seed for r in rs)}" for n, rs in groups.items()
+            )
+            + f". Fitness `{', '.join(fitnesses)}`, simulator "
+            f"`{_distinct([r.sim for r in data.runs])}`, commit "
+            f"`{_distinct([r.commit[:12] for r in data.runs])}`. "
+            f"Wall time of the sweep: {_seconds(data.sweep_seconds)}.",
+        ),
+    ]
+    if data.skipped:
+        listed = ", ".join(f"`{run_id}` ({status})" for run_id, status in data.skipped)
+        blocks.append(("p", f"Left out because they did not finish: {listed}."))
+    if len(fitnesses) > 1:
+        blocks.append(
+            (
+                "p",
+                "**Warning:** these runs used different fitness functions; "
+                "their numbers are not comparable.",
+            )
+        )
+    blocks += benchmark
+    paper_note = (
+        "The paper's columns are its own Webots results (Darwin-OP, 20 chromosomes × 10 "
+        "generations, 5 repetitions), shown for comparison, not recomputed."
+    )
+    if not uses_eq3(fitnesses):
+        paper_note += " These runs do not use Eq. 3, so the paper's numbers are not comparable."
+    blocks += [
+        ("h2", "Table 3: best fitness per optimiser"),
+        (
+            "p",
+            "Best fitness = each run's `final_best_fitness`, averaged over repetitions (seeds); "
+            "the 95 % confidence interval is the paper's Eq. 4 (t for n < 30, z otherwise, "
+            "σ = sample standard deviation, ddof = 1). Median and IQR are beside the mean "
+            f"because a few seeds can dominate it. The minimum generation is the first at which "
+            f"the mean (over repetitions) best-so-far fitness reaches {THRESHOLD}; beside it, "
+            f"the first at which it reaches {THRESHOLD} × the best mean final fitness over "
+            "the optimisers compared (the reading that reproduces the paper's own column). "
+            + paper_note,
+        ),
+        ("table", _table3_block(_paper_problem(data))),
+        ("h2", "Fig. 5: convergence per optimiser"),
+        (
+            "figure",
+            Figure(
+                figures["fig5"],
+                "Max, min and average fitness of the population and "
+                "the best fitness so far per generation, averaged over repetitions; "
+                "bands are Eq. 4 95 % intervals.",
+            ),
+        ),
+        ("h2", "Fig. 6: best fitness per optimiser"),
+        (
+            "figure",
+            Figure(
+                figures["fig6"],
+                "Mean final best fitness with Eq. 4 95 % error bars; "
+                "dots are the seeds, crosses the paper's Table 3.",
+            ),
+        ),
+        ("h2", "Anytime performance"),
+        (
+            "figure",
+            Figure(
+                figures["anytime"],
+                "Best fitness so far against evaluations spent "
+                "(mean over repetitions, Eq. 4 band): compares optimisers with "
+                "different population sizes on equal budgets.",
+            ),
+        ),
+        ("h2", "Reaching 170 cm"),
+        (
+            "figure",
+            Figure(
+                figures["ecdf"],
+                "ECDF over repetitions: share of seeds in which some "
+                "evaluation had ended at the goal (termination `goal`) within the "
+                "budget on the x axis (COCO / IOHprofiler style).",
+            ),
+        ),
+        ("table", _goal_table(data)),
+        ("h2", "Pairwise tests on final best fitness"),
+        (
+            "p",
+            "Two-sided Mann–Whitney U per pair of optimisers, p-values Holm-corrected over all "
+            "pairs; Vargha–Delaney A is the probability that a seed of A beats a seed of B "
+            "(0.5: no difference; 0.71 or more / 0.29 or less is conventionally large). "
+            "With few seeds the smallest attainable p is large: read A first.",
+        ),
+        ("table", _tests_table(data)),
+        ("h2", "Initial and last generation"),
+        (
+            "figure",
+            Figure(
+                figures["distributions"],
+                "Fitness of every chromosome evaluated in "
+                "generation 1 (the initial population) and in each run's last "
+                "generation (its offspring), pooled over seeds.",
+            ),
+        ),
+        ("table", _distribution_table(data)),
+        ("h2", "Best gait per optimiser"),
+        (
+            "p",
+            "The best run's best gait (highest final best fitness over seeds); time to "
+            "170 cm is – when it did not get there.",
+        ),
+        ("table", _best_gait_table(data)),
+    ]
+    if SPEED_FITNESS in fitnesses:
+        blocks += [
+            ("h2", "Best walking speed (speed preset)"),
+            ("p", "Forward speed of each run's best gait over its full episode."),
+            ("table", _speed_table(data)),
+        ]
+    if any(_other_simulator(r) for r in data.runs):
+        blocks += [
+            ("h2", "Cross-simulator check"),
+            (
+                "p",
+                "Each run's best chromosome re-evaluated in the other physics engine "
+                "(`python -m gaitbench crosscheck <run id>`): a gait that only walks in one "
+                "engine learned that engine's quirks. Runs never cross-checked count as –.",
+            ),
+            ("table", _crosscheck_table(data)),
+        ]
+    blocks += [
+        ("h2", "Wall time"),
+        (
+            "p",
+            f"Whole sweep: {_seconds(data.sweep_seconds)} (the parent run's start to end, "
+            "or the first job's start to the last one's end); per optimiser:",
+        ),
+        ("table", _wall_table(data)),
+    ]
+    return blocks
+
+
+def write_report(data: ReportData, out_dir: Path) -> dict[str, Path]:
+    """Write report.md, report.html and figures/*.png into ``out_dir``; return every path."""
+    from gaitbench.analysis import section
+
+    out_dir = Path(out_dir)
+    figures_dir = out_dir / "figures"
+    paper = _paper_problem(data)
+    bench = section.analyse(data)
+    figures = {
+        "fig5": plot_fig5(paper, figures_dir / "fig5_convergence.png"),
+        "fig6": plot_fig6(paper, figures_dir / "fig6_best_fitness.png"),
+        "anytime": plot_anytime(data, figures_dir / "anytime.png"),
+        "ecdf": plot_ecdf(data, figures_dir / "ecdf_goal.png"),
+        "distributions": plot_distributions(data, figures_dir / "generation_distributions.png"),
+        **section.plot(bench, figures_dir),
+    }
+    blocks = _blocks(data, figures, section.blocks(bench, figures))
+    markdown = out_dir / "report.md"
+    text = _markdown(blocks, out_dir)
+    markdown.write_text(text)
+    page = out_dir / "report.html"
+    page.write_text(_html(text, f"gaitbench report: {data.target}", out_dir))
+    return {"markdown": markdown, "html": page, **figures}

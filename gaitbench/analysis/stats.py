@@ -1,0 +1,179 @@
+"""The report's statistics: the paper's Eq. 4 interval, Holm, Mann–Whitney with Vargha–Delaney
+A, ECDFs, and the per-run series they are computed on. Plain functions, testable on
+hand-worked numbers.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from gaitbench.analysis.paper import THRESHOLD
+from gaitbench.results.schema import RunRecord
+
+ALPHA = 0.05
+
+
+def confidence_interval(values: Sequence[float], alpha: float = ALPHA) -> tuple[float, float]:
+    """Mean and half-width of the paper's Eq. 4 interval: ``X ± q · σ/√n``.
+
+    ``q`` is Student's t quantile ``t(1 - α/2, n - 1)`` for n < 30 and the normal quantile
+    ``z(1 - α/2)`` otherwise, exactly as Eq. 4 switches; σ is the sample standard deviation
+    (ddof = 1). With fewer than two values there is no spread to estimate: the half-width is NaN.
+    """
+    from scipy import stats
+
+    x = np.asarray(values, dtype=float)
+    x = x[np.isfinite(x)]
+    n = x.size
+    if n == 0:
+        return math.nan, math.nan
+    mean = float(x.mean())
+    if n < 2:
+        return mean, math.nan
+    quantile = stats.t.ppf(1 - alpha / 2, n - 1) if n < 30 else stats.norm.ppf(1 - alpha / 2)
+    return mean, float(quantile * x.std(ddof=1) / math.sqrt(n))
+
+
+def curve_interval(matrix: np.ndarray, alpha: float = ALPHA) -> tuple[np.ndarray, np.ndarray]:
+    """Eq. 4 column by column: rows are repetitions, columns generations (or evaluations)."""
+    pairs = [confidence_interval(column, alpha) for column in np.asarray(matrix, float).T]
+    if not pairs:
+        return np.zeros(0), np.zeros(0)
+    mean, half = zip(*pairs, strict=True)
+    return np.array(mean), np.array(half)
+
+
+def median_iqr(values: Sequence[float]) -> tuple[float, float, float]:
+    """Median, first and third quartile: robust companions to Eq. 4's mean for skewed runs."""
+    x = np.asarray(values, dtype=float)
+    x = x[np.isfinite(x)]
+    if x.size == 0:
+        return math.nan, math.nan, math.nan
+    q1, median, q3 = np.percentile(x, [25, 50, 75])
+    return float(median), float(q1), float(q3)
+
+
+def first_generation_reaching(
+    mean_curve: Sequence[float], threshold: float = THRESHOLD
+) -> int | None:
+    """The first generation (1-based) whose value is at least ``threshold``; None if never."""
+    for generation, value in enumerate(mean_curve, start=1):
+        if np.isfinite(value) and value >= threshold:
+            return generation
+    return None
+
+
+def holm(pvalues: Sequence[float]) -> np.ndarray:
+    """Holm's step-down adjusted p-values, in the input order (NaN stays NaN, not counted).
+
+    Sorted ascending, the i-th smallest of m p-values becomes ``max_{j<=i} min(1, (m-j+1) p_j)``;
+    rejecting where the adjusted value is below α controls the family-wise error rate.
+    """
+    p = np.asarray(pvalues, dtype=float)
+    adjusted = np.full(p.shape, math.nan)
+    valid = np.flatnonzero(np.isfinite(p))
+    m = valid.size
+    running = 0.0
+    for rank, index in enumerate(valid[np.argsort(p[valid], kind="stable")]):
+        running = max(running, min(1.0, (m - rank) * p[index]))
+        adjusted[index] = running
+    return adjusted
+
+
+def vargha_delaney_a(a: Sequence[float], b: Sequence[float]) -> float:
+    """P(A > B) + ½ P(A = B) over all pairs: 0.5 is no effect, 1.0 means A always wins."""
+    x = np.asarray(a, dtype=float)[:, None]
+    y = np.asarray(b, dtype=float)[None, :]
+    if x.size == 0 or y.size == 0:
+        return math.nan
+    return float(((x > y).sum() + 0.5 * (x == y).sum()) / (x.size * y.size))
+
+
+@dataclass
+class Comparison:
+    """One pair of optimisers compared on final best fitness."""
+
+    a: str
+    b: str
+    u: float
+    p: float
+    p_holm: float
+    effect: float
+
+
+def pairwise_tests(samples: dict[str, Sequence[float]]) -> list[Comparison]:
+    """Two-sided Mann–Whitney U for every pair, Holm-corrected over the family of pairs."""
+    from scipy import stats
+
+    names = list(samples)
+    pairs = [(a, b) for i, a in enumerate(names) for b in names[i + 1 :]]
+    raw = []
+    for a, b in pairs:
+        x, y = np.asarray(samples[a], float), np.asarray(samples[b], float)
+        if x.size and y.size:
+            result = stats.mannwhitneyu(x, y, alternative="two-sided")
+            raw.append((float(result.statistic), float(result.pvalue)))
+        else:
+            raw.append((math.nan, math.nan))
+    adjusted = holm([p for _, p in raw])
+    return [
+        Comparison(a, b, u, p, float(p_adj), vargha_delaney_a(samples[a], samples[b]))
+        for (a, b), (u, p), p_adj in zip(pairs, raw, adjusted, strict=True)
+    ]
+
+
+def first_goal_evaluation(rows: Sequence[dict]) -> float:
+    """Evaluations spent (cached ones included: they use budget) until a walk first reached
+    the goal; infinity if none did."""
+    for row in sorted(rows, key=lambda r: r["chromosome_id"]):
+        if row["termination"] == "goal":
+            return float(row["chromosome_id"] + 1)
+    return math.inf
+
+
+def ecdf(first_hits: Sequence[float], grid: Sequence[float]) -> np.ndarray:
+    """Share of repetitions that had reached the target within each budget of ``grid``."""
+    hits = np.asarray(first_hits, dtype=float)
+    if hits.size == 0:
+        return np.zeros(len(grid))
+    return np.array([(hits <= budget).mean() for budget in grid])
+
+
+def step_values(steps: np.ndarray, values: np.ndarray, grid: np.ndarray) -> np.ndarray:
+    """A best-so-far series read at ``grid``: the last value logged at or before each point."""
+    order = np.argsort(steps)
+    steps, values = np.asarray(steps)[order], np.asarray(values)[order]
+    index = np.searchsorted(steps, grid, side="right") - 1
+    return np.where(index >= 0, values[np.clip(index, 0, None)], math.nan)
+
+
+# --- per-run series -------------------------------------------------------------------------
+
+
+def _matrix(records: Sequence[RunRecord], key: str) -> np.ndarray:
+    """Repetitions x generations, cut to the shortest repetition so every column is complete."""
+    curves = [r.curves.get(key, np.zeros(0)) for r in records]
+    length = min((c.size for c in curves), default=0)
+    return np.array([c[:length] for c in curves]).reshape(len(curves), length)
+
+
+def _anytime_matrix(records: Sequence[RunRecord]) -> tuple[np.ndarray, np.ndarray]:
+    """Best so far on the union of the repetitions' evaluation counts (step-wise held)."""
+    grid = np.unique(np.concatenate([r.anytime[0] for r in records] or [np.zeros(0)]))
+    return grid, np.array([step_values(*r.anytime, grid) for r in records])
+
+
+def _generation_fitness(records: Sequence[RunRecord], last: bool) -> np.ndarray:
+    """Fitness of every chromosome evaluated in generation 1 (or each run's last), pooled."""
+    pooled = []
+    for record in records:
+        if not record.evaluations:
+            continue
+        generations = [row["generation"] for row in record.evaluations]
+        wanted = max(generations) if last else 1
+        pooled += [row["fitness"] for row in record.evaluations if row["generation"] == wanted]
+    return np.array(pooled, dtype=float)

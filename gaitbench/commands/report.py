@@ -1,0 +1,52 @@
+"""``python -m gaitbench report <parent run id | experiment name>``: the comparison report of a
+sweep, read back through the tracker's run store and logged back to its parent run
+(docs/report.md)."""
+
+from __future__ import annotations
+
+import argparse
+import re
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from gaitbench.commands import fail, store_arguments
+
+if TYPE_CHECKING:
+    from gaitbench.results.store import RunStore
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="python -m gaitbench report",
+        description="Compare the optimisers of a sweep: Table 3, Fig. 5, Fig. 6 and more, "
+        "read from the tracker's store; writes report.md and report.html.",
+    )
+    parser.add_argument("target", help="a parent run id (a multirun's sweep) or an experiment name")
+    store_arguments(parser)
+    parser.add_argument("--out", type=Path, help="output folder (default: ./reports/<target>)")
+    return parser
+
+
+def main(argv: list[str] | None = None, store: RunStore | None = None) -> None:
+    """Exit 2 with one line on a user error, 1 if the report cannot be logged back."""
+    args = _parser().parse_args(argv)
+    from gaitbench.analysis.report import ARTIFACT_PATH, collect, write_report
+    from gaitbench.results.store import StoreError, command_store
+
+    try:
+        store = store or command_store(args.tracker, args.tracking_uri)
+        data = collect(store, args.target)
+    except StoreError as error:
+        fail("report", error)
+    out_dir = (args.out or Path("reports") / re.sub(r"[^\w.-]", "_", args.target)).resolve()
+    paths = write_report(data, out_dir)
+    print(f"Report: {paths['markdown']}\n        {paths['html']}")
+    if data.parent_id:
+        try:
+            store.log_artifacts(data.parent_id, out_dir, ARTIFACT_PATH)
+        except StoreError as error:
+            fail("report", error, status=1)
+        print(f"Logged to run {data.parent_id} under artifacts/{ARTIFACT_PATH}/")
+    hint = store.browse_hint(data.experiment_id)
+    if hint:
+        print(hint)
