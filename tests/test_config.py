@@ -1,5 +1,6 @@
 """Every option of every config group composes onto its schema and instantiates its plugin."""
 
+import inspect
 from pathlib import Path
 
 import numpy as np
@@ -24,6 +25,23 @@ OPTIONS = [
 ]
 
 
+def _is_algorithm(obj) -> bool:
+    from pymoo.core.algorithm import Algorithm
+
+    return isinstance(obj, Algorithm)
+
+
+#: What each kind's object must provide (docs/plugins.md): the interface the run calls.
+PROVIDES = {
+    "sim": lambda obj: callable(getattr(obj, "run_episode", None)),
+    "gait": lambda obj: obj.reference().shape == (obj.layout.size,) and callable(obj.trajectory),
+    "fitness": callable,
+    "optimizer": _is_algorithm,
+    "evaluator": lambda obj: callable(getattr(obj, "evaluate", None)) and callable(obj.close),
+    "tracker": lambda obj: callable(getattr(obj, "gaitbench_run_start", None)),
+}
+
+
 def instantiate(cfg, group: str):
     """Build what the option names, as the run (or a worker) would."""
     factory = plugins.get(KIND_OF_GROUP[group], cfg[group].plugin)
@@ -32,7 +50,9 @@ def instantiate(cfg, group: str):
     if group == "optimizer":
         gait = plugins.get("gait_model", cfg.gait.plugin)(cfg.gait)
         initial = gait.initial_population(cfg.optimizer.pop_size, np.random.default_rng(0))
-        return factory(cfg.optimizer, gait.layout, initial, 0)
+        wants_sample = "sample" in inspect.signature(factory).parameters
+        extra = {"sample": gait.initial_population} if wants_sample else {}
+        return factory(cfg.optimizer, gait.layout, initial, 0, **extra)
     if group == "evaluator":
         evaluator = factory(cfg)
         evaluator.close()
@@ -43,14 +63,17 @@ def instantiate(cfg, group: str):
 @pytest.mark.parametrize("group,option", OPTIONS, ids=[f"{g}={o}" for g, o in OPTIONS])
 def test_option_composes_and_instantiates(group, option):
     """`<group>=<option>` composes, passes every plugin's checks, and builds its object."""
-    from gaitbench.run import check_config
+    from gaitbench.run import check_config, evaluation_budget
 
     cfg = compose([f"{group}={option}"])
     check_config(cfg)
-    if group == "experiment":
-        assert cfg.optimizer.pop_size == 20 and cfg.optimizer.generations == 10
+    if group == "experiment":  # every preset runs the paper's 20 chromosomes per generation
+        assert cfg.optimizer.pop_size == 20
+        if option == "salehi2018":  # and its 10 generations
+            assert evaluation_budget(cfg) == 20 * 10
         return
-    assert instantiate(cfg, group) is not None
+    built = instantiate(cfg, group)
+    assert PROVIDES[group](built), f"{group}={option} built {built!r}"
 
 
 def test_every_group_has_options():

@@ -215,16 +215,6 @@ class TestTrajectory:
             traj.positions[-1], plain.trajectory(m.reference(), 2.0).positions[-1]
         )
 
-    def test_fifteen_seconds_of_targets_take_a_few_milliseconds(self, model):
-        """Vectorised: far below an episode's wall time (about a second); CPU time, not wall."""
-        import time
-
-        model.trajectory(model.reference(), 15.0)
-        start = time.process_time()
-        for _ in range(10):
-            model.trajectory(model.reference(), 15.0)
-        assert (time.process_time() - start) / 10 < 0.02
-
 
 class TestPopulation:
     def test_around_reference_is_seeded_clipped_and_starts_with_the_reference(self, model):

@@ -41,6 +41,7 @@ def test_wheel_runs_outside_the_checkout(cli, quick, wheel_site, tmp_path, store
         capture_output=True,
         text=True,
     )
+    assert probe.returncode == 0, probe.stderr[-2000:]
     assert all(line.startswith(str(wheel_site)) for line in probe.stdout.split()), probe.stdout
     out = cli(
         [*quick, f"tracker.tracking_uri={store}", f"output_dir={tmp_path}/out"], tmp_path, env=env
