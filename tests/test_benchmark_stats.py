@@ -12,10 +12,12 @@ import math
 import numpy as np
 import pytest
 
-from gaitbench import report
 from gaitbench.analysis import benchmark as bm
-from gaitbench.analysis import section
+from gaitbench.analysis import report, section
+from gaitbench.analysis import stats as report_stats
+from gaitbench.analysis.paper import PAPER_TABLE3
 from gaitbench.analysis.runs import problem_run
+from gaitbench.results.schema import RunRecord
 
 TARGETS = {"paper": [0.2, 0.4, 0.6, 0.8, 0.95], "wide": [0.1, 0.3]}
 POP = 2
@@ -86,8 +88,10 @@ def store(tmp_path_factory, tracked_run):
 
 @pytest.fixture(scope="module")
 def data(store):
-    uri, client = store
-    return report.collect(client, "bench", uri)
+    from gaitbench.results.store import command_store
+
+    uri, _ = store
+    return report.collect(command_store(None, uri), "bench")
 
 
 @pytest.fixture(scope="module")
@@ -132,7 +136,7 @@ def test_runtime_ecdf_by_hand(bench):
     pooled = bench.pooled_runtimes("ga4")
     assert pooled.size == 21
     grid = np.arange(1, 7)
-    np.testing.assert_allclose(report.ecdf(pooled, grid), np.array([2, 4, 6, 8, 12, 14]) / 21)
+    np.testing.assert_allclose(report_stats.ecdf(pooled, grid), np.array([2, 4, 6, 8, 12, 14]) / 21)
     area = sum(1 - math.log(r) / math.log(6) for r in [1, 1, 2, 2, 3, 3, 4, 4, 5, 5, 5, 5, 6, 6])
     assert bm.ecdf_area(pooled, 6) == pytest.approx(area / 21)
 
@@ -154,11 +158,13 @@ def test_paired_tests_equal_scipy(bench):
             assert (c.statistic, c.p) == pytest.approx((expected.statistic, expected.pvalue))
             raw.append(expected.pvalue)
             assert c.n == 3
-        np.testing.assert_allclose([c.p_holm for c in pairs], report.holm(raw))
+        np.testing.assert_allclose([c.p_holm for c in pairs], report_stats.holm(raw))
     paper = [c for c in bench.comparisons if c.problem == "paper"]
     ga1_ga4 = paper[0]
     assert ga1_ga4.rank_biserial == -1.0  # ga4 beats ga1 on every seed
-    assert ga1_ga4.a12 == report.vargha_delaney_a(_finals("ga1", "paper"), _finals("ga4", "paper"))
+    assert ga1_ga4.a12 == report_stats.vargha_delaney_a(
+        _finals("ga1", "paper"), _finals("ga4", "paper")
+    )
 
 
 def test_friedman_equals_scipy_and_hand_ranks(bench):
@@ -240,7 +246,7 @@ def test_rank_biserial_by_hand():
 def test_vargha_delaney_equals_the_reports():
     rng = np.random.default_rng(1)
     a, b = rng.normal(size=7), np.round(rng.normal(size=5), 1)
-    assert bm.vargha_delaney(a, b) == pytest.approx(report.vargha_delaney_a(a, b))
+    assert bm.vargha_delaney(a, b) == pytest.approx(report_stats.vargha_delaney_a(a, b))
 
 
 def test_power_with_few_seeds():
@@ -274,7 +280,7 @@ def test_paper_table3_column_needs_the_relative_reading():
         "ga4": [0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.45, 0.52, 0.7, 0.832],
     }
     runs = [
-        report.RunRecord(
+        RunRecord(
             run_id=name,
             optimizer=name,
             seed="0",
@@ -300,5 +306,5 @@ def test_paper_table3_column_needs_the_relative_reading():
         "ga4": 9,
     }
     assert {n: r.reaching_share for n, r in rows.items()} == {
-        n: paper for n, (_, paper) in report.PAPER_TABLE3.items()
+        n: paper for n, (_, paper) in PAPER_TABLE3.items()
     }
