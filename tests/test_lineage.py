@@ -22,6 +22,7 @@ from gaitbench import lineage, plugins
 from gaitbench.analysis import lineage as analysis
 from gaitbench.config import compose
 from gaitbench.hookspecs import hookimpl
+from gaitbench.results.store import command_store
 from gaitbench.run import GaitProblem, run
 
 POP = 6
@@ -51,9 +52,11 @@ def from_mlflow(folder: Path, result) -> lineage.LineageTable:
         [client.get_experiment_by_name("gaitbench").experiment_id],
         f"tags.`gaitbench.output_dir` = '{result.output_dir}'",
     )
-    table = analysis.download(client, found.info.run_id)
-    assert table is not None, "lineage.parquet was not logged"
-    return table
+    store = command_store("mlflow", f"sqlite:///{folder}/mlflow.db")
+    with tempfile.TemporaryDirectory() as out:
+        path = store.fetch(found.info.run_id, lineage.FILE, Path(out))
+        assert path is not None, "lineage.parquet was not logged"
+        return lineage.read(path)
 
 
 @pytest.fixture(scope="module")
@@ -309,11 +312,10 @@ def test_analysis_on_a_hand_made_table():
 
 def test_lineage_sections_in_the_report(runs, tmp_path):
     """The report of the runs above has the three sections with numbers from their files."""
-    from gaitbench.report import collect, write_report
+    from gaitbench.analysis.report import collect, write_report
 
     folder = Path(runs["ga4"][0].output_dir).parent
-    client = MlflowClient(f"sqlite:///{folder}/mlflow.db")
-    data = collect(client, "gaitbench", "")
+    data = collect(command_store("mlflow", f"sqlite:///{folder}/mlflow.db"), "gaitbench")
     with tempfile.TemporaryDirectory() as out:
         paths = write_report(data, Path(out))
         markdown = paths["markdown"].read_text()

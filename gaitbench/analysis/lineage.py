@@ -15,44 +15,26 @@ applies them to a report's runs, :func:`plot` and :func:`blocks` render them.
 from __future__ import annotations
 
 import math
-import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from gaitbench.lineage import CLONE, CROSSOVER, FILE, MUTATED, LineageTable, read
-from gaitbench.report import (
-    Block,
-    Figure,
-    ReportData,
-    Table,
-    _band,
-    _new_figure,
-    _pm,
-    _save,
-    confidence_interval,
-    curve_interval,
-)
+from gaitbench.analysis.document import Block, Figure, Table, _pm
+from gaitbench.analysis.figures import _band, _new_figure, _save
+from gaitbench.analysis.stats import confidence_interval, curve_interval
+from gaitbench.lineage import CLONE, CROSSOVER, MUTATED, LineageTable
+
+if TYPE_CHECKING:
+    from gaitbench.analysis.report import ReportData
 
 #: Operator classes in the order tables list them; baselines' origins follow.
 OPERATORS = (CROSSOVER, MUTATED, CLONE, "de_trial", "sampled", "unknown")
 #: Gene groups of the drift table: by kind (the gait model's equations), then by plane.
 KINDS = ("poly", "A", "B", "C")
 PLANES = ("sagittal", "frontal")
-
-
-def download(client: Any, run_id: str) -> LineageTable | None:
-    """A run's lineage artifact, or None for a run logged without one."""
-    from mlflow.exceptions import MlflowException
-
-    with tempfile.TemporaryDirectory() as folder:
-        try:
-            return read(Path(client.download_artifacts(run_id, FILE, folder)))
-        except (MlflowException, OSError):
-            return None
 
 
 # --- operator credit ---------------------------------------------------------------------------

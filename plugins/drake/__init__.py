@@ -7,9 +7,11 @@ config composition do not pay for Drake; :func:`make_simulator` imports it lazil
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
+from gaitbench.hookspecs import hookimpl
 from gaitbench.simulation import (
     SharedSimConfig,
     check_choices,
@@ -121,3 +123,15 @@ def make_simulator(sim_cfg: Any, meshcat: Any = None, log_states: bool = False) 
 globals().update(
     simulator_hooks("drake", make_simulator, DrakeSimConfig, check_sim_config, LEGACY_VALUES)
 )
+
+
+@hookimpl
+def gaitbench_register_recorders(register: Callable[..., None]) -> None:
+    """Drake can replay an episode (``gaitbench replay``): plugins/drake/recording.py."""
+
+    def make_recorder(sim_cfg: Any, page: bool) -> Any:
+        from gaitbench_plugins.drake.recording import DrakeRecorder
+
+        return DrakeRecorder(sim_cfg, page)
+
+    register("drake", make_recorder)
