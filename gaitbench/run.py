@@ -309,9 +309,14 @@ def run(cfg: DictConfig, extra_plugins: list[object] = ()) -> RunResult:
     if progress is None:
         initial = gait.initial_population(int(cfg.optimizer.pop_size), np.random.default_rng(seed))
         factory = plugins.get("optimizer", cfg.optimizer.plugin)
-        # A factory that asks for ``sample`` draws from the problem's initial distribution.
-        wants_sample = "sample" in inspect.signature(factory).parameters
-        extra = {"sample": gait.initial_population} if wants_sample else {}
+        # A factory that asks for ``sample`` draws from the problem's initial distribution; one
+        # that asks for ``budget`` (a library that plans its search, e.g. Nevergrad) gets it.
+        parameters = inspect.signature(factory).parameters
+        extra: dict[str, Any] = {}
+        if "sample" in parameters:
+            extra["sample"] = gait.initial_population
+        if "budget" in parameters:
+            extra["budget"] = evaluation_budget(cfg)
         algorithm = factory(cfg.optimizer, layout, initial, seed, **extra)
         algorithm.setup(GaitProblem(layout), seed=seed, verbose=False)
         progress = _Progress(algorithm=algorithm)

@@ -118,6 +118,23 @@ def compare_by_cv_and_fitness(pop, P, random_state=None, **kwargs):
     return comp_by_cv_and_fitness(pop, P, random_state=random_state, **kwargs)
 
 
+class CutLastGeneration:
+    """Accepts the last generation cut short to fit the budget (``budget.evaluations`` that
+    ``pop_size`` does not divide): its evaluated individuals become ``pop`` and the update is
+    skipped, since nothing is asked after it. PSO's replacement and CMA-ES's update need a whole
+    generation and raised here (found by ``gaitbench.testing.check_optimizer``)."""
+
+    def _advance(self, infills=None, **kwargs):
+        if infills is not None and self.pop is not None and len(infills) < len(self.pop):
+            self.pop = infills
+            return None
+        return super()._advance(infills=infills, **kwargs)
+
+
+class CutPSO(CutLastGeneration, PSO):
+    """pymoo's PSO, accepting a last generation cut to fit the budget."""
+
+
 class InitialThenRandomSearch(RandomSearch):
     """Random search: the given population first, then ``sampling`` (uniform in the bounds)."""
 
@@ -200,7 +217,7 @@ def build_baseline(
         X0 = _initial_population(layout, initial_population, pop_size)
         if plugin == "pymoo_ga":
             options.setdefault("selection", TournamentSelection(compare_by_cv_and_fitness))
-        classes = {"pymoo_ga": GA, "pymoo_de": DE, "pymoo_pso": PSO}
+        classes = {"pymoo_ga": GA, "pymoo_de": DE, "pymoo_pso": CutPSO}
         algorithm = classes[plugin](pop_size=pop_size, sampling=X0, seed=seed, **options)
     # GA and DE set their default termination in __init__, after any argument.
     algorithm.termination = NoTermination()

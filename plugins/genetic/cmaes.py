@@ -11,6 +11,10 @@ import numpy as np
 from pymoo.algorithms.soo.nonconvex.cmaes import CMAES
 from pymoo.core.initialization import Initialization
 
+from gaitbench.api import NotResumable
+
+from .algorithms import CutLastGeneration
+
 
 class GeneratorNormal:
     """``randn(lam, n)`` for the cma package, drawn from pymoo's Generator.
@@ -26,7 +30,7 @@ class GeneratorNormal:
         return self.random_state.standard_normal(shape)
 
 
-class SeededCMAES(CMAES):
+class SeededCMAES(CutLastGeneration, CMAES):
     """pymoo's CMA-ES whose first generation is the given population and x0 its best member."""
 
     def __init__(self, initial_population: np.ndarray, seed: int | None = None, **kwargs: Any):
@@ -34,6 +38,12 @@ class SeededCMAES(CMAES):
         self.initialization = Initialization(initial_population)
         self.n_sample_points = len(initial_population)
         self.seed = seed
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        raise NotResumable(
+            "optimizer=cmaes cannot resume: pymoo's CMA-ES runs cma in a generator, which does "
+            "not pickle; start the run again (optimizer=cma_bipop, from extras/, resumes)"
+        )
 
     def _setup(self, problem, **kwargs):
         super()._setup(problem, **kwargs)
