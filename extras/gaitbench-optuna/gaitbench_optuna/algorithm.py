@@ -1,0 +1,102 @@
+"""An Optuna study as an ask/tell :class:`gaitbench.ask_tell.AskTellAlgorithm`.
+
+The samplers are seeded with the run's seed. The initial population is added as completed
+trials, so TPE models it at once; CMA-ES is warm-started from it (``source_trials``). An
+in-memory study pickles whole with the algorithm (storage, sampler and its random state), so
+a run resumes bit-identically. A study in an RDB storage lives outside the checkpoint (the
+database may hold trials asked after it was written), so unpickling it raises
+:class:`gaitbench.api.NotResumable` and ``resume=`` refuses in one line.
+"""
+
+from __future__ import annotations
+
+import secrets
+import warnings
+from typing import Any
+
+import numpy as np
+import optuna
+from optuna.distributions import FloatDistribution
+
+from gaitbench.api import FloatArray, NotResumable
+from gaitbench.ask_tell import AskTellAlgorithm
+
+
+class OptunaAlgorithm(AskTellAlgorithm):
+    def __init__(
+        self,
+        initial_population: FloatArray,
+        pop_size: int,
+        seed: int,
+        names: tuple[str, ...],
+        sampler: str,
+        storage: str | None,
+        study_name: str | None,
+    ) -> None:
+        super().__init__(initial_population, pop_size, seed)
+        self.names, self.sampler, self.storage = names, sampler, storage
+        self.study_name = study_name or f"gaitbench-{sampler}-seed{seed}-{secrets.token_hex(3)}"
+        self.distributions: dict[str, FloatDistribution] = {}
+        self.study: Any = None
+        self.pending: list[Any] = []
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = dict(self.__dict__)
+        if self.storage is not None:  # the study is in the database, not in the checkpoint
+            state["study"] = None
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        if state["storage"] is not None and state["is_initialized"]:
+            raise NotResumable(
+                f"optimizer.storage={state['storage']!r}: an Optuna study in a database is not "
+                "in the checkpoint (the database may hold trials asked after it), so the run "
+                "cannot resume bit-identically; start it again, or keep the study in memory "
+                "(optimizer.storage=null)"
+            )
+        self.__dict__.update(state)
+
+    def start(self, lower: FloatArray, upper: FloatArray) -> None:
+        optuna.logging.set_verbosity(optuna.logging.WARNING)
+        self.distributions = {
+            name: FloatDistribution(float(lo), float(hi))
+            for name, lo, hi in zip(self.names, lower, upper, strict=True)
+        }
+
+    def _make_sampler(self, initial: list[Any]) -> optuna.samplers.BaseSampler:
+        if self.sampler == "tpe":
+            return optuna.samplers.TPESampler(seed=self.seed)
+        with warnings.catch_warnings():  # source_trials is marked experimental
+            warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+            return optuna.samplers.CmaEsSampler(
+                source_trials=initial, popsize=self.pop_size, seed=self.seed
+            )
+
+    def propose(self, n: int) -> FloatArray | None:
+        self.pending = [self.study.ask(self.distributions) for _ in range(n)]
+        return np.array(
+            [[trial.params[name] for name in self.names] for trial in self.pending],
+            dtype=np.float64,
+        )
+
+    def observe(self, chromosomes: FloatArray, losses: FloatArray) -> None:
+        if self.study is None:  # the initial population, as completed trials
+            initial = [
+                optuna.trial.create_trial(
+                    params=dict(zip(self.names, (float(v) for v in x), strict=True)),
+                    distributions=self.distributions,
+                    value=float(loss),
+                )
+                for x, loss in zip(chromosomes, losses, strict=True)
+            ]
+            self.study = optuna.create_study(
+                storage=self.storage,
+                sampler=self._make_sampler(initial),
+                study_name=self.study_name,
+                direction="minimize",
+            )
+            self.study.add_trials(initial)
+            return
+        for trial, loss in zip(self.pending, losses, strict=False):
+            self.study.tell(trial, float(loss))
+        self.pending = []
