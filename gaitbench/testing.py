@@ -32,17 +32,22 @@ from gaitbench.api import (
     Simulator,
     SimulatorFactory,
 )
+from gaitbench.hookspecs import hookimpl
 from gaitbench.trajectory import LEG_JOINTS
 
 __all__ = [
     "ContractError",
+    "InterruptAfter",
     "OptimizerReport",
+    "StubSimulator",
     "check_fitness",
     "check_gait_model",
     "check_optimizer",
     "check_simulator",
+    "stub_config",
     "stub_fitness",
     "stub_layout",
+    "stub_run",
 ]
 
 TERMINATIONS = ("goal", "timeout", "fell", "failed")
@@ -645,6 +650,76 @@ def check_gait_model(factory: GaitModelFactory, cfg: Any, seconds: float = 2.0) 
         "the same chromosome gave two trajectories",
     )
     return model
+
+
+# --- the real run loop on a stub simulator -----------------------------------------------------
+
+
+class StubSimulator:
+    """Walks as far as the commanded left hip pitch is high, in no time: the whole run loop
+    (evaluator, cache, budget, checkpoints, tracker) without an engine."""
+
+    def __init__(self, sim_cfg: DictConfig) -> None:
+        self.seconds = float(sim_cfg.max_seconds)
+
+    def run_episode(self, trajectory: JointTrajectory) -> Episode:
+        distance = float(np.tanh(trajectory.positions[:, 2].mean() * 4) + 1.0)
+        return Episode(
+            interval_xy=np.array([[0.0, 0.0], [distance, 0.0]]),
+            interval_times=np.array([0.0, self.seconds]),
+            base_path=np.array([[0.0, 0.0, 0.0, 0.3], [self.seconds, distance, 0.0, 0.3]]),
+            termination="timeout",
+            sim_seconds=self.seconds,
+            wall_seconds=0.0,
+        )
+
+
+def stub_distance(episode: Episode, cfg: DictConfig) -> float:
+    """The stub's fitness: forward distance."""
+    return episode.distance
+
+
+def stub_config(folder: Any, overrides: Sequence[str] = ()) -> DictConfig:
+    """The composed config with ``overrides``, on the stub simulator (``sim.plugin=kit_stub``)
+    and fitness, a serial evaluator, and MLflow and checkpoints in ``folder``."""
+    from gaitbench import plugins
+    from gaitbench.config import compose
+
+    registry = plugins.registry()
+    for kind, name, obj in (
+        ("simulator", "kit_stub", StubSimulator),
+        ("fitness", "kit_stub_distance", stub_distance),
+    ):
+        if name not in registry.entries[kind]:
+            registry.register(kind, name, obj, "gaitbench.testing")
+    cfg = compose(
+        ["evaluator=serial", f"tracker.tracking_uri=sqlite:///{folder}/mlflow.db", *overrides]
+    )
+    cfg.sim = OmegaConf.create({"plugin": "kit_stub", "max_seconds": 2.0})
+    cfg.fitness = OmegaConf.create({"plugin": "kit_stub_distance"})
+    cfg.output_dir = f"{folder}/run"
+    return cfg
+
+
+def stub_run(
+    folder: Any, overrides: Sequence[str] = (), extra_plugins: Sequence[object] = ()
+) -> Any:
+    """:func:`gaitbench.run.run` of :func:`stub_config`: returns the RunResult."""
+    from gaitbench.run import run
+
+    return run(stub_config(folder, overrides), extra_plugins=list(extra_plugins))
+
+
+class InterruptAfter:
+    """Interrupts a run after generation ``generation``, as Ctrl-C would (to test resume)."""
+
+    def __init__(self, generation: int) -> None:
+        self.generation = generation
+
+    @hookimpl(trylast=True)
+    def gaitbench_generation_end(self, run: Any, generation: Any) -> None:
+        if generation.generation == self.generation:
+            raise KeyboardInterrupt
 
 
 #: ``plugins --check`` runs the check of a registered kind with (factory-or-function, section).

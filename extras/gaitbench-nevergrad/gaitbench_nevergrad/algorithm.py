@@ -74,9 +74,9 @@ class NevergradAlgorithm(AskTellAlgorithm):
             np.random.set_state(caller)
 
     def start(self, lower: FloatArray, upper: FloatArray) -> None:
-        parametrization = ng.p.Array(init=(lower + upper) / 2, lower=lower, upper=upper)
-        parametrization.random_state = np.random.RandomState(self.seed)
         with self._own_global_random_state():
+            parametrization = ng.p.Array(init=(lower + upper) / 2, lower=lower, upper=upper)
+            parametrization.random_state = np.random.RandomState(self.seed)
             self.optimizer = ng.optimizers.registry[self.method](
                 parametrization=parametrization, budget=self.budget, num_workers=self.pop_size
             )

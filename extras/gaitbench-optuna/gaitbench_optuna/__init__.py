@@ -30,8 +30,8 @@ class OptunaConfig(OptimizerConfig):
 
     plugin: str = "optuna"
     name: str = "optuna_tpe"
-    #: ``tpe`` (``TPESampler``) or ``cmaes`` (``CmaEsSampler``, lambda = ``pop_size``,
-    #: warm-started from the initial population: ``source_trials``, WS-CMA-ES).
+    #: ``tpe`` (``TPESampler``) or ``cmaes`` (``CmaEsSampler``, lambda = ``pop_size``, mean
+    #: at the box's centre; the initial population is in the study but not in its updates).
     sampler: str = ranged("tpe", choices=SAMPLERS)
     #: Optuna's storage: null keeps the study in memory (in the checkpoint, so a run resumes);
     #: an RDB URL (``sqlite:///optuna.db``) keeps it there, and such a run cannot resume.

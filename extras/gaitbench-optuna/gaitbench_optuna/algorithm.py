@@ -1,7 +1,8 @@
 """An Optuna study as an ask/tell :class:`gaitbench.ask_tell.AskTellAlgorithm`.
 
 The samplers are seeded with the run's seed. The initial population is added as completed
-trials, so TPE models it at once; CMA-ES is warm-started from it (``source_trials``). An
+trials, so TPE models it at once; CMA-ES starts at the box's centre with Optuna's default
+step (its warm start, ``source_trials``, needs at least ten times more trials than it keeps). An
 in-memory study pickles whole with the algorithm (storage, sampler and its random state), so
 a run resumes bit-identically. A study in an RDB storage lives outside the checkpoint (the
 database may hold trials asked after it was written), so unpickling it raises
@@ -11,7 +12,6 @@ database may hold trials asked after it was written), so unpickling it raises
 from __future__ import annotations
 
 import secrets
-import warnings
 from typing import Any
 
 import numpy as np
@@ -63,14 +63,10 @@ class OptunaAlgorithm(AskTellAlgorithm):
             for name, lo, hi in zip(self.names, lower, upper, strict=True)
         }
 
-    def _make_sampler(self, initial: list[Any]) -> optuna.samplers.BaseSampler:
+    def _make_sampler(self) -> optuna.samplers.BaseSampler:
         if self.sampler == "tpe":
             return optuna.samplers.TPESampler(seed=self.seed)
-        with warnings.catch_warnings():  # source_trials is marked experimental
-            warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
-            return optuna.samplers.CmaEsSampler(
-                source_trials=initial, popsize=self.pop_size, seed=self.seed
-            )
+        return optuna.samplers.CmaEsSampler(popsize=self.pop_size, seed=self.seed)
 
     def propose(self, n: int) -> FloatArray | None:
         self.pending = [self.study.ask(self.distributions) for _ in range(n)]
@@ -91,7 +87,7 @@ class OptunaAlgorithm(AskTellAlgorithm):
             ]
             self.study = optuna.create_study(
                 storage=self.storage,
-                sampler=self._make_sampler(initial),
+                sampler=self._make_sampler(),
                 study_name=self.study_name,
                 direction="minimize",
             )
