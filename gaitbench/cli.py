@@ -1,5 +1,5 @@
-"""Command line: ``python -m gaitbench [overrides]``, and ``plugins``, ``report``, ``replay``,
-``crosscheck`` sub-commands.
+"""Command line: ``python -m gaitbench [overrides]``, and ``plugins [--check]``, ``new-plugin``,
+``report``, ``replay``, ``crosscheck`` sub-commands.
 
 The Hydra entry point is thin: it hands the composed config to
 :func:`gaitbench.run.run`. Heavy modules (pydrake, mlflow, pymoo) are imported
@@ -82,6 +82,14 @@ def plugins_command() -> None:
 
 def main() -> None:
     """Dispatch the sub-commands; everything else is a Hydra run or multirun."""
+    if sys.argv[1:2] == ["new-plugin"]:  # works on a broken installation too
+        from gaitbench.scaffold import main as new_plugin
+
+        sys.exit(new_plugin(sys.argv[2:]))
+    if sys.argv[1:3] == ["plugins", "--check"]:
+        from gaitbench.plugin_check import main as check_plugins
+
+        sys.exit(check_plugins(sys.argv[3:]))
     if len(sys.argv) > 1 and sys.argv[1] == "plugins":
         plugins_command()
         problems = _plugin_problems()
