@@ -17,6 +17,23 @@ defaults:
 seed: 0
 
 hydra:
+  # --help: Hydra's own template, with the groups listed by gaitbench (gaitbench/config.py) so
+  # that the schema nodes the options extend (*_schema) are not offered as options.
+  help:
+    app_name: gaitbench
+    template: |
+      ${hydra.help.header}
+      == Configuration groups ==
+      Compose your configuration from those groups (group=option)
+
+      ${gaitbench_options:}
+
+      == Config ==
+      Override anything in the config (foo.bar=value)
+
+      $CONFIG
+
+      ${hydra.help.footer}
   # Hydra's folders, plus this launch's token: runs (and sweeps) started in the same second
   # never share a folder. The run's folder is in its summary and its `gaitbench.output_dir` tag.
   run:

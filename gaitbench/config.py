@@ -63,11 +63,34 @@ class GaitbenchConfig:
     max_failed_share: float = ranged(0.5, gt=0, le=1)
 
 
+#: Schema nodes (``genetic_schema``, ...) are stored beside the options that extend them; they
+#: are not options, so ``--help`` does not offer them.
+SCHEMA_SUFFIX = "_schema"
+
+
+def help_option_listing() -> str:
+    """``--help``'s "group: option, ..." lines, without the schema nodes: the
+    ``${gaitbench_options:}`` resolver of ``hydra.help.template`` (conf/config.yaml), since
+    Hydra's own ``$APP_CONFIG_GROUPS`` lists every node of a group."""
+    from hydra.core.global_hydra import GlobalHydra
+
+    loader = GlobalHydra.instance().config_loader()
+    lines = []
+    for group in sorted(loader.list_groups("")):
+        options = [o for o in loader.get_group_options(group) if not o.endswith(SCHEMA_SUFFIX)]
+        if group != "hydra" and options:
+            lines.append(f"{group}: {', '.join(sorted(options))}")
+    return "\n".join(lines)
+
+
 def register_schemas() -> None:
     """Store the top-level schema and every plugin's options in Hydra's ConfigStore."""
     from hydra.core.config_store import ConfigStore
+    from omegaconf import OmegaConf
 
     from gaitbench.plugins import plugin_manager, register_configs
+
+    OmegaConf.register_new_resolver("gaitbench_options", help_option_listing, replace=True)
 
     ConfigStore.instance().store(
         name="gaitbench_schema", node=GaitbenchConfig, provider="gaitbench"

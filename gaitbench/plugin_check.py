@@ -18,6 +18,7 @@ from collections import defaultdict
 from typing import Any
 
 from gaitbench import plugins
+from gaitbench.config import SCHEMA_SUFFIX
 
 #: Config group -> registry kind, for the groups whose options have a contract check.
 CHECKED_GROUPS = {
@@ -28,8 +29,6 @@ CHECKED_GROUPS = {
 }
 #: Overrides that keep a contract run short.
 QUICK = {"sim": ["sim.max_seconds=0.5"]}
-#: Schema nodes are stored beside the options they type; they are not options themselves.
-SCHEMA_SUFFIX = "_schema"
 
 
 def unmarked_hooks(pm: Any, registry: plugins.Registry) -> list[str]:
