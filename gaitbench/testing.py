@@ -14,7 +14,7 @@ import inspect
 import pickle
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
@@ -70,9 +70,8 @@ def as_config(cfg: Any) -> DictConfig:
     """A DictConfig from a DictConfig, a dict, or a schema dataclass (class or instance)."""
     if isinstance(cfg, DictConfig):
         return cfg
-    if dataclasses.is_dataclass(cfg):
-        return OmegaConf.structured(cfg)
-    return OmegaConf.create(cfg)
+    node = OmegaConf.structured(cfg) if dataclasses.is_dataclass(cfg) else OmegaConf.create(cfg)
+    return cast(DictConfig, node)
 
 
 # --- the analytic stub problem -----------------------------------------------------------------
@@ -486,14 +485,15 @@ def standing_trajectory(seconds: float, cycle_seconds: float = 0.96) -> JointTra
     return JointTrajectory(times, zeros, zeros.copy(), cycle_seconds=cycle_seconds)
 
 
-def _check_episode(episode: Any, max_seconds: float, where: str) -> Episode:
+def _check_episode(returned: Any, max_seconds: float, where: str) -> Episode:
     kind = "simulator"
     _require(
-        isinstance(episode, Episode),
+        isinstance(returned, Episode),
         kind,
         "returns-episode",
-        f"{where}: run_episode returned {type(episode).__name__}, not gaitbench.api.Episode",
+        f"{where}: run_episode returned {type(returned).__name__}, not gaitbench.api.Episode",
     )
+    episode: Episode = returned
     _require(
         episode.termination in TERMINATIONS,
         kind,

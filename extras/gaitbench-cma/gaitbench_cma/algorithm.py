@@ -70,7 +70,7 @@ class BipopCMA(AskTellAlgorithm):
     def _unit(self, x: FloatArray) -> FloatArray:
         return np.clip((x - self.lower) / (self.upper - self.lower), 0.0, 1.0)
 
-    def _new_es(self, x0: FloatArray, sigma: float, popsize: int, maxiter: float | None) -> None:
+    def _new_es(self, x0: FloatArray, sigma: float, popsize: int, maxiter: float | None) -> Any:
         options: dict[str, Any] = {
             "bounds": [0.0, 1.0],
             "popsize": popsize,
@@ -82,8 +82,8 @@ class BipopCMA(AskTellAlgorithm):
         }
         if maxiter is not None:
             options["maxiter"] = maxiter
-        self.es = cma.CMAEvolutionStrategy(x0, sigma, options)
         self.run_evals = 0
+        return cma.CMAEvolutionStrategy(x0, sigma, options)
 
     def _round(self, popsize: float) -> int:
         return max(1, round(popsize / self.pop_size)) * self.pop_size
@@ -112,7 +112,7 @@ class BipopCMA(AskTellAlgorithm):
             popsize = self.pop_size * self.incpopsize ** (self.run - self.runs_with_small)
             maxiter = self.maxiter0
         x0 = self.restart_rng.uniform(0.0, 1.0, self.lower.size)
-        self._new_es(x0, self.sigma0 * sigma_factor, self._round(popsize), maxiter)
+        self.es = self._new_es(x0, self.sigma0 * sigma_factor, self._round(popsize), maxiter)
         return True
 
     def propose(self, n: int) -> FloatArray | None:
@@ -129,7 +129,7 @@ class BipopCMA(AskTellAlgorithm):
     def observe(self, chromosomes: FloatArray, losses: FloatArray) -> None:
         if self.es is None:  # the initial population: the first run starts at its best
             best = chromosomes[int(np.argmin(losses))]
-            self._new_es(self._unit(best), self.sigma0, self.pop_size, None)
+            self.es = self._new_es(self._unit(best), self.sigma0, self.pop_size, None)
             self.maxiter0 = float(self.es.opts["maxiter"])
             return
         self.losses += [float(loss) for loss in losses]

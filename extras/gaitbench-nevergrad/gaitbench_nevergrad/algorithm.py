@@ -50,7 +50,7 @@ def _tolerate_numpy_scalar_conversion(learn: Callable[..., Any]) -> Callable[...
 
 if _numpy_refuses_float_of_1d() and not hasattr(optimizerlib.learn_on_k_best, "__wrapped__"):
     optimizerlib.learn_on_k_best = _tolerate_numpy_scalar_conversion(optimizerlib.learn_on_k_best)
-    optimizerlib.learn_on_k_best.__wrapped__ = metamodel.learn_on_k_best  # type: ignore[attr-defined]
+    optimizerlib.learn_on_k_best.__wrapped__ = metamodel.learn_on_k_best
 
 
 class NevergradAlgorithm(AskTellAlgorithm):

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 import optuna
-from optuna.distributions import FloatDistribution
+from optuna.distributions import BaseDistribution, FloatDistribution
 
 from gaitbench.api import FloatArray, NotResumable
 from gaitbench.ask_tell import AskTellAlgorithm
@@ -36,7 +36,7 @@ class OptunaAlgorithm(AskTellAlgorithm):
         super().__init__(initial_population, pop_size, seed)
         self.names, self.sampler, self.storage = names, sampler, storage
         self.study_name = study_name or f"gaitbench-{sampler}-seed{seed}-{secrets.token_hex(3)}"
-        self.distributions: dict[str, FloatDistribution] = {}
+        self.distributions: dict[str, BaseDistribution] = {}
         self.study: Any = None
         self.pending: list[Any] = []
 
