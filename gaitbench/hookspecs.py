@@ -11,6 +11,10 @@ Two kinds of hook, as in pytest and Simon Willison's ``llm``:
 
 Plugins are found through the ``gaitbench`` entry-point group. Keep module-level
 imports light: import pydrake, mlflow or ray inside the factories you register.
+
+What each factory must build is a :class:`typing.Protocol` in :mod:`gaitbench.api` (named on
+each hook below), with the records they exchange and the base config dataclasses;
+:mod:`gaitbench.testing` checks the contracts and ``docs/plugins.md`` explains them.
 """
 
 from __future__ import annotations
@@ -22,7 +26,7 @@ from typing import TYPE_CHECKING, Any
 import pluggy
 
 if TYPE_CHECKING:
-    from gaitbench.run import Evaluation, GenerationSummary, RunInfo
+    from gaitbench.api import Evaluation, GenerationSummary, RunInfo
 
 hookspec = pluggy.HookspecMarker("gaitbench")
 hookimpl = pluggy.HookimplMarker("gaitbench")
@@ -35,7 +39,8 @@ def gaitbench_register_simulators(register: Callable[..., None]) -> None:
     """Register simulators.
 
     :param register: call ``register(name, factory)``; ``factory(sim_cfg)`` returns an
-        object with ``run_episode(trajectory: JointTrajectory) -> Episode``.
+        object with ``run_episode(trajectory: JointTrajectory) -> Episode``
+        (:class:`gaitbench.api.SimulatorFactory`, :class:`gaitbench.api.Simulator`).
 
     Called once when the plugin manager loads. The factory runs once per worker
     process, so it may build expensive state (a Drake diagram) and reuse it.
@@ -49,7 +54,7 @@ def gaitbench_register_gait_models(register: Callable[..., None]) -> None:
     :param register: call ``register(name, factory)``; ``factory(gait_cfg)`` returns an
         object with ``layout`` (a :class:`gaitbench.genome.GeneLayout`),
         ``reference()``, ``initial_population(n, rng)`` and
-        ``trajectory(chromosome, seconds) -> JointTrajectory``.
+        ``trajectory(chromosome, seconds) -> JointTrajectory`` (:class:`gaitbench.api.GaitModel`).
     """
 
 
@@ -58,7 +63,8 @@ def gaitbench_register_fitness_functions(register: Callable[..., None]) -> None:
     """Register fitness functions.
 
     :param register: call ``register(name, function)``; ``function(episode, fitness_cfg)``
-        returns a float to maximise.
+        returns a float to maximise (:class:`gaitbench.api.FitnessFunction`). It is never called
+        on a failed episode: the core scores those 0.
     """
 
 
@@ -71,7 +77,9 @@ def gaitbench_register_optimizers(register: Callable[..., None]) -> None:
         ``Algorithm`` that gaitbench drives by ask and tell on a minimisation
         problem whose objective is the negated fitness. A factory that declares a
         ``sample`` parameter also gets ``sample(n, rng) -> (n, n_genes)``, which draws
-        from the problem's initial distribution (``optimizer=resample`` does).
+        from the problem's initial distribution (``optimizer=resample`` does); one that declares
+        ``budget`` gets the run's evaluation budget. The whole contract (first ask, sizes,
+        ``NoTermination``, ``pop``, pickling) is :class:`gaitbench.api.OptimizerFactory`.
     """
 
 
@@ -81,7 +89,8 @@ def gaitbench_register_evaluators(register: Callable[..., None]) -> None:
 
     :param register: call ``register(name, factory)``; ``factory(cfg)`` receives the
         whole run config and returns an object with
-        ``evaluate(chromosomes) -> list[Evaluation]`` and ``close()``.
+        ``evaluate(chromosomes) -> list[Evaluation]`` and ``close()``
+        (:class:`gaitbench.api.Evaluator`).
     """
 
 
@@ -90,7 +99,8 @@ def gaitbench_register_trackers(register: Callable[..., None]) -> None:
     """Register trackers (where a run's params, metrics and artifacts go).
 
     :param register: call ``register(name, factory)``; ``factory(tracker_cfg)`` returns
-        an object implementing the lifecycle hooks below with ``@hookimpl``.
+        an object implementing the lifecycle hooks below with ``@hookimpl``
+        (:class:`gaitbench.api.Tracker`).
     """
 
 
@@ -102,7 +112,8 @@ def gaitbench_register_configs(register: Callable[..., None]) -> None:
         ``node``; it is stored in Hydra's ConfigStore with the plugin as provider, so
         ``sim=<name>`` works with no edit to gaitbench. Called before Hydra composes. A group
         and name that another package (or gaitbench's own ``conf/``) already has is refused.
-        Declare single-key ranges on the dataclass fields with :func:`gaitbench.checks.ranged`.
+        Declare single-key ranges on the dataclass fields with :func:`gaitbench.checks.ranged`;
+        extend the group's base in :mod:`gaitbench.api` (``OptimizerConfig``, ...).
     """
 
 

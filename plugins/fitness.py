@@ -16,13 +16,14 @@ from dataclasses import dataclass
 import numpy as np
 from omegaconf import DictConfig
 
+from gaitbench import api
 from gaitbench.checks import ranged
 from gaitbench.episode import Episode
 from gaitbench.hookspecs import hookimpl
 
 
 @dataclass
-class FitnessConfig:
+class FitnessConfig(api.FitnessConfig):
     """Which fitness function, and the distance that normalises Eq. 3."""
 
     plugin: str = "salehi2018_forward"

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
+from gaitbench.api import OptimizerConfig
 from gaitbench.hookspecs import hookimpl
 
 if TYPE_CHECKING:
@@ -74,7 +75,7 @@ class MutationConfig:
 
 
 @dataclass
-class GeneticConfig:
+class GeneticConfig(OptimizerConfig):
     """Schema of ``conf/optimizer/ga{1..4}.yaml``: one GA is one choice of operators."""
 
     plugin: str = "genetic"
@@ -91,7 +92,7 @@ class GeneticConfig:
 
 
 @dataclass
-class BaselineConfig:
+class BaselineConfig(OptimizerConfig):
     """Schema of the baseline optimisers; ``options`` go to the pymoo constructor unchanged."""
 
     plugin: str = "pymoo_ga"
