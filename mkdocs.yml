@@ -24,6 +24,7 @@ nav:
       - Drake simulator: simulator.md
       - MuJoCo and the cross-check: mujoco.md
   - Optimisers: optimizers.md
+  - "Optimiser libraries: Nevergrad, Optuna, pycma": optimizer-libraries.md
   - Problems, budgets and targets: problems.md
   - Writing a plugin: plugins.md
   - Bad input and failed runs: config-checks.md

@@ -353,15 +353,16 @@ def package(folder: Path, name: str, body: str) -> Path:
 
 
 TWIN = """\
-    from dataclasses import dataclass
+    from dataclasses import dataclass, field
 
     from gaitbench.api import OptimizerConfig, hookimpl
 
 
     @dataclass
     class TwinConfig(OptimizerConfig):
-        plugin: str = "genetic"
+        plugin: str = "pymoo_de"
         name: str = "twin"
+        options: dict = field(default_factory=dict)
 
 
     @hookimpl
@@ -414,12 +415,15 @@ def test_new_plugin_installs_lists_and_passes_its_own_tests(cli, tmp_path, kind)
         [sys.executable, "-m", "mypy", "--strict", "--follow-imports=silent"]
         + ["--ignore-missing-imports", str(source / f"gaitbench_{name}")],
         cwd=tmp_path,
+        env={**os.environ, "MYPYPATH": str(Path(__file__).parent.parent)},
         capture_output=True,
         text=True,
     )
     assert typed.returncode == 0, typed.stdout[-3000:]
     group = {"simulator": "sim", "gait_model": "gait"}.get(kind, kind)
-    composed = cli([f"{group}={name}", "--cfg", "job"], tmp_path, env=env)
+    # The problem presets set the paper's gait model's initial distribution (gait.init).
+    unset = ["~problem", "budget.evaluations=40"] if kind == "gait_model" else []
+    composed = cli([f"{group}={name}", *unset, "--cfg", "job"], tmp_path, env=env)
     assert composed.returncode == 0, composed.stderr
     assert f"plugin: {name}" in composed.stdout
 
