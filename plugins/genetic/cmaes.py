@@ -12,6 +12,9 @@ from pymoo.algorithms.soo.nonconvex.cmaes import CMAES
 from pymoo.core.initialization import Initialization
 
 from gaitbench import lineage
+from gaitbench.api import NotResumable
+
+from .algorithms import CutLastGeneration
 
 
 class GeneratorNormal:
@@ -28,7 +31,7 @@ class GeneratorNormal:
         return self.random_state.standard_normal(shape)
 
 
-class SeededCMAES(CMAES):
+class SeededCMAES(CutLastGeneration, CMAES):
     """pymoo's CMA-ES whose first generation is the given population and x0 its best member."""
 
     def __init__(self, initial_population: np.ndarray, seed: int | None = None, **kwargs: Any):
@@ -36,6 +39,12 @@ class SeededCMAES(CMAES):
         self.initialization = Initialization(initial_population)
         self.n_sample_points = len(initial_population)
         self.seed = seed
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        raise NotResumable(
+            "optimizer=cmaes cannot resume: pymoo's CMA-ES runs cma in a generator, which does "
+            "not pickle; start the run again (optimizer=cma_bipop, from extras/, resumes)"
+        )
 
     def _setup(self, problem, **kwargs):
         super()._setup(problem, **kwargs)
