@@ -26,7 +26,8 @@ from gaitbench.episode import Episode
 from gaitbench.evaluation import Evaluation
 from gaitbench.genome import GeneLayout
 from gaitbench.hookspecs import TrackerUnavailable, hookimpl
-from gaitbench.trajectory import LEG_JOINTS, JointTrajectory
+from gaitbench.robot import LEG_JOINTS
+from gaitbench.trajectory import JointTrajectory
 
 if TYPE_CHECKING:
     from pymoo.core.algorithm import Algorithm

@@ -33,7 +33,7 @@ from gaitbench.api import (
     SimulatorFactory,
 )
 from gaitbench.hookspecs import hookimpl
-from gaitbench.trajectory import LEG_JOINTS
+from gaitbench.robot import LEG_JOINTS
 
 __all__ = [
     "ContractError",
