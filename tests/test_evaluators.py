@@ -68,14 +68,14 @@ class TestWorkerFaults:
             evaluator.evaluate(population[:2])  # workers up and warm
             victims = list(evaluator.pool._processes)
             results = {}
-            worker = threading.Thread(
-                target=lambda: results.update(out=evaluator.evaluate(population))
-            )
+            # Three copies of the population keep both workers busy well past the kill.
+            batch = np.vstack([population] * 3)
+            worker = threading.Thread(target=lambda: results.update(out=evaluator.evaluate(batch)))
             worker.start()
             time.sleep(0.2)
             os.kill(victims[0], signal.SIGKILL)
             worker.join(timeout=300)
-            assert numbers(results["out"]) == numbers(expected)
+            assert numbers(results["out"]) == numbers(expected) * 3
             assert victims[0] not in evaluator.pool._processes
         finally:
             evaluator.close()

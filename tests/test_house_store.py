@@ -1,6 +1,7 @@
 """The commands read runs through the run store and give what they gave when they read MLflow
 directly: a fixed tiny Drake sweep, then report, replay, crosscheck and export, compared with
-the outputs of the code before the run store (commit 6ae64d6), stored in
+the outputs of the code before the run store (commit 6ae64d6; its random-search entries
+recaptured after random search got a stream of its own, which changes its draws), stored in
 ``fixtures/house_store_expected.json``. Volatile parts are left out: run ids, the store's
 path, wall times."""
 
