@@ -5,62 +5,14 @@ import numpy as np
 import pytest
 from omegaconf import OmegaConf
 
-from gaitbench import plugins
+from gaitbench import plugins, testing
 from gaitbench.config import compose
-from gaitbench.episode import Episode
-from gaitbench.hookspecs import hookimpl
 from gaitbench.run import ConfigError, check_config, evaluation_budget, run
 
 
-class StubSimulator:
-    """Walks as far as the commanded hip pitch is high: a smooth, cheap stand-in landscape,
-    so that the loop, the budget and the optimisers are tested without Drake."""
-
-    def __init__(self, sim_cfg) -> None:
-        self.seconds = float(sim_cfg.max_seconds)
-
-    def run_episode(self, trajectory) -> Episode:
-        distance = float(np.tanh(trajectory.positions[:, 2].mean() * 4) + 1.0)
-        return Episode(
-            interval_xy=np.array([[0.0, 0.0], [distance, 0.0]]),
-            interval_times=np.array([0.0, self.seconds]),
-            base_path=np.array([[0.0, 0.0, 0.0, 0.3], [self.seconds, distance, 0.0, 0.3]]),
-            termination="timeout",
-            sim_seconds=self.seconds,
-            wall_seconds=0.0,
-        )
-
-
-def distance_fitness(episode, cfg) -> float:
-    return episode.distance
-
-
-@pytest.fixture(scope="module", autouse=True)
-def stub_plugins():
-    """The stub simulator and fitness, registered through the real registry."""
-    registry = plugins.registry()
-    for kind, name, obj in (
-        ("simulator", "stub", StubSimulator),
-        ("fitness", "stub_distance", distance_fitness),
-    ):
-        if name not in registry.entries[kind]:
-            registry.register(kind, name, obj, "tests")
-
-
 def stub_config(folder, optimizer: str = "ga4", problem: str = "uniform"):
-    """The default config on the stub simulator and fitness, a serial evaluator, its own store."""
-    cfg = compose(
-        [
-            f"optimizer={optimizer}",
-            f"problem={problem}",
-            "evaluator=serial",
-            f"tracker.tracking_uri=sqlite:///{folder}/mlflow.db",
-        ]
-    )
-    cfg.sim = OmegaConf.create({"plugin": "stub", "max_seconds": 2.0})
-    cfg.fitness = OmegaConf.create({"plugin": "stub_distance"})
-    cfg.output_dir = str(folder / "run")
-    return cfg
+    """The default config on gaitbench.testing's stub simulator and fitness, one process."""
+    return testing.stub_config(folder, [f"optimizer={optimizer}", f"problem={problem}"])
 
 
 def set_(cfg, **values):
@@ -136,18 +88,6 @@ def _later_generations(cfg, folder) -> np.ndarray:
     return np.array([np.frombuffer(key) for key in keys])
 
 
-class StopAfter:
-    """Interrupts a run after a generation, as Ctrl-C would."""
-
-    def __init__(self, generation: int) -> None:
-        self.generation = generation
-
-    @hookimpl(trylast=True)
-    def gaitbench_generation_end(self, run, generation):
-        if generation.generation == self.generation:
-            raise KeyboardInterrupt
-
-
 @pytest.mark.parametrize("optimizer", ["resample", "ga1"])
 def test_interrupted_run_resumes_bit_identically(tmp_path, optimizer):
     def config(folder):
@@ -156,7 +96,7 @@ def test_interrupted_run_resumes_bit_identically(tmp_path, optimizer):
 
     whole = run(config(tmp_path / "whole"))
     with pytest.raises(KeyboardInterrupt):
-        run(config(tmp_path / "cut"), extra_plugins=[StopAfter(3)])
+        run(config(tmp_path / "cut"), extra_plugins=[testing.InterruptAfter(3)])
     resumed = run(compose([f"resume={tmp_path / 'cut' / 'run'}"]))
     assert resumed.best_chromosome.tobytes() == whole.best_chromosome.tobytes()
     assert [e.fitness for e in resumed.evaluations] == [e.fitness for e in whole.evaluations]

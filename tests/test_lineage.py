@@ -21,9 +21,9 @@ from pymoo.core.mating import Mating
 from gaitbench import lineage, plugins
 from gaitbench.analysis import lineage as analysis
 from gaitbench.config import compose
-from gaitbench.hookspecs import hookimpl
 from gaitbench.results.store import command_store
 from gaitbench.run import GaitProblem, run
+from gaitbench.testing import InterruptAfter
 
 POP = 6
 
@@ -228,24 +228,12 @@ def test_recording_changes_no_asked_chromosome(runs):
     assert list(np.concatenate(trace.fitness)) == list(table["fitness"])
 
 
-class StopAfter:
-    """Interrupts a run after a generation, as Ctrl-C would."""
-
-    def __init__(self, generation: int) -> None:
-        self.generation = generation
-
-    @hookimpl(trylast=True)
-    def gaitbench_generation_end(self, run, generation):
-        if generation.generation == self.generation:
-            raise KeyboardInterrupt
-
-
 @pytest.mark.parametrize("optimizer", ["ga4", "de"])
 def test_resumed_run_writes_the_lineage_of_an_uninterrupted_one(tmp_path, optimizer):
     whole = run(config(tmp_path, optimizer, evaluations=30))
     cut = config(tmp_path / "cut", optimizer, evaluations=30)
     with pytest.raises(KeyboardInterrupt):
-        run(cut, extra_plugins=[StopAfter(2)])
+        run(cut, extra_plugins=[InterruptAfter(2)])
     assert len(pq.read_table(Path(cut.output_dir) / lineage.FILE)) == 2 * POP
     resumed = run(compose([f"resume={cut.output_dir}"]))
     assert resumed.best_chromosome.tobytes() == whole.best_chromosome.tobytes()
