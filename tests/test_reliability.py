@@ -14,21 +14,24 @@ from mlflow.tracking import MlflowClient
 
 class TestBadInput:
     @pytest.mark.parametrize(
-        "override,key",
+        "override",
         [
-            ("optimizer.pop_size=0", "pop_size"),
-            ("optimizer.generations=-1", "generations"),
-            ("optimizer.mutation.rate=1.5", "rate"),
-            ("sim.time_step=-0.001", "time_step"),
-            ("sim.fall_height=0.5", "fall_height"),
+            "optimizer.pop_size=0",
+            "optimizer.generations=-1",
+            "optimizer.mutation.rate=1.5",
+            "sim.time_step=-0.001",
+            "sim.fall_height=0.5",
         ],
     )
-    def test_out_of_range_value_names_the_key(self, cli, tmp_path, store, override, key):
-        """An out-of-range value exits 2 with a message naming the key, and creates no run."""
+    def test_out_of_range_value_names_the_key(self, cli, tmp_path, store, override):
+        """An out-of-range value exits 2 with one line naming the whole key, the value and
+        what is allowed, and creates no run."""
         out = cli([override, f"tracker.tracking_uri={store}"], tmp_path)
         assert out.returncode == 2, out.stderr[-2000:]
-        assert key in out.stderr
-        assert "Traceback" not in out.stderr
+        (line,) = out.stderr.strip().splitlines()
+        key, value = override.split("=")
+        assert line.startswith("gaitbench: error: ") and key in line and value in line
+        assert "allowed" in line or "must be" in line
         assert not (tmp_path / "mlflow.db").exists()
 
     def test_unreachable_tracking_server_fails_fast(self, cli, tmp_path, quick):
