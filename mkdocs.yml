@@ -37,6 +37,7 @@ nav:
   - Results:
       - Overview: results/README.md
       - Benchmark, paper problem, 15 seeds: results/suite_paper/report.md
+      - The optimiser libraries, paper problem: results/suite_paper_libraries/report.md
       - Paper protocol (salehi2018): results/salehi2018/report.md
       - Paper protocol, 10 seeds: results/salehi2018_10seeds/report.md
       - Speed preset: results/speed/report.md
