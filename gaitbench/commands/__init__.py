@@ -7,7 +7,10 @@ from __future__ import annotations
 
 import argparse
 import sys
-from typing import NoReturn
+from typing import TYPE_CHECKING, Any, NoReturn
+
+if TYPE_CHECKING:
+    from gaitbench.results.store import RunStore
 
 
 def store_arguments(parser: argparse.ArgumentParser) -> None:
@@ -27,3 +30,18 @@ def fail(command: str, message: object, status: int = 2) -> NoReturn:
     """One line on stderr, then exit: 2 for a user error."""
     print(f"gaitbench {command}: error: {message}", file=sys.stderr)
     raise SystemExit(status)
+
+
+def collect_sweep(
+    command: str, args: argparse.Namespace, store: RunStore | None
+) -> tuple[Any, Any]:
+    """``(store, sweep)``: the store ``--tracker``/``--tracking-uri`` name (or ``store``) and the
+    runs of ``args.target`` read from it; one line and exit 2 if either cannot be had."""
+    from gaitbench.analysis.report import collect
+    from gaitbench.results.store import StoreError, command_store
+
+    try:
+        store = store or command_store(args.tracker, args.tracking_uri)
+        return store, collect(store, args.target)
+    except StoreError as error:
+        fail(command, error)

@@ -15,7 +15,7 @@ import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from gaitbench.commands import fail, store_arguments
+from gaitbench.commands import collect_sweep, store_arguments
 
 if TYPE_CHECKING:
     from gaitbench.results.store import RunStore
@@ -53,15 +53,9 @@ def main(argv: list[str] | None = None, store: RunStore | None = None) -> None:
     """Exit 2 with one line for an unknown run or experiment, or a missing store."""
     args = _parser().parse_args(argv)
     from gaitbench.analysis import ioh_export
-    from gaitbench.analysis.report import collect
     from gaitbench.analysis.runs import problem_run
-    from gaitbench.results.store import StoreError, command_store
 
-    try:
-        store = store or command_store(args.tracker, args.tracking_uri)
-        data = collect(store, args.target)
-    except StoreError as error:
-        fail("export", error)
+    store, data = collect_sweep("export", args, store)
     runs = [problem_run(r) for records in data.groups().values() for r in records]
     out_dir = (args.out or Path("ioh") / re.sub(r"[^\w.-]", "_", args.target)).resolve()
     written = ioh_export.write(runs, out_dir, best_chromosomes(store, [r.run_id for r in runs]))

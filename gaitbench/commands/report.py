@@ -9,7 +9,7 @@ import re
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from gaitbench.commands import fail, store_arguments
+from gaitbench.commands import collect_sweep, fail, store_arguments
 
 if TYPE_CHECKING:
     from gaitbench.results.store import RunStore
@@ -30,14 +30,10 @@ def _parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None, store: RunStore | None = None) -> None:
     """Exit 2 with one line on a user error, 1 if the report cannot be logged back."""
     args = _parser().parse_args(argv)
-    from gaitbench.analysis.report import ARTIFACT_PATH, collect, write_report
-    from gaitbench.results.store import StoreError, command_store
+    from gaitbench.analysis.report import ARTIFACT_PATH, write_report
+    from gaitbench.results.store import StoreError
 
-    try:
-        store = store or command_store(args.tracker, args.tracking_uri)
-        data = collect(store, args.target)
-    except StoreError as error:
-        fail("report", error)
+    store, data = collect_sweep("report", args, store)
     out_dir = (args.out or Path("reports") / re.sub(r"[^\w.-]", "_", args.target)).resolve()
     paths = write_report(data, out_dir)
     print(f"Report: {paths['markdown']}\n        {paths['html']}")
