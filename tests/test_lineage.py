@@ -296,6 +296,11 @@ def test_analysis_on_a_hand_made_table():
     # Best = row 3, (1, 1); generation-1 mean (0.5, 0.5).
     assert best == {"poly": 0.5, "A": 0.5, "sagittal": 0.5, "frontal": 0.5}
     assert reference == {"poly": 0.5, "A": 0.5, "sagittal": 0.5, "frontal": 0.5}
+    # Best (1, 1): both genes on the upper bound; generation 1: rows (0, 0), (1, 1), all on one.
+    assert analysis.at_bounds(table) == (1.0, 1.0)
+    table.columns["a"] = np.array([0.5, 0.5, 0.0, 0.995])
+    # Best (0.995, 1): within 1 % of the bound width; generation 1: half of its genes.
+    assert analysis.at_bounds(table) == (1.0, 0.5)
 
 
 def test_lineage_sections_in_the_report(runs, tmp_path):
@@ -308,7 +313,12 @@ def test_lineage_sections_in_the_report(runs, tmp_path):
         paths = write_report(data, Path(out))
         markdown = paths["markdown"].read_text()
         assert paths["diversity"].stat().st_size > 10_000
-    for heading in ("Diversity per generation", "Operator credit", "Gene drift of the best"):
+    for heading in (
+        "Diversity per generation",
+        "Operator credit",
+        "Gene drift of the best",
+        "Best gaits at the box's bounds",
+    ):
         assert f"## {heading}" in markdown
     assert markdown.index("## Diversity") < markdown.index("## Fig. 6")
     section = analysis.analyse(data)

@@ -7,6 +7,9 @@
   pairwise distance in bound-normalised gene space and the share of distinct genomes.
 * **Gene drift**: how far each run's best chromosome moved from its initial population's
   mean, per gene group (kind and plane), in bound widths.
+* **At the bounds**: per problem and optimiser, the share of the best chromosome's genes
+  within :data:`BOUND_TOLERANCE` of the box: a best gait pressed against the box says the box,
+  not the optimiser, limited it.
 
 Every statistic is a pure function of a :class:`gaitbench.lineage.LineageTable`; :func:`analyse`
 applies them to a report's runs, :func:`plot` and :func:`blocks` render them.
@@ -35,6 +38,8 @@ OPERATORS = (CROSSOVER, MUTATED, CLONE, "de_trial", "sampled", "unknown")
 #: Gene groups of the drift table: by kind (the gait model's equations), then by plane.
 KINDS = ("poly", "A", "B", "C")
 PLANES = ("sagittal", "frontal")
+#: A gene "sits on a bound" when it is within this share of its bound width of one.
+BOUND_TOLERANCE = 0.01
 
 
 # --- operator credit ---------------------------------------------------------------------------
@@ -214,6 +219,52 @@ def drift(table: LineageTable) -> tuple[dict[str, float], dict[str, float]]:
     )
 
 
+# --- genes at the bounds ------------------------------------------------------------------------
+
+
+def at_bounds(table: LineageTable) -> tuple[float, float]:
+    """(best, generation 1): the share of the best chromosome's free genes within
+    :data:`BOUND_TOLERANCE` of a bound, and the same share over generation 1 (chance)."""
+    z = normalised(table)
+    near = (z <= BOUND_TOLERANCE) | (z >= 1 - BOUND_TOLERANCE)
+    best = near[int(np.argmax(table["fitness"]))]
+    return float(best.mean()), float(near[table["generation"] == 1].mean())
+
+
+def bound_rows(data: ReportData) -> dict[tuple[str, str], tuple[list[float], list[float]]]:
+    """(problem, optimiser) -> per-seed shares (best, generation 1), over every problem."""
+    from gaitbench.analysis.runs import problem_name
+
+    rows: dict[tuple[str, str], tuple[list[float], list[float]]] = {}
+    for name, records in data.groups().items():
+        for record in records:
+            if record.lineage is not None:
+                best, first = at_bounds(record.lineage)
+                shares = rows.setdefault((problem_name(record), name), ([], []))
+                shares[0].append(best)
+                shares[1].append(first)
+    return dict(sorted(rows.items(), key=lambda item: item[0][0]))
+
+
+def bounds_table(rows: dict[tuple[str, str], tuple[list[float], list[float]]]) -> Table:
+    def share(values: list[float]) -> str:
+        return _share(confidence_interval(values))
+
+    body = [
+        [problem, name, str(len(best)), share(best), f"{100 * max(best):.1f} %", share(first)]
+        for (problem, name), (best, first) in rows.items()
+    ]
+    header = [
+        "Problem",
+        "Optimiser",
+        "Runs",
+        "Best gait's genes at a bound (mean ± CI)",
+        "Most in one run",
+        "Generation 1 (chance)",
+    ]
+    return Table(header, body)
+
+
 # --- the section -------------------------------------------------------------------------------
 
 
@@ -228,9 +279,13 @@ class LineageSection:
     diversity: dict[str, tuple[np.ndarray, np.ndarray]]
     #: optimiser -> group -> per-seed drift of the best; "generation 1" -> the reference.
     drift: dict[str, dict[str, list[float]]]
+    #: Over every problem of the report, not only the paper's: :func:`bound_rows`.
+    bounds: dict[tuple[str, str], tuple[list[float], list[float]]]
 
 
-def analyse(data: ReportData) -> LineageSection:
+def analyse(data: ReportData, every_problem: ReportData | None = None) -> LineageSection:
+    """The sections for ``data`` (the report's paper-problem runs); the bounds table over
+    ``every_problem`` (default: ``data``)."""
     tables: dict[str, list[LineageTable]] = {}
     missing = []
     for name, records in data.groups().items():
@@ -260,6 +315,7 @@ def analyse(data: ReportData) -> LineageSection:
             for name, c in curves.items()
         },
         drift=drifts,
+        bounds=bound_rows(every_problem or data),
     )
 
 
@@ -373,4 +429,17 @@ def blocks(section: LineageSection, figures: dict[str, Path]) -> list[Block]:
         ),
         ("table", drift_table(section)),
     ]
+    if section.bounds:
+        out += [
+            ("h2", "Best gaits at the box's bounds"),
+            (
+                "p",
+                "Per problem and optimiser, the share of each run's best chromosome's genes "
+                f"within {100 * BOUND_TOLERANCE:g} % of their bound width of a bound (mean ± Eq. 4 "
+                "CI over seeds, and the largest), beside the same share over generation 1. "
+                "Best gaits with many genes on the bounds were stopped by the box: a faster or "
+                "better gait may lie outside it.",
+            ),
+            ("table", bounds_table(section.bounds)),
+        ]
     return out

@@ -582,7 +582,7 @@ def write_report(data: ReportData, out_dir: Path) -> dict[str, Path]:
     figures_dir = out_dir / "figures"
     paper = _paper_problem(data)
     bench = section.analyse(data)
-    lineages = lineage.analyse(paper)
+    lineages = lineage.analyse(paper, data)
     figures = {
         "fig5": plot_fig5(paper, figures_dir / "fig5_convergence.png"),
         "fig6": plot_fig6(paper, figures_dir / "fig6_best_fitness.png"),
