@@ -22,6 +22,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from gaitbench.results import schema
+
 JOB = [
     "optimizer.pop_size=4",
     "budget.evaluations=8",
@@ -56,7 +58,7 @@ def sweep(python: str, evaluator: str, jobs: int, folder: Path) -> tuple[float, 
         sys.exit(f"{' '.join(args)} failed:\n{done.stderr[-2000:]}")
     client = MlflowClient(store)
     runs = client.search_runs([client.get_experiment_by_name("gaitbench").experiment_id])
-    loops = sum(r.data.metrics.get("run_wall_seconds", 0.0) for r in runs)
+    loops = sum(schema.canonical(r.data.metrics).get(schema.RUN_SECONDS, 0.0) for r in runs)
     return wall, loops
 
 

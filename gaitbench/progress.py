@@ -58,7 +58,7 @@ class ProgressReporter:
         best = result.best_evaluation
         table = Table(title=f"gaitbench run {status}")
         table.add_column("")
-        table.add_column("", overflow="fold")  # the artifacts path in full, wrapped
+        table.add_column("")
         for label, value in (
             ("best fitness", f"{result.best_fitness:.4f}"),
             ("distance / speed", f"{best.distance:.3f} m / {best.speed:.3f} m/s"),
@@ -69,9 +69,10 @@ class ProgressReporter:
                 f"{result.evaluations_requested} ({result.episodes_simulated})",
             ),
             ("wall time", f"{result.wall_seconds:.1f} s"),
-            ("artifacts", str(run.output_dir)),
         ):
             table.add_row(label, value)
         for label, value in run.tracked_as.items():
             table.add_row(label, value)
         self.console.print(table)
+        # Below the table, unwrapped: a path cut or folded by the table cannot be copied.
+        self.console.print(f"artifacts: {run.output_dir}", soft_wrap=True, highlight=False)

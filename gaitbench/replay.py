@@ -182,7 +182,7 @@ def plot_filmstrip(frames: Frames, path: Path, title: str) -> Path:
     plt = _pyplot()
     count = min(FILMSTRIP_FRAMES, len(frames.times))
     picks = np.unique(np.linspace(0, len(frames.times) - 1, count).round().astype(int))
-    fig, axes = plt.subplots(2, len(picks), figsize=(1.6 * len(picks), 5.2), squeeze=False)
+    fig, axes = plt.subplots(2, len(picks), figsize=(1.8 * len(picks), 5.6), squeeze=False)
     half_width = 0.22
     for column, i in enumerate(picks):
         for row, (axis, label) in enumerate(((0, "side (x–z)"), (1, "front (y–z)"))):
@@ -194,15 +194,15 @@ def plot_filmstrip(frames: Frames, path: Path, title: str) -> Path:
             ax.set_ylim(-0.02, 0.48)
             ax.set_aspect("equal")
             ax.set_xticks([round(centre, 2)])
-            ax.tick_params(labelsize=7)
+            ax.tick_params(labelsize=10)
             ax.set_yticks([] if column else [0.0, 0.2, 0.4])
             if row == 0:
-                ax.set_title(f"t = {frames.times[i]:.2f} s", fontsize=8)
+                ax.set_title(f"t = {frames.times[i]:.2f} s", fontsize=11)
             if column == 0:
-                ax.set_ylabel(f"{label}\nz (m)", fontsize=8)
-    fig.suptitle(f"{title}  (left leg blue, right red)", fontsize=9)
+                ax.set_ylabel(f"{label}\nz (m)", fontsize=11)
+    fig.suptitle(f"{title}  (left leg blue, right red)", fontsize=13)
     # Fixed margins: tight_layout cost a second over these 20 panels.
-    fig.subplots_adjust(left=0.06, right=0.99, bottom=0.06, top=0.88, wspace=0.08, hspace=0.15)
+    fig.subplots_adjust(left=0.06, right=0.99, bottom=0.06, top=0.86, wspace=0.1, hspace=0.18)
     fig.savefig(path, dpi=90)
     plt.close(fig)
     return path

@@ -17,6 +17,7 @@ from gaitbench.analysis import report, section
 from gaitbench.analysis import stats as report_stats
 from gaitbench.analysis.paper import PAPER_TABLE3
 from gaitbench.analysis.runs import problem_run
+from gaitbench.results import schema
 from gaitbench.results.schema import RunRecord
 
 TARGETS = {"paper": [0.2, 0.4, 0.6, 0.8, 0.95], "wide": [0.1, 0.3]}
@@ -289,8 +290,8 @@ def test_paper_table3_column_needs_the_relative_reading():
             pop_size="20",
             generations="10",
             commit="x",
-            final={"final_best_fitness": curve[-1]},
-            curves={"best_fitness": np.array(curve)},
+            final={schema.FINAL_BEST: curve[-1]},
+            curves={schema.BEST: np.array(curve)},
             anytime=(np.zeros(0), np.zeros(0)),
             evaluations=[],
             start_ms=0,

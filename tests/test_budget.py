@@ -7,6 +7,7 @@ from omegaconf import OmegaConf
 
 from gaitbench import plugins, testing
 from gaitbench.config import compose
+from gaitbench.results import schema
 from gaitbench.run import ConfigError, check_config, evaluation_budget, run
 
 
@@ -149,7 +150,7 @@ def test_default_command_shows_optimisation(cli, tmp_path, store):
     assert out.returncode == 0, out.stderr[-3000:]
     client = MlflowClient(store)
     (run_,) = client.search_runs([client.get_experiment_by_name("gaitbench").experiment_id])
-    best = [m.value for m in client.get_metric_history(run_.info.run_id, "best_fitness")]
+    best = [m.value for m in client.get_metric_history(run_.info.run_id, schema.BEST)]
     assert len(best) == 3
     assert best[0] < 0.4, "generation 1 of the default problem should not walk"
     assert best[-1] > best[0]

@@ -6,6 +6,7 @@ import pytest
 from mlflow.tracking import MlflowClient
 
 from gaitbench.analysis.stats import confidence_interval
+from gaitbench.results import schema
 
 
 class TestComposition:
@@ -65,7 +66,7 @@ class TestRunLogsToMlflow:
         assert run.data.params["sim.plugin"] == "drake"
         assert run.data.tags["optimizer"] == "ga4"
         assert run.data.tags["seed"] == "0"
-        history = client.get_metric_history(run.info.run_id, "best_fitness")
+        history = client.get_metric_history(run.info.run_id, schema.BEST)
         assert [m.step for m in history] == [1, 2]
         assert client.get_metric_history(run.info.run_id, "evaluations")[-1].value == 8
         artifacts = {a.path for a in client.list_artifacts(run.info.run_id)}
@@ -76,7 +77,7 @@ class TestRunLogsToMlflow:
             "convergence.png",
         } <= artifacts
         best = json.loads((tmp_path / "out" / "best_chromosome.json").read_text())
-        assert best["fitness"] == pytest.approx(run.data.metrics["final_best_fitness"])
+        assert best["fitness"] == pytest.approx(run.data.metrics[schema.FINAL_BEST])
         assert len(best["genes"]) == 87
 
     def test_multirun_nests_every_job_under_one_parent(self, cli, quick, tmp_path, store):
@@ -130,7 +131,7 @@ class TestRunLogsToMlflow:
         }
         for optimizer in ("ga1", "ga4"):
             finals = [
-                c.data.metrics["final_best_fitness"]
+                c.data.metrics[schema.FINAL_BEST]
                 for c in children
                 if c.data.tags["optimizer"] == optimizer
             ]

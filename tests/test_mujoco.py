@@ -14,6 +14,7 @@ from mlflow.tracking import MlflowClient
 
 from gaitbench.config import compose
 from gaitbench.plugins import registry
+from gaitbench.results import schema
 from gaitbench.robot import LEG_JOINTS, WALK_READY
 from gaitbench.trajectory import JointTrajectory
 
@@ -191,7 +192,7 @@ class TestCrosscheck:
         for sim in ("drake", "mujoco"):
             for name in ("fitness", "distance", "fell"):
                 assert f"crosscheck_{sim}_{name}" in metrics
-        assert metrics["crosscheck_drake_fitness"] == pytest.approx(metrics["final_best_fitness"])
+        assert metrics["crosscheck_drake_fitness"] == pytest.approx(metrics[schema.FINAL_BEST])
         assert metrics["crosscheck_fitness_gap"] == pytest.approx(
             metrics["crosscheck_mujoco_fitness"] - metrics["crosscheck_drake_fitness"]
         )

@@ -11,6 +11,8 @@ from pathlib import Path
 import pytest
 from mlflow.tracking import MlflowClient
 
+from gaitbench.results import schema
+
 
 class TestBadInput:
     @pytest.mark.parametrize(
@@ -80,7 +82,7 @@ def runs_of(uri: str) -> list:
     return client.search_runs([experiment])
 
 
-def steps_of(uri: str, run_id: str, key: str = "best_fitness") -> list[int]:
+def steps_of(uri: str, run_id: str, key: str = schema.BEST) -> list[int]:
     return [m.step for m in MlflowClient(uri).get_metric_history(run_id, key)]
 
 

@@ -7,6 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from gaitbench.results import schema
+
 CHROMIUM = Path("/usr/bin/chromium")
 #: Headless Chromium with every network path closed: the HTML must need none.
 CHROMIUM_FLAGS = [
@@ -79,8 +81,8 @@ def test_replay_renders_the_page_on_demand_and_reproduces_the_logged_best(cli, s
     assert "Outcome identical to the logged evaluation" in replayed.stdout
     metrics = MlflowClient(tracking_uri=store).get_run(run_id).data.metrics
     printed = re.search(r"distance (\S+) m, fitness (\S+)", replayed.stdout)
-    assert float(printed[1]) == metrics["best_distance"]
-    assert float(printed[2]) == metrics["final_best_fitness"]
+    assert float(printed[1]) == metrics[schema.DISTANCE]
+    assert float(printed[2]) == metrics[schema.FINAL_BEST]
     for name in ("filmstrip.png", "torso_path.png", "joints.png"):
         _assert_picture(out / name)
     assert (out / "replay.html").stat().st_size > 100_000

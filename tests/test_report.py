@@ -174,21 +174,21 @@ def _job(experiment: str, parent: str | None, name: str, seed: int, folder: Path
         generations=str(len(curve)),
         commit="0123456789abcdef",
         final={
-            "final_best_fitness": curve[-1],
-            "best_distance": best_row["distance"],
-            "best_speed": best_row["speed"],
-            "best_lateral_drift": best_row["lateral_drift"],
-            "best_goal_time": best_row["goal_time"],
-            "evaluations_requested": float(POP * len(curve)),
-            "episodes_simulated": float(POP * len(curve)),
-            "run_wall_seconds": 30.0,
-            "episode_wall_seconds": 24.0,
+            schema.FINAL_BEST: curve[-1],
+            schema.DISTANCE: best_row["distance"],
+            schema.SPEED: best_row["speed"],
+            schema.LATERAL_DRIFT: best_row["lateral_drift"],
+            schema.GOAL_TIME: best_row["goal_time"],
+            schema.EVALUATIONS_REQUESTED: float(POP * len(curve)),
+            schema.EPISODES_SIMULATED: float(POP * len(curve)),
+            schema.RUN_SECONDS: 30.0,
+            schema.EPISODE_SECONDS: 24.0,
         },
         curves={
-            "best_fitness": best,
-            "max_fitness": best,
-            "mean_fitness": best - 0.1,
-            "min_fitness": best - 0.2,
+            schema.BEST: best,
+            schema.MAX: best,
+            schema.MEAN: best - 0.1,
+            schema.MIN: best - 0.2,
         },
         anytime=((POP * generations).astype(float), best),
         evaluations=rows,
@@ -248,10 +248,10 @@ def _recomputed(store: MemoryRunStore, parent: str) -> dict[str, dict]:
             by_optimizer.setdefault(run.record.optimizer, []).append(run.record)
     expected = {}
     for name, records in by_optimizer.items():
-        finals = np.array([r.final["final_best_fitness"] for r in records])
+        finals = np.array([r.final[schema.FINAL_BEST] for r in records])
         n = finals.size
         half = stats.t.ppf(0.975, n - 1) * finals.std(ddof=1) / math.sqrt(n)
-        mean_curve = np.mean([r.curves["best_fitness"] for r in records], axis=0)
+        mean_curve = np.mean([r.curves[schema.BEST] for r in records], axis=0)
         reached = [g for g, v in enumerate(mean_curve, start=1) if v >= 0.6]
         expected[name] = {
             "mean": f"{finals.mean():.6f}",
@@ -335,7 +335,7 @@ def test_collect_groups_and_skips(sweep):
     assert [r.seed for r in data.groups()["ga4"]] == ["0", "1"]
     assert data.skipped == [(killed, "KILLED")]
     assert data.parent_id == parent
-    np.testing.assert_allclose(data.groups()["ga4"][1].curves["best_fitness"], CURVES[("ga4", 1)])
+    np.testing.assert_allclose(data.groups()["ga4"][1].curves[schema.BEST], CURVES[("ga4", 1)])
 
 
 def test_experiment_of_top_level_runs(sweep, tmp_path):
@@ -355,7 +355,7 @@ def test_speed_preset_adds_best_speeds(sweep, tmp_path):
         record.fitness = "speed"
     markdown = write_report(data, tmp_path)["markdown"].read_text()
     speeds = _table_rows(markdown, "## Best walking speed")
-    fastest = max(r.metric("best_speed") for r in data.groups()["ga4"])
+    fastest = max(r.metric(schema.SPEED) for r in data.groups()["ga4"])
     assert speeds["ga4"][1] == f"{fastest:.3f}"
     assert "not comparable" in markdown
 

@@ -19,16 +19,17 @@ from gaitbench.analysis.stats import (
     ecdf,
     first_goal_evaluation,
 )
+from gaitbench.results import schema
 
 if TYPE_CHECKING:
     from gaitbench.analysis.report import ReportData
 
 #: The four curves of Fig. 5 (:data:`gaitbench.results.schema.CURVES`), with their styles.
 CURVES = {
-    "max_fitness": ("max", "tab:green", "-"),
-    "mean_fitness": ("average", "tab:blue", "--"),
-    "min_fitness": ("min", "tab:red", ":"),
-    "best_fitness": ("best so far", "black", "-"),
+    schema.MAX: ("max", "tab:green", "-"),
+    schema.MEAN: ("average", "tab:blue", "--"),
+    schema.MIN: ("min", "tab:red", ":"),
+    schema.BEST: ("best so far", "black", "-"),
 }
 
 
@@ -79,7 +80,7 @@ def plot_fig5(data: ReportData, path: Path) -> Path:
         for key, (label, color, style) in CURVES.items():
             mean, half = curve_interval(_matrix(records, key))
             x = np.arange(1, mean.size + 1)
-            lw = 2.2 if key == "best_fitness" else 1.3
+            lw = 2.2 if key == schema.BEST else 1.3
             _band(ax, x, mean, half, color=color, linestyle=style, linewidth=lw, label=label)
         if uses_eq3([r.fitness for r in data.runs]):
             ax.axhline(THRESHOLD, color="grey", linewidth=0.8, linestyle="-.")
@@ -101,7 +102,7 @@ def plot_fig6(data: ReportData, path: Path) -> Path:
     ax = axes[0, 0]
     paper_shown = False
     for i, (name, records) in enumerate(groups.items()):
-        finals = [r.metric("final_best_fitness") for r in records]
+        finals = [r.metric(schema.FINAL_BEST) for r in records]
         mean, half = confidence_interval(finals)
         ax.bar(i, mean, color="tab:blue", alpha=0.6)
         if np.isfinite(half):
@@ -150,7 +151,7 @@ def plot_anytime(data: ReportData, path: Path) -> Path:
 
 
 def _budget(data: ReportData) -> int:
-    return int(max((r.metric("evaluations_requested") for r in data.runs), default=0) or 0)
+    return int(max((r.metric(schema.EVALUATIONS_REQUESTED) for r in data.runs), default=0) or 0)
 
 
 def plot_ecdf(data: ReportData, path: Path) -> Path:

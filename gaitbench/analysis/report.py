@@ -121,10 +121,10 @@ def table3(data: ReportData, threshold: float = THRESHOLD) -> list[Table3Row]:
     """
     rows, mean_curves = [], []
     for name, records in data.groups().items():
-        finals = [r.metric("final_best_fitness") for r in records]
+        finals = [r.metric(schema.FINAL_BEST) for r in records]
         mean, half = confidence_interval(finals)
         median, q1, q3 = median_iqr(finals)
-        mean_curve, _ = curve_interval(_matrix(records, "best_fitness"))
+        mean_curve, _ = curve_interval(_matrix(records, schema.BEST))
         mean_curves.append(mean_curve)
         key = paper_key(name)
         rows.append(
@@ -223,7 +223,7 @@ def _goal_table(data: ReportData) -> Table:
 
 def _tests_table(data: ReportData) -> Table:
     samples = {
-        name: [r.metric("final_best_fitness") for r in records]
+        name: [r.metric(schema.FINAL_BEST) for r in records]
         for name, records in data.groups().items()
     }
     rows = [
@@ -286,18 +286,18 @@ def _distribution_table(data: ReportData) -> Table:
 def _best_gait_table(data: ReportData) -> Table:
     rows = []
     for name, records in data.groups().items():
-        best = max(records, key=lambda r: r.metric("final_best_fitness"))
-        distance = confidence_interval([r.metric("best_distance") for r in records])
-        speed = confidence_interval([r.metric("best_speed") for r in records])
+        best = max(records, key=lambda r: r.metric(schema.FINAL_BEST))
+        distance = confidence_interval([r.metric(schema.DISTANCE) for r in records])
+        speed = confidence_interval([r.metric(schema.SPEED) for r in records])
         rows.append(
             [
                 name,
                 best.seed,
-                _fmt(best.metric("final_best_fitness")),
-                _fmt(best.metric("best_distance"), 3),
-                _fmt(best.metric("best_speed"), 3),
-                _fmt(best.metric("best_lateral_drift"), 3),
-                _fmt(best.metric("best_goal_time"), 2),
+                _fmt(best.metric(schema.FINAL_BEST)),
+                _fmt(best.metric(schema.DISTANCE), 3),
+                _fmt(best.metric(schema.SPEED), 3),
+                _fmt(best.metric(schema.LATERAL_DRIFT), 3),
+                _fmt(best.metric(schema.GOAL_TIME), 2),
                 _pm(*distance),
                 _pm(*speed),
             ]
@@ -319,14 +319,14 @@ def _best_gait_table(data: ReportData) -> Table:
 def _speed_table(data: ReportData) -> Table:
     rows = []
     for name, records in data.groups().items():
-        speeds = [r.metric("best_speed") for r in records]
-        fastest = max(records, key=lambda r: r.metric("best_speed"))
+        speeds = [r.metric(schema.SPEED) for r in records]
+        fastest = max(records, key=lambda r: r.metric(schema.SPEED))
         rows.append(
             [
                 name,
-                _fmt(fastest.metric("best_speed"), 3),
+                _fmt(fastest.metric(schema.SPEED), 3),
                 fastest.seed,
-                _fmt(fastest.metric("best_distance"), 3),
+                _fmt(fastest.metric(schema.DISTANCE), 3),
                 _pm(*confidence_interval(speeds)),
             ]
         )
@@ -386,16 +386,22 @@ def _crosscheck_table(data: ReportData) -> Table:
 
 def _wall_table(data: ReportData) -> Table:
     rows = []
+
+    def total(records: list[RunRecord], key: str, digits: int) -> str:
+        return _fmt(float(np.nansum([r.metric(key) for r in records])), digits)
+
     for name, records in data.groups().items():
-        wall = [r.metric("run_wall_seconds") for r in records]
+        wall = [r.metric(schema.RUN_SECONDS) for r in records]
         rows.append(
             [
                 name,
                 _fmt(float(np.nansum(wall)), 1),
                 _pm(*confidence_interval(wall), digits=1),
-                _fmt(float(np.nansum([r.metric("episode_wall_seconds") for r in records])), 1),
-                _fmt(float(np.nansum([r.metric("episodes_simulated") for r in records])), 0),
-                _fmt(float(np.nansum([r.metric("evaluations_requested") for r in records])), 0),
+                _fmt(float(np.nansum([r.metric(schema.EPISODE_SECONDS) for r in records])), 1),
+                _fmt(float(np.nansum([r.metric(schema.EPISODES_SIMULATED) for r in records])), 0),
+                _fmt(
+                    float(np.nansum([r.metric(schema.EVALUATIONS_REQUESTED) for r in records])), 0
+                ),
             ]
         )
     header = [

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from gaitbench.analysis.benchmark import runtimes
+from gaitbench.results import schema
 
 #: Target ladders for runs logged without ``problem.targets``, by fitness plugin prefix:
 #: Eq. 3 fitness (~1 at the 170 cm goal) and forward speed in m/s.
@@ -99,9 +100,9 @@ def problem_run(record: Any) -> ProblemRun:
     if budget is None:
         budget = pop * generations if pop and generations else len(rows)
     fitness = np.array([row["fitness"] for row in rows], dtype=float)[:budget]
-    requested = record.metric("evaluations_requested")
+    requested = record.metric(schema.EVALUATIONS_REQUESTED)
     spent = int(min(requested, budget)) if math.isfinite(requested) else fitness.size
-    final = record.metric("final_best_fitness")
+    final = record.metric(schema.FINAL_BEST)
     if not math.isfinite(final) and fitness.size:
         final = float(np.nanmax(fitness))
     return ProblemRun(

@@ -40,23 +40,44 @@ def best_chromosome(run, result) -> dict:
     }
 
 
-def plot_convergence(result, path: Path) -> Path:
-    """Fig. 5 for one run: max, min, mean and best fitness per generation."""
+def plot_convergence(result, path: Path, title: str = "") -> Path:
+    """Fig. 5 for one run: max, min, mean and best fitness per generation. Best so far is drawn
+    under the population's max (they coincide under elitism), so that both stay visible."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import MaxNLocator
 
     generations = [g.generation for g in result.generations]
     fig, ax = plt.subplots(figsize=(6, 4))
-    for key, style in (("max_fitness", "-"), ("mean_fitness", "--"), ("min_fitness", ":")):
-        ax.plot(generations, [g.stats[key] for g in result.generations], style, label=key)
     ax.plot(
-        generations, [g.best_fitness for g in result.generations], "k-", lw=2, label="best so far"
+        generations,
+        [g.best_fitness for g in result.generations],
+        "-",
+        color="0.75",
+        lw=5,
+        label="best so far",
     )
+    for key, style, color in (
+        ("max_fitness", "-o", "tab:green"),
+        ("mean_fitness", "--", "tab:blue"),
+        ("min_fitness", ":", "tab:red"),
+    ):
+        ax.plot(
+            generations,
+            [g.stats[key] for g in result.generations],
+            style,
+            color=color,
+            ms=3,
+            label=key.split("_")[0] + " of the generation",
+        )
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_xlabel("generation")
     ax.set_ylabel("fitness")
-    ax.legend()
+    ax.set_title(title, fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize="small")
     fig.tight_layout()
     fig.savefig(path, dpi=100)
     plt.close(fig)
@@ -123,7 +144,9 @@ class RunFiles:
         policy = run.cfg.tracker.get("figures", "single_runs")
         if policy == "never" or (policy == "single_runs" and in_multirun()):
             return
-        run.files[plot_convergence(result, out / schema.CONVERGENCE)] = ""
+        optimizer = run.cfg.optimizer.get("name", run.cfg.optimizer.plugin)
+        title = f"{optimizer}, seed {run.seed}: best fitness {result.best_fitness:.3f}"
+        run.files[plot_convergence(result, out / schema.CONVERGENCE, title)] = ""
         plot_step = getattr(run.gait, "plot_step", None)
         if plot_step is not None:
             run.files[plot_step(result.best_chromosome, out / schema.BEST_STEP)] = ""

@@ -31,30 +31,137 @@ CROSSCHECK_DIR = "crosscheck"
 REPORT_DIR = "report"
 
 # --- metrics -----------------------------------------------------------------------------------
+#
+# Grouped by prefix, so that MLflow shows one section per group: ``fitness/`` (the result),
+# ``population/`` (each generation's spread), ``budget/`` (what was spent), ``time/`` (wall
+# clock) and ``gait/`` (the best gait's walk). Per-generation metrics have step = generation.
 
-#: The per-generation curves of Fig. 5 (a subset of ``GenerationSummary.stats``, step =
-#: generation).
-CURVES = ("max_fitness", "mean_fitness", "min_fitness", "best_fitness")
+BEST = "fitness/best"
+FINAL_BEST = "fitness/final_best"
+MAX = "population/max_fitness"
+MEAN = "population/mean_fitness"
+MIN = "population/min_fitness"
+DISTANCE = "gait/distance"
+SPEED = "gait/speed"
+LATERAL_DRIFT = "gait/lateral_drift"
+#: Logged only when the best gait reached the goal; ``gait/reached_goal`` is 1 or 0 always.
+GOAL_TIME = "gait/goal_time"
+REACHED_GOAL = "gait/reached_goal"
+EVALUATIONS_REQUESTED = "budget/evaluations_requested"
+EPISODES_SIMULATED = "budget/episodes_simulated"
+RUN_SECONDS = "time/run_seconds"
+EPISODE_SECONDS = "time/episode_seconds"
+
+#: The per-generation curves of Fig. 5 (step = generation).
+CURVES = (MAX, MEAN, MIN, BEST)
 #: Best so far with step = evaluations spent.
-ANYTIME = "best_fitness_by_evaluations"
+ANYTIME = "fitness/best_by_evaluations"
+
+#: The names runs were logged under before the groups (the stores of docs/results/), read as
+#: the new ones; they are also the keys of ``GenerationSummary.stats``, which the tracker logs
+#: under :func:`metric_name`.
+ALIASES = {
+    "best_fitness": BEST,
+    "max_fitness": MAX,
+    "mean_fitness": MEAN,
+    "min_fitness": MIN,
+    "evaluations": "budget/evaluations",
+    "episodes_simulated": EPISODES_SIMULATED,
+    "failures": "budget/failures",
+    "wall_seconds": "time/wall_seconds",
+    "distinct_share": "population/distinct_share",
+    "best_fitness_by_evaluations": ANYTIME,
+    "final_best_fitness": FINAL_BEST,
+    "best_distance": DISTANCE,
+    "best_speed": SPEED,
+    "best_lateral_drift": LATERAL_DRIFT,
+    "best_goal_time": GOAL_TIME,
+    "evaluations_requested": EVALUATIONS_REQUESTED,
+    "run_wall_seconds": RUN_SECONDS,
+    "episode_wall_seconds": EPISODE_SECONDS,
+}
+#: Summary metrics of a sweep's parent run: ``summary/<optimiser>/<statistic>``.
+SUMMARY_PREFIX = "summary"
 #: A crosscheck's gaps, other simulator minus own.
 CROSSCHECK_GAPS = ("fitness_gap", "distance_gap")
 CROSSCHECK_PREFIX = "crosscheck_"
 
 
+def metric_name(key: str) -> str:
+    """The stored name of a metric: an old name (or a ``GenerationSummary.stats`` key) as its
+    grouped name; any other name unchanged."""
+    return ALIASES.get(key, key)
+
+
+def stored_names(name: str) -> tuple[str, ...]:
+    """The names a metric may be stored under, newest first (for metric histories)."""
+    return (name, *(old for old, new in ALIASES.items() if new == name))
+
+
+def canonical(metrics: dict[str, float]) -> dict[str, float]:
+    """A run's metrics under the current names; where a run has both, the current name wins."""
+    out = {metric_name(key): value for key, value in metrics.items() if key in ALIASES}
+    out.update({key: value for key, value in metrics.items() if key not in ALIASES})
+    return out
+
+
+def summary_metric(optimizer: str, statistic: str) -> str:
+    """``summary/<optimiser>/<statistic>``, e.g. ``summary/ga4/final_best_fitness_mean``."""
+    return f"{SUMMARY_PREFIX}/{optimizer}/{statistic}"
+
+
 def summary_metrics(result: Any) -> dict[str, float]:
-    """The metrics of a finished run (step 0), from its :class:`gaitbench.run.RunResult`."""
+    """The metrics of a finished run (step 0), from its :class:`gaitbench.run.RunResult`:
+    finite numbers only (a goal never reached is ``gait/reached_goal`` = 0, not a NaN time)."""
     best = result.best_evaluation
-    return {
-        "final_best_fitness": result.best_fitness,
-        "best_distance": best.distance,
-        "best_speed": best.speed,
-        "best_lateral_drift": best.lateral_drift,
-        "best_goal_time": best.goal_time if best.goal_time is not None else float("nan"),
-        "evaluations_requested": float(result.evaluations_requested),
-        "run_wall_seconds": result.wall_seconds,
-        "episode_wall_seconds": result.episode_wall_seconds,
+    metrics = {
+        FINAL_BEST: result.best_fitness,
+        DISTANCE: best.distance,
+        SPEED: best.speed,
+        LATERAL_DRIFT: best.lateral_drift,
+        REACHED_GOAL: float(best.goal_time is not None),
+        EVALUATIONS_REQUESTED: float(result.evaluations_requested),
+        RUN_SECONDS: result.wall_seconds,
+        EPISODE_SECONDS: result.episode_wall_seconds,
     }
+    if best.goal_time is not None:
+        metrics[GOAL_TIME] = best.goal_time
+    return {key: float(value) for key, value in metrics.items() if math.isfinite(value)}
+
+
+# --- params ------------------------------------------------------------------------------------
+
+#: The params a job run logs (its whole config is its ``config.yaml``): what a person compares
+#: across runs and what a run store reads back (``optimizer.pop_size``, ``problem.*``,
+#: ``budget.*``, ``seed``). Every ``optimizer.*`` key up to two levels deep comes too.
+RUN_PARAMS = (
+    "seed",
+    "problem.name",
+    "problem.targets",
+    "budget.evaluations",
+    "budget.target",
+    "fitness.plugin",
+    "sim.plugin",
+    "sim.time_step",
+    "sim.max_seconds",
+    "gait.plugin",
+    "gait.parameterisation",
+    "gait.init.kind",
+    "gait.init.sigma",
+)
+OPTIMIZER_PARAMS = "optimizer."
+#: At most this many params per job run (tests/test_mlflow_ui.py holds runs to it).
+MAX_PARAMS = 30
+
+
+def run_params(flat: dict[str, str]) -> dict[str, str]:
+    """The params of a job run from its flattened config: :data:`RUN_PARAMS`, then the
+    optimiser's choices and numbers (its operators' own sub-keys left to config.yaml), unset
+    (``None``) values left out, at most :data:`MAX_PARAMS`."""
+    chosen = [key for key in RUN_PARAMS if key in flat]
+    chosen += [key for key in flat if key.startswith(OPTIMIZER_PARAMS) and key.count(".") <= 2]
+    kept = [key for key in chosen if flat[key] != "None"]
+    return {key: flat[key] for key in kept[:MAX_PARAMS]}
 
 
 def crosscheck_metric(sim: str, quantity: str) -> str:
@@ -143,7 +250,8 @@ class RunRecord:
     lineage: Any = None
 
     def metric(self, key: str) -> float:
-        return float(self.final.get(key, math.nan))
+        """A final metric by its name (an old name is read as its current one)."""
+        return float(self.final.get(metric_name(key), math.nan))
 
 
 @dataclass

@@ -39,9 +39,15 @@ def _all_runs(client: Any, experiment_id: str, filter_string: str = "") -> list:
 
 
 def _history(client: Any, run_id: str, key: str) -> tuple[np.ndarray, np.ndarray]:
-    """(steps, values) of a metric, one value per step (the latest logged, as after a resume)."""
+    """(steps, values) of a metric, one value per step (the latest logged, as after a resume),
+    under its current name or, for a run logged before it, an old one (``schema.ALIASES``)."""
     latest: dict[int, tuple[int, float]] = {}
-    for metric in client.get_metric_history(run_id, key):
+    history: list = []
+    for name in schema.stored_names(key):
+        history = client.get_metric_history(run_id, name)
+        if history:
+            break
+    for metric in history:
         if metric.step not in latest or metric.timestamp >= latest[metric.step][0]:
             latest[metric.step] = (metric.timestamp, metric.value)
     steps = np.array(sorted(latest), dtype=float)
@@ -173,7 +179,7 @@ class MlflowRunStore:
             pop_size=params.get("optimizer.pop_size", "?"),
             generations=str(max((c.size for c in curves.values()), default=0)),
             commit=tags.get("git.commit", "?"),
-            final=dict(run.data.metrics),
+            final=schema.canonical(dict(run.data.metrics)),
             curves=curves,
             anytime=_history(client, run_id, schema.ANYTIME),
             evaluations=self._evaluation_rows(run_id),

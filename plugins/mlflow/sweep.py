@@ -1,11 +1,15 @@
 """One parent MLflow run per Hydra multirun; each job nests under it (``_sweep_parent_id``).
 
 The core's :class:`gaitbench.sweep.SweepCallback` calls these hooks; the parent's id goes into
-the sweep folder, where every job reads it.
+the sweep folder, where every job reads it. The parent carries the sweep's answer: its
+overrides as params, ``summary/<optimiser>/...`` metrics and a description
+(``mlflow.note.content``) with the verdict of :mod:`gaitbench.analysis.headline`, published
+again as each job finishes (:func:`publish`) and for the last time when the sweep ends.
 """
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 from typing import Any
 
@@ -20,6 +24,52 @@ from gaitbench_plugins.mlflow.tracker import (
 
 from gaitbench import __version__
 from gaitbench.hookspecs import hookimpl
+
+NOTE_TAG = "mlflow.note.content"
+WINNER_TAG = "gaitbench.winner"
+
+
+def sweep_params(config: Any) -> dict[str, str]:
+    """The sweep's command-line overrides (``optimizer=ga2,ga4``) as params."""
+    params = {}
+    for override in config.hydra.overrides.task:
+        key, _, value = override.lstrip("+~").partition("=")
+        params[key] = value[:6000]
+    return params
+
+
+def publish(client: Any, uri: str, parent_id: str, final: bool = False) -> str | None:
+    """Log the sweep's summary metrics and verdict on its parent run, from the jobs finished so
+    far; returns the verdict sentence (None while no job has finished)."""
+    from gaitbench_plugins.mlflow.store import MlflowRunStore
+    from mlflow.entities import Metric, RunTag
+
+    from gaitbench.analysis.headline import headline
+    from gaitbench.analysis.report import ReportData
+    from gaitbench.results.store import StoreError
+
+    try:
+        data = ReportData.of(MlflowRunStore({}, uri).sweep(parent_id))
+    except StoreError:
+        return None
+    answer = headline(data)
+    done = len(data.runs)
+    state = (
+        f"Final: the sweep ended with {done} finished jobs"
+        if final
+        else f"Updated after {done} finished jobs; final when the sweep ends"
+    )
+    if data.skipped:
+        state += f" ({len(data.skipped)} did not finish)"
+    note = (
+        f"{answer.sentence}\n\n{state}. Full report: `python -m gaitbench report {parent_id}`."
+        f"\n\n{answer.verdict}"
+    )
+    now = int(time.time() * 1000)
+    metrics = [Metric(key, value, now, done) for key, value in answer.metrics.items()]
+    tags = [RunTag(NOTE_TAG, note), RunTag(WINNER_TAG, answer.winner or "none detectable")]
+    client.log_batch(parent_id, metrics=metrics, tags=tags)
+    return answer.sentence
 
 
 @hookimpl
@@ -41,6 +91,10 @@ def gaitbench_sweep_start(config: Any) -> None:
             "gaitbench.version": __version__,
         },
     )
+    from mlflow.entities import Param
+
+    params = [Param(key, value) for key, value in sweep_params(config).items()]
+    client.log_batch(parent.info.run_id, params=params)
     (sweep_dir / PARENT_ID_FILE).write_text(parent.info.run_id)
     print(f"MLflow parent run {parent.info.run_id} ({uri})")
 
@@ -59,5 +113,8 @@ def gaitbench_sweep_end(config: Any) -> None:
         [parent.info.experiment_id], f"tags.mlflow.parentRunId = '{parent_id}'"
     )
     failed = any(child.info.status != "FINISHED" for child in children)
+    sentence = publish(client, uri, parent_id, final=True)
+    if sentence:
+        print(sentence.replace("**", ""))
     client.set_terminated(parent_id, status="FAILED" if failed or not children else "FINISHED")
     print(runs_table_link(uri, parent.info.experiment_id))

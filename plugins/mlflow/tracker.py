@@ -10,6 +10,7 @@ process (tests, sequential sweeps) never share hidden "active run" state.
 
 from __future__ import annotations
 
+import math
 import os
 import time
 import urllib.error
@@ -39,6 +40,8 @@ HTTP_LIMITS = {
     "MLFLOW_HTTP_REQUEST_MAX_RETRIES": "2",
     "MLFLOW_HTTP_REQUEST_BACKOFF_FACTOR": "1",
     "MLFLOW_HTTP_REQUEST_TIMEOUT": "5",
+    # No "Downloading artifacts" bar per file the store reads back (the sweep's summary).
+    "MLFLOW_ENABLE_ARTIFACTS_PROGRESS_BAR": "false",
 }
 
 
@@ -179,6 +182,8 @@ class MlflowTracker:
         self.cfg = cfg
         self.uri = resolve_tracking_uri(cfg.tracking_uri)
         self.run_id: str | None = None
+        #: The sweep's parent run, for a job of a multirun.
+        self.parent_id: str | None = None
         #: Generations whose metrics a killed run already logged: not logged again on resume.
         self.logged_steps: set[int] = set()
         #: Why the store stopped answering, once it did: nothing more is sent to it.
@@ -192,11 +197,16 @@ class MlflowTracker:
         if STATE_RUN_ID in run.state:
             self.client = _client(self.uri)
             self.run_id = run.state[STATE_RUN_ID]
-            if self.client.get_run(self.run_id).info.status == "FINISHED":
+            resumed = self.client.get_run(self.run_id)
+            if resumed.info.status == "FINISHED":
                 raise ValueError(f"resume: MLflow run {self.run_id} has already FINISHED")
+            self.parent_id = resumed.data.tags.get(MLFLOW_PARENT_RUN_ID)
             self.client.update_run(self.run_id, status="RUNNING")
-            history = self.client.get_metric_history(self.run_id, "best_fitness")
-            self.logged_steps = {metric.step for metric in history}
+            self.logged_steps = {
+                metric.step
+                for name in schema.stored_names(schema.BEST)
+                for metric in self.client.get_metric_history(self.run_id, name)
+            }
             run.tracked_as[SUMMARY_LABEL] = self.run_id
             return
         cfg = run.cfg
@@ -217,6 +227,7 @@ class MlflowTracker:
         parent = _sweep_parent_id()
         if parent:
             tags[MLFLOW_PARENT_RUN_ID] = parent
+            self.parent_id = parent
         client, experiment = open_store(self.uri, self.cfg.experiment)
         self.client = client
         self.run_id = client.create_run(experiment, tags=tags, run_name=name).info.run_id
@@ -226,11 +237,12 @@ class MlflowTracker:
         client.log_artifact(self.run_id, str(run.output_dir / schema.CONFIG))
 
     def _log_params(self, cfg: dict) -> None:
+        """The few params a comparison needs (:func:`schema.run_params`); the whole config is
+        the run's config.yaml."""
         from mlflow.entities import Param
 
-        params = [Param(key, value[:6000]) for key, value in flatten(cfg).items()]
-        for start in range(0, len(params), 100):
-            self.client.log_batch(self.run_id, params=params[start : start + 100])
+        params = [Param(k, v[:6000]) for k, v in schema.run_params(flatten(cfg)).items()]
+        self.client.log_batch(self.run_id, params=params)
 
     @hookimpl
     def gaitbench_generation_end(self, run, generation) -> None:
@@ -238,7 +250,11 @@ class MlflowTracker:
 
         now = int(time.time() * 1000)
         step = generation.generation
-        metrics = [Metric(k, v, now, step) for k, v in generation.stats.items()]
+        metrics = [
+            Metric(schema.metric_name(k), v, now, step)
+            for k, v in generation.stats.items()
+            if math.isfinite(v)
+        ]
         metrics.append(
             Metric(
                 schema.ANYTIME,
@@ -279,6 +295,18 @@ class MlflowTracker:
                 self.client.log_artifact(self.run_id, str(path), folder or None)
         finally:
             self.client.set_terminated(self.run_id, status=status)
+        if self.parent_id is not None and status == "FINISHED":
+            self._publish_sweep()
+
+    def _publish_sweep(self) -> None:
+        """Refresh the sweep's answer on the parent run; a failure there is one line, and the
+        job stays FINISHED (the sweep's end publishes again)."""
+        from gaitbench_plugins.mlflow.sweep import publish
+
+        try:
+            publish(self.client, self.uri, self.parent_id)
+        except Exception as error:  # noqa: BLE001 - any store or analysis error: one line
+            print(f"sweep summary not updated on {self.parent_id}: {error}".splitlines()[0])
 
 
 def runs_table_link(uri: str, experiment: str) -> str:
