@@ -22,6 +22,8 @@ DASH = "–"
 class Table:
     header: list[str]
     rows: list[list[str]]
+    #: The row shown in bold (the best), if any.
+    bold: int | None = None
 
 
 @dataclass
@@ -61,8 +63,14 @@ def _markdown(blocks: Sequence[Block], out_dir: Path) -> str:
             lines += [f"## {content}", ""]
         elif kind == "p":
             lines += [content, ""]
+        elif kind == "warning":
+            lines += [f"> **Warning:** {content}", ""]
+        elif kind == "verdict":
+            lines += [f"**Verdict:** {content}", ""]
         elif kind == "table":
             cells = [[cell.replace("|", "\\|") for cell in row] for row in content.rows]
+            if content.bold is not None:
+                cells[content.bold] = [f"**{cell}**" for cell in cells[content.bold]]
             lines.append("| " + " | ".join(content.header) + " |")
             lines.append("|" + "---|" * len(content.header))
             lines += ["| " + " | ".join(row) + " |" for row in cells]
@@ -75,9 +83,12 @@ def _markdown(blocks: Sequence[Block], out_dir: Path) -> str:
 
 _STYLE = (
     "body{font-family:sans-serif;max-width:1200px;margin:2em auto;padding:0 1em}"
-    "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #ccc;padding:4px 8px;"
-    "text-align:right}td:first-child,th{text-align:left}img{max-width:100%}"
-    "figcaption{font-style:italic;margin-bottom:1em}"
+    "table{border-collapse:collapse;margin:1em 0;font-size:90%;display:block;overflow-x:auto;"
+    "max-width:100%}td,th{border:1px solid #ccc;padding:3px 6px;text-align:right}"
+    "th{max-width:9em;vertical-align:bottom}td:first-child,th{text-align:left}"
+    "img{max-width:100%}figcaption{font-style:italic;margin-bottom:1em}"
+    "blockquote{border-left:6px solid #e0a000;background:#fff6dc;margin:1em 0;"
+    "padding:0.5em 1em}h1+p{font-size:115%}"
 )
 
 

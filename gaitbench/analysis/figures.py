@@ -33,6 +33,18 @@ CURVES = {
 }
 
 
+#: Confidence bands are drawn only from this many seeds: with 2, Eq. 4's t quantile (12.7)
+#: makes a band that swamps the curves.
+MIN_BAND_SEEDS = 3
+#: One line style per optimiser beside its colour, so that overlapping lines stay apart.
+LINE_STYLES = ("-", "--", "-.", ":")
+
+
+def optimizer_style(i: int) -> dict[str, Any]:
+    """The colour and line style of the ``i``-th optimiser in every comparison figure."""
+    return {"color": f"C{i % 10}", "linestyle": LINE_STYLES[i % len(LINE_STYLES)]}
+
+
 def _new_figure(
     ncols: int = 1, nrows: int = 1, width: float = 6.4, height: float = 4.0, sharey: bool = False
 ):
@@ -50,11 +62,18 @@ def _save(fig: Any, path: Path) -> Path:
 
 
 def _band(
-    ax: Any, x: np.ndarray, mean: np.ndarray, half: np.ndarray, steps: bool = False, **style: Any
+    ax: Any,
+    x: np.ndarray,
+    mean: np.ndarray,
+    half: np.ndarray,
+    seeds: int,
+    steps: bool = False,
+    **style: Any,
 ) -> None:
-    """A mean curve with its CI band; ``steps`` holds each value until the next x (best so far)."""
+    """A mean curve with its CI band (from :data:`MIN_BAND_SEEDS` seeds); ``steps`` holds each
+    value until the next x (best so far)."""
     ax.plot(x, mean, drawstyle="steps-post" if steps else "default", **style)
-    ok = np.isfinite(half)
+    ok = np.isfinite(half) & (seeds >= MIN_BAND_SEEDS)
     if ok.any():
         ax.fill_between(
             x,
@@ -80,8 +99,15 @@ def plot_fig5(data: ReportData, path: Path) -> Path:
         for key, (label, color, style) in CURVES.items():
             mean, half = curve_interval(_matrix(records, key))
             x = np.arange(1, mean.size + 1)
-            lw = 2.2 if key == schema.BEST else 1.3
-            _band(ax, x, mean, half, color=color, linestyle=style, linewidth=lw, label=label)
+            lw = 4.0 if key == schema.BEST else 1.4
+            # Best so far wide and light, beneath: the max often coincides with it.
+            below = key == schema.BEST
+            look = {
+                "color": "0.7" if below else color,
+                "linestyle": style,
+                "zorder": 1 + (not below),
+            }
+            _band(ax, x, mean, half, len(records), linewidth=lw, label=label, **look)
         if uses_eq3([r.fitness for r in data.runs]):
             ax.axhline(THRESHOLD, color="grey", linewidth=0.8, linestyle="-.")
         ax.set_title(f"{name} (n = {len(records)})")
@@ -96,7 +122,8 @@ def plot_fig5(data: ReportData, path: Path) -> Path:
 
 
 def plot_fig6(data: ReportData, path: Path) -> Path:
-    """Fig. 6: final best fitness per optimiser, mean with Eq. 4 error bars, every seed as a dot."""
+    """Fig. 6: final best fitness per optimiser, mean (a bar's top, y zoomed to the data, so that
+    0.328 and 0.331 stay apart) with Eq. 4 error bars from 3 seeds, every seed as a dot."""
     groups = data.groups()
     fig, axes = _new_figure(width=max(5.0, 1.1 * len(groups) + 2))
     ax = axes[0, 0]
@@ -104,8 +131,8 @@ def plot_fig6(data: ReportData, path: Path) -> Path:
     for i, (name, records) in enumerate(groups.items()):
         finals = [r.metric(schema.FINAL_BEST) for r in records]
         mean, half = confidence_interval(finals)
-        ax.bar(i, mean, color="tab:blue", alpha=0.6)
-        if np.isfinite(half):
+        ax.hlines(mean, i - 0.3, i + 0.3, color=f"C{i % 10}", linewidth=3)
+        if np.isfinite(half) and len(records) >= MIN_BAND_SEEDS:
             ax.errorbar(i, mean, yerr=half, color="black", capsize=6)
         ax.plot(
             np.full(len(finals), i) + np.linspace(-0.15, 0.15, len(finals)),
@@ -127,7 +154,8 @@ def plot_fig6(data: ReportData, path: Path) -> Path:
             )
             paper_shown = True
     ax.set_xticks(range(len(groups)), list(groups))
-    ax.set_ylabel("best fitness")
+    ax.set_xlim(-0.6, len(groups) - 0.4)
+    ax.set_ylabel("final best fitness (line: mean)")
     ax.grid(axis="y", alpha=0.3)
     if paper_shown:
         ax.legend(fontsize="small")
@@ -136,13 +164,17 @@ def plot_fig6(data: ReportData, path: Path) -> Path:
 
 def plot_anytime(data: ReportData, path: Path) -> Path:
     """Best-so-far fitness against evaluations spent: fair across population sizes."""
+    from matplotlib.ticker import MaxNLocator
+
     fig, axes = _new_figure(width=7.0)
     ax = axes[0, 0]
     for i, (name, records) in enumerate(data.groups().items()):
         grid, matrix = _anytime_matrix(records)
         if grid.size:
             mean, half = curve_interval(matrix)
-            _band(ax, grid, mean, half, color=f"C{i}", label=name, steps=True)
+            style = optimizer_style(i)
+            _band(ax, grid, mean, half, len(records), steps=True, label=name, lw=2, **style)
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_xlabel("evaluations")
     ax.set_ylabel("best fitness so far")
     ax.grid(alpha=0.3)
@@ -154,14 +186,20 @@ def _budget(data: ReportData) -> int:
     return int(max((r.metric(schema.EVALUATIONS_REQUESTED) for r in data.runs), default=0) or 0)
 
 
-def plot_ecdf(data: ReportData, path: Path) -> Path:
-    """ECDF over repetitions of the evaluations needed until a walk first reached 170 cm."""
+def plot_ecdf(data: ReportData, path: Path) -> Path | None:
+    """ECDF over repetitions of the evaluations needed until a walk first reached 170 cm; None
+    (the report says so in a sentence) when no run got there."""
+    hits = {
+        name: [first_goal_evaluation(r.evaluations) for r in records]
+        for name, records in data.groups().items()
+    }
+    if not np.isfinite([h for values in hits.values() for h in values]).any():
+        return None
     grid = np.arange(0, _budget(data) + 1)
     fig, axes = _new_figure(width=7.0)
     ax = axes[0, 0]
-    for i, (name, records) in enumerate(data.groups().items()):
-        hits = [first_goal_evaluation(r.evaluations) for r in records]
-        ax.step(grid, ecdf(hits, grid), where="post", color=f"C{i}", label=name)
+    for i, (name, values) in enumerate(hits.items()):
+        ax.step(grid, ecdf(values, grid), where="post", label=name, lw=2, **optimizer_style(i))
     ax.set_xlabel("evaluations")
     ax.set_ylabel("share of repetitions that reached 170 cm")
     ax.set_ylim(-0.03, 1.03)

@@ -23,7 +23,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from gaitbench.analysis.document import Block, Figure, Table, _pm
-from gaitbench.analysis.figures import _band, _new_figure, _save
+from gaitbench.analysis.figures import _band, _new_figure, _save, optimizer_style
 from gaitbench.analysis.stats import confidence_interval, curve_interval
 from gaitbench.lineage import CLONE, CROSSOVER, MUTATED, LineageTable
 
@@ -280,7 +280,8 @@ def plot_diversity(section: LineageSection, path: Path) -> Path:
         for i, (name, matrices) in enumerate(section.diversity.items()):
             mean, half = curve_interval(matrices[column])
             x = np.arange(1, mean.size + 1)
-            _band(ax, x, mean, half, color=f"C{i}", label=f"{name} (n = {len(matrices[0])})")
+            label = f"{name} (n = {len(matrices[0])})"
+            _band(ax, x, mean, half, len(matrices[0]), label=label, lw=2, **optimizer_style(i))
         ax.set_xlabel("generation")
         ax.set_ylabel(label)
         ax.xaxis.set_major_locator(MaxNLocator(integer=True))

@@ -15,6 +15,8 @@ PAPER_TABLE3: dict[str, tuple[float, int | None]] = {
     "ga4": (0.832135, 8),
 }
 PAPER_POP_SIZE, PAPER_GENERATIONS = 20, 10
+#: Its episode length (terminating condition 2, 15 s) and repetitions per optimiser.
+PAPER_EPISODE_SECONDS, PAPER_REPETITIONS = 15.0, 5
 
 
 #: Table 3's last column: the first generation whose mean best-so-far fitness reaches this.

@@ -35,6 +35,10 @@ from gaitbench.analysis.figures import (
     plot_fig6,
 )
 from gaitbench.analysis.paper import (
+    PAPER_EPISODE_SECONDS,
+    PAPER_GENERATIONS,
+    PAPER_POP_SIZE,
+    PAPER_REPETITIONS,
     PAPER_TABLE3,
     SPEED_FITNESS,
     THRESHOLD,
@@ -155,6 +159,7 @@ def relative_threshold(rows: Sequence[Table3Row], share: float = THRESHOLD) -> f
 
 
 def _table3_block(data: ReportData) -> Table:
+    """Table 3, the row with the best mean in bold."""
     rows = table3(data)
     header = [
         "Optimiser",
@@ -162,19 +167,19 @@ def _table3_block(data: ReportData) -> Table:
         "Generations",
         "Repetitions",
         "Best fitness (mean)",
-        "95 % CI half-width (Eq. 4)",
+        "± (Eq. 4)",
         "95 % CI",
         "Median",
         "IQR (Q1–Q3)",
-        f"Min. generation reaching {THRESHOLD}",
-        f"Min. generation reaching {THRESHOLD} × best mean (= {_fmt(relative_threshold(rows), 3)})",
+        f"First gen. ≥ {THRESHOLD}",
+        f"First gen. ≥ {THRESHOLD} × best mean (= {_fmt(relative_threshold(rows), 3)})",
         "Paper best fitness (Webots)",
-        f"Paper min. generation reaching {THRESHOLD} (Webots)",
+        f"Paper first gen. ≥ {THRESHOLD} (Webots)",
     ]
     cells = []
     for row in rows:
         interval = (
-            f"[{_fmt(row.mean - row.half_width)}, {_fmt(row.mean + row.half_width)}]"
+            f"[{_fmt(row.mean - row.half_width, 3)}, {_fmt(row.mean + row.half_width, 3)}]"
             if np.isfinite(row.half_width)
             else DASH
         )
@@ -185,18 +190,20 @@ def _table3_block(data: ReportData) -> Table:
                 row.pop_size,
                 row.generations,
                 str(row.repetitions),
-                _fmt(row.mean),
-                _fmt(row.half_width),
+                _fmt(row.mean, 4),
+                _fmt(row.half_width, 4),
                 interval,
-                _fmt(row.median),
-                f"{_fmt(row.q1)}–{_fmt(row.q3)}",
+                _fmt(row.median, 4),
+                f"{_fmt(row.q1, 3)}–{_fmt(row.q3, 3)}",
                 str(row.reaching) if row.reaching else DASH,
                 str(row.reaching_share) if row.reaching_share else DASH,
                 _fmt(paper_fitness) if row.paper else "n/a",
                 (str(paper_generation) if paper_generation else DASH) if row.paper else "n/a",
             ]
         )
-    return Table(header, cells)
+    means = [row.mean if np.isfinite(row.mean) else -math.inf for row in rows]
+    best = int(np.argmax(means)) if rows and max(means) > -math.inf else None
+    return Table(header, cells, bold=best)
 
 
 def _goal_table(data: ReportData) -> Table:
@@ -426,20 +433,76 @@ def _paper_problem(data: ReportData) -> ReportData:
     return replace(data, runs=runs) if runs else data
 
 
+def title(data: ReportData) -> str:
+    """The sweep by experiment, problem and date (of its first run, UTC), not by a run id."""
+    from datetime import UTC, datetime
+
+    from gaitbench.analysis.runs import problem_name
+
+    experiment = data.experiment or f"experiment {data.experiment_id}"
+    problems = _distinct([problem_name(r) for r in data.runs])
+    start = min((r.start_ms for r in data.runs), default=0) / 1000
+    day = datetime.fromtimestamp(start, UTC).strftime("%Y-%m-%d")
+    return f"gaitbench report: {experiment}, problem {problems}, {day}"
+
+
+def protocol_difference(data: ReportData) -> str | None:
+    """What of the paper's protocol (population, generations, episode length, repetitions) the
+    runs of Table 3 did not follow, as a sentence; None if they followed it."""
+    runs = _paper_problem(data)
+    groups = runs.groups()
+    pops = _distinct([r.pop_size for r in runs.runs])
+    generations = _distinct([r.generations for r in runs.runs])
+    seconds = _distinct(
+        [r.params["sim.max_seconds"] for r in runs.runs if "sim.max_seconds" in r.params]
+    )
+    repetitions = _distinct([str(len(records)) for records in groups.values()])
+    ours = (pops, generations, seconds or str(PAPER_EPISODE_SECONDS), repetitions)
+    paper = (
+        str(PAPER_POP_SIZE),
+        str(PAPER_GENERATIONS),
+        str(PAPER_EPISODE_SECONDS),
+        str(PAPER_REPETITIONS),
+    )
+    if all(_same(a, b) for a, b in zip(ours, paper, strict=True)):
+        return None
+    return (
+        f"these runs do not follow the paper's protocol ({PAPER_POP_SIZE} chromosomes × "
+        f"{PAPER_GENERATIONS} generations, {PAPER_EPISODE_SECONDS:g}-s episodes, "
+        f"{PAPER_REPETITIONS} repetitions): here {pops} chromosomes × {generations} "
+        f"generations, {seconds or '?'}-s episodes, {repetitions} repetitions. The paper's "
+        "Webots columns are for orientation only, not numbers to compare with."
+    )
+
+
+def _same(ours: str, paper: str) -> bool:
+    try:
+        return float(ours) == float(paper)
+    except ValueError:
+        return False
+
+
 def _blocks(
     data: ReportData,
     figures: dict[str, Path],
     benchmark: Sequence[Block] = (),
     after_fig5: Sequence[Block] = (),
+    verdict: str = "",
 ) -> list[Block]:
     groups = data.groups()
     fitnesses = sorted({r.fitness for r in data.runs})
     logged = f"parent run `{data.parent_id}`" if data.parent_id else "no run (experiment report)"
-    blocks: list[Block] = [
-        ("h1", f"gaitbench report: {data.target}"),
+    blocks: list[Block] = [("h1", title(data))]
+    if verdict:
+        blocks.append(("verdict", verdict))
+    difference = protocol_difference(data)
+    if difference:
+        blocks.append(("warning", difference[0].upper() + difference[1:]))
+    blocks += [
         (
             "p",
-            f"Tracking URI `{data.location}`, experiment `{data.experiment_id}`, report "
+            f"Sweep `{data.target}`. Tracking URI `{data.location}`, experiment "
+            f"`{data.experiment_id}`, report "
             f"logged to {logged}. {len(data.runs)} finished runs: "
             + "; ".join(
                 f"**{n}** seeds {', '.join(r.seed for r in rs)}" for n, rs in groups.items()
@@ -521,7 +584,9 @@ def _blocks(
                 "evaluation had ended at the goal (termination `goal`) within the "
                 "budget on the x axis (COCO / IOHprofiler style).",
             ),
-        ),
+        )
+        if figures.get("ecdf")
+        else ("p", "No run reached 170 cm within its budget, so there is no ECDF to draw."),
         ("table", _goal_table(data)),
         ("h2", "Pairwise tests on final best fitness"),
         (
@@ -583,6 +648,7 @@ def _blocks(
 def write_report(data: ReportData, out_dir: Path) -> dict[str, Path]:
     """Write report.md, report.html and figures/*.png into ``out_dir``; return every path."""
     from gaitbench.analysis import lineage, section
+    from gaitbench.analysis.headline import headline
 
     out_dir = Path(out_dir)
     figures_dir = out_dir / "figures"
@@ -593,17 +659,24 @@ def write_report(data: ReportData, out_dir: Path) -> dict[str, Path]:
         "fig5": plot_fig5(paper, figures_dir / "fig5_convergence.png"),
         "fig6": plot_fig6(paper, figures_dir / "fig6_best_fitness.png"),
         "anytime": plot_anytime(data, figures_dir / "anytime.png"),
-        "ecdf": plot_ecdf(data, figures_dir / "ecdf_goal.png"),
         "distributions": plot_distributions(data, figures_dir / "generation_distributions.png"),
         **section.plot(bench, figures_dir),
         **lineage.plot(lineages, figures_dir),
     }
+    ecdf = plot_ecdf(data, figures_dir / "ecdf_goal.png")
+    if ecdf is not None:
+        figures["ecdf"] = ecdf
+    answer = headline(data, bench)
     blocks = _blocks(
-        data, figures, section.blocks(bench, figures), lineage.blocks(lineages, figures)
+        data,
+        figures,
+        section.blocks(bench, figures),
+        lineage.blocks(lineages, figures),
+        answer.sentence,
     )
     markdown = out_dir / "report.md"
     text = _markdown(blocks, out_dir)
     markdown.write_text(text)
     page = out_dir / "report.html"
-    page.write_text(_html(text, f"gaitbench report: {data.target}", out_dir))
+    page.write_text(_html(text, title(data), out_dir))
     return {"markdown": markdown, "html": page, **figures}

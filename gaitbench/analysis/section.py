@@ -17,7 +17,7 @@ import numpy as np
 
 from gaitbench.analysis import benchmark as bm
 from gaitbench.analysis.document import DASH, Block, Figure, Table, _fmt
-from gaitbench.analysis.figures import _new_figure, _save
+from gaitbench.analysis.figures import MIN_BAND_SEEDS, _new_figure, _save, optimizer_style
 from gaitbench.analysis.runs import ProblemRun, by_problem, paired_table, problem_run
 from gaitbench.analysis.stats import ecdf
 
@@ -138,7 +138,8 @@ def plot_runtime_ecdf(bench: Benchmark, path: Path) -> Path:
         pooled = bench.pooled_runtimes(name)
         if pooled.size:
             label = f"{name} ({pooled.size} triples)"
-            ax.step(grid, ecdf(pooled, grid), where="post", color=f"C{i}", label=label)
+            style = optimizer_style(i)
+            ax.step(grid, ecdf(pooled, grid), where="post", label=label, lw=2, **style)
     ax.set_xscale("log")
     ax.set_xlabel("evaluations")
     ax.set_ylabel("share of (problem, target, seed) solved")
@@ -173,8 +174,12 @@ def plot_anytime_problems(bench: Benchmark, path: Path) -> Path:
             if not runs:
                 continue
             q1, median, q3 = bm.quartiles(_traces(runs, budget))
-            ax.plot(x, median, drawstyle="steps-post", color=f"C{i}", label=name)
-            ax.fill_between(x, q1, q3, step="post", color=f"C{i}", alpha=0.15, linewidth=0)
+            style = optimizer_style(i)
+            ax.plot(x, median, drawstyle="steps-post", label=name, lw=2, **style)
+            if len(runs) >= MIN_BAND_SEEDS:
+                ax.fill_between(
+                    x, q1, q3, step="post", color=style["color"], alpha=0.15, linewidth=0
+                )
         for target in bench.ladders[problem]:
             ax.axhline(target, color="grey", linewidth=0.6, linestyle=":")
         ax.set_xscale("log")

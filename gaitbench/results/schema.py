@@ -269,6 +269,8 @@ class Sweep:
     skipped: list[tuple[str, str]] = field(default_factory=list)
     #: Wall time of the whole sweep (s): parent start to end, or first child start to last end.
     sweep_seconds: float = math.nan
+    #: The experiment's name (the report's title), when the store has one.
+    experiment: str = ""
 
 
 def span_seconds(start_ms: list[int], end_ms: list[int | None]) -> float:

@@ -254,4 +254,5 @@ class MlflowRunStore:
             runs=[self._record(r) for r in finished],
             skipped=skipped,
             sweep_seconds=seconds,
+            experiment=self.client.get_experiment(experiment).name,
         )
