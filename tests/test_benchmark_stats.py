@@ -221,7 +221,7 @@ def _table(markdown: str, heading: str) -> dict[str, list[str]]:
     for line in lines[start + 2 :]:
         if not line.startswith("|"):
             break
-        cells = [cell.strip() for cell in line.strip("|").split("|")]
+        cells = [cell.strip().strip("*") for cell in line.strip("|").split("|")]
         rows[cells[0]] = cells
     return rows
 

@@ -22,7 +22,6 @@ from gaitbench.analysis.stats import (
     confidence_interval,
     ecdf,
     first_generation_reaching,
-    first_goal_evaluation,
     holm,
     median_iqr,
     vargha_delaney_a,
@@ -118,8 +117,8 @@ def test_first_goal_and_ecdf():
         {"chromosome_id": 0, "termination": "fell"},
         {"chromosome_id": 1, "termination": "timeout"},
     ]
-    assert first_goal_evaluation(rows) == 3
-    assert first_goal_evaluation(rows[1:]) == math.inf
+    assert schema.first_goal_evaluation(rows) == 3
+    assert schema.first_goal_evaluation(rows[1:]) == math.inf
     np.testing.assert_allclose(ecdf([3, math.inf], [0, 2, 3, 10]), [0, 0, 0.5, 0.5])
 
 
@@ -226,14 +225,17 @@ def sweep(tmp_path_factory):
 
 
 def _table_rows(markdown: str, heading: str) -> dict[str, list[str]]:
-    """The rows of the first table after ``heading``, keyed by their first cell."""
+    """The rows of the first table after ``heading``, keyed by their first cell (a bold row's
+    cells without their ``**``)."""
     lines = markdown.split(heading, 1)[1].splitlines()
     start = next(i for i, line in enumerate(lines) if line.startswith("|"))
     rows: dict[str, list[str]] = {}
     for line in lines[start + 2 :]:
         if not line.startswith("|"):
             break
-        cells = [cell.strip() for cell in line.strip("|").split("|")]
+        cells = [
+            cell.strip().removeprefix("**").removesuffix("**") for cell in line[1:-1].split(" | ")
+        ]
         rows[cells[0]] = cells
     return rows
 
@@ -254,9 +256,9 @@ def _recomputed(store: MemoryRunStore, parent: str) -> dict[str, dict]:
         mean_curve = np.mean([r.curves[schema.BEST] for r in records], axis=0)
         reached = [g for g, v in enumerate(mean_curve, start=1) if v >= 0.6]
         expected[name] = {
-            "mean": f"{finals.mean():.6f}",
-            "half": f"{half:.6f}",
-            "median": f"{np.median(finals):.6f}",
+            "mean": f"{finals.mean():.4f}",
+            "half": f"{half:.4f}",
+            "median": f"{np.median(finals):.4f}",
             "reaching": str(reached[0]) if reached else "–",
             "pop": records[0].params["optimizer.pop_size"],
             "generations": records[0].params["optimizer.generations"],
@@ -291,6 +293,10 @@ class TestFullReport:
         assert rows["ga4"][10] == "2" and rows["ga1"][10] == "–"
         assert rows["ga4"][11:] == ["0.832135", "8"]
         assert rows["ga1"][11:] == ["0.353547", "–"]
+        # The best mean (ga4's) is the bold row, and the verdict comes first.
+        text = (out / "report.md").read_text()
+        assert "| **ga4** |" in text and "| **ga1** |" not in text
+        assert text.split("\n")[2].startswith("**Verdict:**")
 
     def test_figures_and_html_exist(self, made):
         out, _, _ = made

@@ -17,7 +17,6 @@ from gaitbench.analysis.stats import (
     confidence_interval,
     curve_interval,
     ecdf,
-    first_goal_evaluation,
 )
 from gaitbench.results import schema
 
@@ -190,7 +189,7 @@ def plot_ecdf(data: ReportData, path: Path) -> Path | None:
     """ECDF over repetitions of the evaluations needed until a walk first reached 170 cm; None
     (the report says so in a sentence) when no run got there."""
     hits = {
-        name: [first_goal_evaluation(r.evaluations) for r in records]
+        name: [schema.first_goal_evaluation(r.evaluations) for r in records]
         for name, records in data.groups().items()
     }
     if not np.isfinite([h for values in hits.values() for h in values]).any():

@@ -14,8 +14,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from gaitbench.analysis import benchmark as bm
 from gaitbench.analysis.benchmark import _names
-from gaitbench.analysis.stats import confidence_interval, first_goal_evaluation, median_iqr
+from gaitbench.analysis.stats import confidence_interval, median_iqr
 from gaitbench.results import schema
 
 if TYPE_CHECKING:
@@ -41,11 +42,18 @@ class Headline:
     verdict: str = ""
 
 
+def goal_evaluation(record) -> float:
+    """Evaluations a run spent until a walk first reached the goal (∞ if none did): its
+    ``budget/evaluations_to_goal``, or for a run logged before that metric its evaluations."""
+    logged = record.metric(schema.EVALUATIONS_TO_GOAL)
+    return logged if math.isfinite(logged) else schema.first_goal_evaluation(record.evaluations)
+
+
 def _summary(optimizer: str, records: list) -> dict[str, float]:
     finals = [r.metric(schema.FINAL_BEST) for r in records]
     mean, half = confidence_interval(finals)
     median, _, _ = median_iqr(finals)
-    hits = np.array([first_goal_evaluation(r.evaluations) for r in records], dtype=float)
+    hits = np.array([goal_evaluation(r) for r in records], dtype=float)
     reached = np.isfinite(hits)
     values = {
         "seeds": float(len(records)),
@@ -65,14 +73,24 @@ def _summary(optimizer: str, records: list) -> dict[str, float]:
     }
 
 
+def _paired(data: ReportData, problem: str) -> list[bm.PairedComparison]:
+    """The benchmark section's paired tests on one problem, from final metrics alone."""
+    from gaitbench.analysis.runs import by_problem, paired_table, problem_run
+
+    grouped = by_problem([problem_run(r) for rs in data.groups().values() for r in rs])
+    optimizers = grouped.get(problem, {})
+    if len(optimizers) < 2:
+        return []
+    return bm.paired_tests(problem, paired_table(optimizers)[1])
+
+
 def headline(data: ReportData, bench: Benchmark | None = None) -> Headline:
     """The verdict of ``data`` on its paper problem (else its first problem), from the paired
-    Wilcoxon tests of ``bench`` (computed here when not given)."""
-    from gaitbench.analysis import section
+    Wilcoxon tests of the benchmark section ``bench``; without ``bench``, the same tests from
+    the runs' final metrics alone (no runtimes, no full verdict: cheap enough for every job)."""
     from gaitbench.analysis.report import _paper_problem
     from gaitbench.analysis.runs import problem_name
 
-    bench = bench if bench is not None else section.analyse(data)
     paper = _paper_problem(data)
     groups = paper.groups()
     problem = problem_name(paper.runs[0]) if paper.runs else "?"
@@ -91,24 +109,34 @@ def headline(data: ReportData, bench: Benchmark | None = None) -> Headline:
             f"Only **{leader}** ran on **{problem}** ({seeds} seeds): mean final best fitness "
             f"{best_mean:.3g}."
         )
-        return Headline(sentence, leader, None, problem, metrics, bench.verdict)
+        return Headline(sentence, leader, None, problem, metrics, bench.verdict if bench else "")
     runner_mean, runner = ranked[1]
-    pairs = [c for c in bench.comparisons if c.problem == problem and leader in (c.a, c.b)]
+    comparisons = bench.comparisons if bench is not None else _paired(data, problem)
+    alpha = bench.alpha if bench is not None else bm.ALPHA
+    verdict = bench.verdict if bench is not None else ""
+    pairs = [c for c in comparisons if c.problem == problem and leader in (c.a, c.b)]
     against = {c.b if c.a == leader else c.a: c for c in pairs}
     beaten = [
         other
         for other, c in against.items()
-        if c.significant(bench.alpha) and (c.rank_biserial > 0) == (c.a == leader)
+        if c.significant(alpha) and (c.rank_biserial > 0) == (c.a == leader)
     ]
     closest = against.get(runner)
     n = closest.n if closest else seeds
     p = f"p_Holm = {closest.p_holm:.2g}" if closest and math.isfinite(closest.p_holm) else "no test"
     gap = f"{best_mean:.3g} vs {runner_mean:.3g} for {runner}, +{best_mean - runner_mean:.2g}"
+    if math.isclose(best_mean, runner_mean, rel_tol=1e-9, abs_tol=1e-12):
+        tied = _names([o for m, o in ranked if math.isclose(m, best_mean, abs_tol=1e-12)])
+        sentence = (
+            f"**No winner is detectable** on **{problem}**: {tied} tie at a mean final best "
+            f"fitness of {best_mean:.3g} ({n} seeds)."
+        )
+        return Headline(sentence, leader, None, problem, metrics, verdict)
     if len(beaten) == len(ranked) - 1:
         sentence = (
             f"**{leader} wins** on **{problem}**: mean final best fitness {gap} "
             f"(paired Wilcoxon, {p}, {n} seeds; better than every other optimiser at "
-            f"α = {bench.alpha})."
+            f"α = {alpha})."
         )
         winner: str | None = leader
     else:
@@ -116,7 +144,7 @@ def headline(data: ReportData, bench: Benchmark | None = None) -> Headline:
             f"**No winner is detectable** on **{problem}**: {leader} has the highest mean final "
             f"best fitness ({gap}), but the paired Wilcoxon test does not separate it from "
             f"{_names([o for _, o in ranked[1:] if o not in beaten])} ({p} against {runner}, "
-            f"{n} seeds, α = {bench.alpha})."
+            f"{n} seeds, α = {alpha})."
         )
         winner = None
-    return Headline(sentence, leader, winner, problem, metrics, bench.verdict)
+    return Headline(sentence, leader, winner, problem, metrics, verdict)

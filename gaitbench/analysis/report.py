@@ -52,7 +52,6 @@ from gaitbench.analysis.stats import (
     confidence_interval,
     curve_interval,
     first_generation_reaching,
-    first_goal_evaluation,
     median_iqr,
     pairwise_tests,
 )
@@ -209,7 +208,7 @@ def _table3_block(data: ReportData) -> Table:
 def _goal_table(data: ReportData) -> Table:
     rows = []
     for name, records in data.groups().items():
-        hits = np.array([first_goal_evaluation(r.evaluations) for r in records])
+        hits = np.array([schema.first_goal_evaluation(r.evaluations) for r in records])
         reached = np.isfinite(hits)
         rows.append(
             [
@@ -454,7 +453,11 @@ def protocol_difference(data: ReportData) -> str | None:
     pops = _distinct([r.pop_size for r in runs.runs])
     generations = _distinct([r.generations for r in runs.runs])
     seconds = _distinct(
-        [r.params["sim.max_seconds"] for r in runs.runs if "sim.max_seconds" in r.params]
+        [
+            f"{float(r.params['sim.max_seconds']):g}"
+            for r in runs.runs
+            if "sim.max_seconds" in r.params
+        ]
     )
     repetitions = _distinct([str(len(records)) for records in groups.values()])
     ours = (pops, generations, seconds or str(PAPER_EPISODE_SECONDS), repetitions)

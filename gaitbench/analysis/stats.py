@@ -126,15 +126,6 @@ def pairwise_tests(samples: dict[str, Sequence[float]]) -> list[Comparison]:
     ]
 
 
-def first_goal_evaluation(rows: Sequence[dict]) -> float:
-    """Evaluations spent (cached ones included: they use budget) until a walk first reached
-    the goal; infinity if none did."""
-    for row in sorted(rows, key=lambda r: r["chromosome_id"]):
-        if row["termination"] == "goal":
-            return float(row["chromosome_id"] + 1)
-    return math.inf
-
-
 def ecdf(first_hits: Sequence[float], grid: Sequence[float]) -> np.ndarray:
     """Share of repetitions that had reached the target within each budget of ``grid``."""
     hits = np.asarray(first_hits, dtype=float)

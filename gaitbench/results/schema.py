@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import typing
+from collections.abc import Sequence
 from dataclasses import dataclass, field, fields
 from typing import Any
 
@@ -48,6 +49,8 @@ LATERAL_DRIFT = "gait/lateral_drift"
 GOAL_TIME = "gait/goal_time"
 REACHED_GOAL = "gait/reached_goal"
 EVALUATIONS_REQUESTED = "budget/evaluations_requested"
+#: Evaluations spent until a walk first reached the goal (logged only when one did).
+EVALUATIONS_TO_GOAL = "budget/evaluations_to_goal"
 EPISODES_SIMULATED = "budget/episodes_simulated"
 RUN_SECONDS = "time/run_seconds"
 EPISODE_SECONDS = "time/episode_seconds"
@@ -126,7 +129,19 @@ def summary_metrics(result: Any) -> dict[str, float]:
     }
     if best.goal_time is not None:
         metrics[GOAL_TIME] = best.goal_time
+    metrics[EVALUATIONS_TO_GOAL] = first_goal_evaluation(
+        [evaluation_row(e) for e in result.evaluations]
+    )
     return {key: float(value) for key, value in metrics.items() if math.isfinite(value)}
+
+
+def first_goal_evaluation(rows: Sequence[dict]) -> float:
+    """Evaluations spent (cached ones included: they use budget) until a walk first reached
+    the goal, from rows of evaluations.csv; infinity if none did."""
+    for row in sorted(rows, key=lambda r: r["chromosome_id"]):
+        if row["termination"] == "goal":
+            return float(row["chromosome_id"] + 1)
+    return math.inf
 
 
 # --- params ------------------------------------------------------------------------------------

@@ -160,11 +160,11 @@ class MlflowRunStore:
             with open(path, newline="") as handle:
                 return [schema.parse_row(row) for row in csv.DictReader(handle)]
 
-    def _record(self, run: Any) -> RunRecord:
+    def _record(self, run: Any, light: bool = False) -> RunRecord:
         client = self.client
         run_id, tags, params = run.info.run_id, run.data.tags, run.data.params
-        curves = {}
-        for key in schema.CURVES:
+        curves: dict[str, np.ndarray] = {}
+        for key in () if light else schema.CURVES:
             steps, values = _history(client, run_id, key)
             keep = steps >= 1
             curve = np.full(int(steps.max()) if keep.any() else 0, np.nan)
@@ -181,13 +181,15 @@ class MlflowRunStore:
             commit=tags.get("git.commit", "?"),
             final=schema.canonical(dict(run.data.metrics)),
             curves=curves,
-            anytime=_history(client, run_id, schema.ANYTIME),
-            evaluations=self._evaluation_rows(run_id),
+            anytime=(np.zeros(0), np.zeros(0))
+            if light
+            else _history(client, run_id, schema.ANYTIME),
+            evaluations=[] if light else self._evaluation_rows(run_id),
             start_ms=run.info.start_time,
             end_ms=run.info.end_time,
             params=dict(params),
             tags=dict(tags),
-            lineage=self._lineage(run_id),
+            lineage=None if light else self._lineage(run_id),
         )
 
     def _lineage(self, run_id: str) -> Any:
@@ -230,8 +232,10 @@ class MlflowRunStore:
             raise StoreError(f"experiment {target!r} has no top-level job runs to report{hint}")
         return found.experiment_id, None, top
 
-    def sweep(self, target: str) -> Sweep:
-        """Only FINISHED job runs are read; the others are listed in ``skipped``."""
+    def sweep(self, target: str, light: bool = False) -> Sweep:
+        """Only FINISHED job runs are read; the others are listed in ``skipped``. ``light``
+        reads each run's final metrics, params and tags only (no curves, no artifacts): what
+        a sweep's running summary needs, in one search."""
         experiment, parent, runs = self._find(target)
         finished = [r for r in runs if r.info.status == "FINISHED"]
         skipped = [(r.info.run_id, r.info.status) for r in runs if r.info.status != "FINISHED"]
@@ -251,7 +255,7 @@ class MlflowRunStore:
             location=self.location,
             experiment_id=experiment,
             parent_id=parent.info.run_id if parent is not None else None,
-            runs=[self._record(r) for r in finished],
+            runs=[self._record(r, light) for r in finished],
             skipped=skipped,
             sweep_seconds=seconds,
             experiment=self.client.get_experiment(experiment).name,

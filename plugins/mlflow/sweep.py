@@ -40,19 +40,22 @@ def sweep_params(config: Any) -> dict[str, str]:
 
 def publish(client: Any, uri: str, parent_id: str, final: bool = False) -> str | None:
     """Log the sweep's summary metrics and verdict on its parent run, from the jobs finished so
-    far; returns the verdict sentence (None while no job has finished)."""
+    far: from their final metrics alone while the sweep runs, with the benchmark section's
+    full verdict at its end (``final``); returns the verdict sentence (None while no job has
+    finished)."""
     from gaitbench_plugins.mlflow.store import MlflowRunStore
     from mlflow.entities import Metric, RunTag
 
+    from gaitbench.analysis import section
     from gaitbench.analysis.headline import headline
     from gaitbench.analysis.report import ReportData
     from gaitbench.results.store import StoreError
 
     try:
-        data = ReportData.of(MlflowRunStore({}, uri).sweep(parent_id))
+        data = ReportData.of(MlflowRunStore({}, uri).sweep(parent_id, light=not final))
     except StoreError:
         return None
-    answer = headline(data)
+    answer = headline(data, section.analyse(data) if final else None)
     done = len(data.runs)
     state = (
         f"Final: the sweep ended with {done} finished jobs"

@@ -1,0 +1,160 @@
+"""Screenshots of the MLflow UI for docs/mlflow-ui.md: headless Chromium driven over the DevTools
+protocol (close MLflow's assistant panel, choose the runs table's columns), then captured.
+
+    python docs/img/mlflow_screenshots.py http://127.0.0.1:5000 <experiment id> <parent run id> \
+        <child run id>...
+
+with ``mlflow server`` (or ``mlflow ui``) running on the sweep's store.
+"""
+
+from __future__ import annotations
+
+import base64
+import itertools
+import json
+import subprocess
+import sys
+import tempfile
+import time
+import urllib.request
+from pathlib import Path
+
+from websockets.sync.client import connect
+
+CHROMIUM = "/usr/bin/chromium"
+HERE = Path(__file__).parent
+CLOSE_ASSISTANT = (
+    "document.querySelector('[data-component-id=\"mlflow.assistant.chat_panel.close\"]')?.click()"
+)
+
+
+#: Type into the chart view's search box, as a person would (React reads the input event).
+SEARCH_CHARTS = """
+const box = document.querySelector('input[placeholder="Search metric charts"]');
+Object.getOwnPropertyDescriptor(HTMLInputElement.prototype, 'value').set.call(box, %s);
+box.dispatchEvent(new Event('input', {bubbles: true}));
+"""
+
+
+class Page:
+    """One Chromium tab over the DevTools protocol."""
+
+    def __init__(self, port: int, width: int, height: int) -> None:
+        self.profile = tempfile.mkdtemp()
+        self.browser = subprocess.Popen(
+            [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run"]
+            + ["--disable-background-networking", "--disable-component-update"]
+            + [f"--user-data-dir={self.profile}", f"--remote-debugging-port={port}"]
+            + [f"--window-size={width},{height}", "about:blank"],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
+        for _ in range(50):
+            try:
+                with urllib.request.urlopen(f"http://127.0.0.1:{port}/json") as response:
+                    targets = json.load(response)
+                break
+            except OSError:
+                time.sleep(0.2)
+        page = next(t for t in targets if t["type"] == "page")
+        self.socket = connect(page["webSocketDebuggerUrl"], max_size=None).__enter__()
+        self.ids = itertools.count(1)
+        self.call(
+            "Emulation.setDeviceMetricsOverride",
+            width=width,
+            height=height,
+            deviceScaleFactor=1,
+            mobile=False,
+        )
+
+    def call(self, method: str, **params):
+        number = next(self.ids)
+        self.socket.send(json.dumps({"id": number, "method": method, "params": params}))
+        while True:
+            message = json.loads(self.socket.recv())
+            if message.get("id") == number:
+                return message.get("result", {})
+
+    def run(self, script: str):
+        result = self.call("Runtime.evaluate", expression=script, returnByValue=True)
+        return result.get("result", {}).get("value")
+
+    def open(self, url: str, wait: float = 12.0) -> None:
+        """Load ``url`` afresh (a reload, so that the UI reads its saved state again)."""
+        self.call("Page.navigate", url="about:blank")
+        self.call("Page.navigate", url=url)
+        time.sleep(wait)
+        self.run(CLOSE_ASSISTANT)
+        time.sleep(1.5)
+
+    def shoot(self, name: str) -> Path:
+        data = self.call("Page.captureScreenshot", format="png")["data"]
+        path = HERE / name
+        path.write_bytes(base64.b64decode(data))
+        return path
+
+    def close(self) -> None:
+        self.socket.close()
+        self.browser.terminate()
+        self.browser.wait(timeout=30)
+
+
+#: The runs table's columns: the result, the best gait, the budget, and what was compared.
+COLUMNS = [
+    "metrics.`fitness/final_best`",
+    "metrics.`gait/distance`",
+    "metrics.`gait/reached_goal`",
+    "metrics.`budget/evaluations_requested`",
+    "params.`optimizer.name`",
+    "params.`seed`",
+    "params.`optimizer.pop_size`",
+]
+
+
+def table_state(page: Page, experiment: str, **changes) -> None:
+    """Set the runs table's saved state (columns, sort, grouping), as the UI's menus would."""
+    key = f'MLflowLocalStorage-1.1-ExperimentPage-["{experiment}"]-ReactComponentState'
+    state = json.loads(page.run(f"localStorage.getItem({json.dumps(key)})") or "{}")
+    state.update(changes)
+    page.run(f"localStorage.setItem({json.dumps(key)}, {json.dumps(json.dumps(state))})")
+
+
+def main(base: str, experiment: str, parent: str, children: list[str]) -> None:
+    page = Page(9333, 1500, 950)
+    runs = f"{base}/#/experiments/{experiment}/runs"
+    try:
+        page.open(runs)
+        table_state(
+            page,
+            experiment,
+            selectedColumns=COLUMNS,
+            orderByKey="metrics.`fitness/final_best`",
+            orderByAsc=False,
+            runsExpanded={parent: True},
+            columnWidths={column: 160 for column in COLUMNS},
+        )
+        page.open(runs)
+        print(page.shoot("mlflow-runs.png"))
+        group = {
+            "aggregateFunction": "average",
+            "groupByKeys": [{"mode": "param", "groupByData": "optimizer.name"}],
+        }
+        table_state(page, experiment, groupBy=group)
+        page.open(runs)
+        print(page.shoot("mlflow-runs-grouped.png"))
+        page.open(f"{runs}?compareRunsMode=CHART")
+        page.run(SEARCH_CHARTS % json.dumps("fitness/"))
+        time.sleep(3)
+        print(page.shoot("mlflow-charts-grouped.png"))
+        table_state(page, experiment, groupBy=None)
+        page.open(f"{base}/#/experiments/{experiment}/runs/{parent}")
+        print(page.shoot("mlflow-parent.png"))
+        ids = json.dumps(children)
+        page.open(f'{base}/#/compare-runs?runs={ids}&experiments=["{experiment}"]', wait=15)
+        print(page.shoot("mlflow-compare.png"))
+    finally:
+        page.close()
+
+
+if __name__ == "__main__":
+    main(sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4:])
