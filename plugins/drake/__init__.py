@@ -48,6 +48,10 @@ class DrakeEngineConfig:
     #: and velocity at its end (MuJoCo's implicitfast does the same). "backward_euler": Drake's
     #: PD as is, which adds kp * time_step of numerical damping (+32 % at 8 ms).
     servo_discretization: str = "symplectic"
+    #: Drake's own info and warning lines ("Meshcat listening for connections at ...", "Rigid
+    #: (non-deformable) half spaces are not currently supported for deformable contact"); off,
+    #: only its errors reach the terminal. Changes nothing simulated.
+    verbose: bool = False
 
 
 @dataclass
@@ -113,8 +117,14 @@ def make_simulator(sim_cfg: Any, meshcat: Any = None, log_states: bool = False) 
     ``meshcat`` and ``log_states`` are for replays only (``gaitbench replay``): they add a
     visualizer and a log of the robot's state to the diagram.
     """
+    import logging
+
     from gaitbench_plugins.drake.simulator import DrakeSimulator
 
+    # pydrake routes Drake's log through this Python logger and follows its level.
+    logging.getLogger("drake").setLevel(
+        logging.INFO if sim_cfg.get("verbose", False) else logging.ERROR
+    )
     return DrakeSimulator(sim_cfg, meshcat=meshcat, log_states=log_states)
 
 
