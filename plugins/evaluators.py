@@ -233,11 +233,18 @@ class _PipelineActor:
         return worker_pipeline(key, sections).evaluate(chromosome)
 
 
+def ray_share(ray) -> int:
+    """This job's share of the cluster's CPUs: all of them, divided by the jobs a joblib
+    launcher runs at once, so that concurrent jobs each get actors instead of waiting for CPUs."""
+    return max(1, int(ray.cluster_resources().get("CPU", 1)) // concurrent_jobs())
+
+
 class RayEvaluator:
     """Long-lived Ray actors, one CPU each, fed through ``ray.util.ActorPool`` in order.
 
     Joins the cluster at ``evaluator.address`` or starts a local Ray with ``workers``
-    CPUs; an actor that dies makes its chromosome a failed evaluation. In a multirun, Ray and
+    CPUs; with ``workers: 0`` a job takes its share of the cluster (:func:`ray_share`). An
+    actor that dies makes its chromosome a failed evaluation. In a multirun, Ray and
     the actors stay up for the sweep's next job, as the process evaluator's pool does.
     """
 
@@ -257,7 +264,7 @@ class RayEvaluator:
                 log_to_driver=False,
                 **local,
             )
-        self.workers = cfg.evaluator.workers or int(ray.cluster_resources().get("CPU", 1))
+        self.workers = cfg.evaluator.workers or ray_share(ray)
         self.actors = _sweep_actors.get(self.workers) if self.shared else None
         if self.actors is None:
             self._new_actors()
