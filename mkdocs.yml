@@ -15,6 +15,9 @@ markdown_extensions:
       permalink: true
   - pymdownx.superfences
   - pymdownx.highlight
+  # docs/ray.md shows docs/ray-cluster.yaml, the file the tests check, not a copy of it
+  - pymdownx.snippets:
+      check_paths: true
 nav:
   - Getting started: index.md
   - Concepts: architecture.md

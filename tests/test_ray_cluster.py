@@ -226,6 +226,18 @@ def nodes_of_episodes(cluster: Cluster, actors: list) -> set[str]:
     return {t.node_id for t in tasks if t.actor_id in ids and t.state == "FINISHED"}
 
 
+def test_example_cluster_yaml_passes_rays_schema():
+    """docs/ray-cluster.yaml, shown in docs/ray.md, is a config `ray up` accepts."""
+    import yaml
+    from ray.autoscaler._private.util import prepare_config, validate_config
+
+    path = Path(__file__).parents[1] / "docs" / "ray-cluster.yaml"
+    config = yaml.safe_load(path.read_text())
+    validate_config(prepare_config(config))
+    assert config["provider"]["type"] == "local"
+    assert any("pip install" in command for command in config["setup_commands"])
+
+
 @pytest.mark.slow
 def test_sweeps_on_a_two_node_cluster_equal_the_process_evaluator(cli, tmp_path, cluster):
     from ray.util.state import list_nodes
