@@ -12,6 +12,8 @@ defaults:
   - problem: uniform
   # A preset that pins a whole experiment (conf/experiment/*.yaml), or none.
   - optional experiment: null
+  # Hydra's basic sweeper, composing each job's config once, not twice (hydra_plugins/).
+  - override hydra/sweeper: gaitbench
   - _self_
 
 seed: 0

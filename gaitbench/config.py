@@ -95,6 +95,25 @@ def register_schemas() -> None:
     ConfigStore.instance().store(
         name="gaitbench_schema", node=GaitbenchConfig, provider="gaitbench"
     )
+    # Hydra's basic sweeper composing each job once (hydra_plugins/gaitbench_sweeper), registered
+    # by hand: Hydra's scan of `hydra_plugins` does not see an editable install's modules. The
+    # scan runs first, since it re-executes Hydra's BasicSweeper module, which the sweeper extends.
+    from hydra.core.plugins import Plugins
+
+    hydra_plugins = Plugins.instance()
+    from hydra_plugins.gaitbench_sweeper import GaitbenchSweeper
+
+    hydra_plugins.register(GaitbenchSweeper)
+    ConfigStore.instance().store(
+        group="hydra/sweeper",
+        name="gaitbench",
+        node={
+            "_target_": f"{GaitbenchSweeper.__module__}.{GaitbenchSweeper.__name__}",
+            "max_batch_size": None,
+            "params": None,
+        },
+        provider="gaitbench",
+    )
     register_configs(plugin_manager())
 
 

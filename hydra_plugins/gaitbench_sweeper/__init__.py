@@ -1,0 +1,63 @@
+"""Hydra's basic sweeper, composing each job's config once instead of twice.
+
+Hydra's ``BasicSweeper`` composes every job of a batch to validate it (a bad override fails the
+sweep before its first job), and its launcher then composes each job again to run it: two
+compositions per job, about a third of a second each on this project's config. This sweeper
+validates the same way, keeps what it composed, and hands it to the launcher (any launcher that
+composes through the sweep's config loader: the basic and the joblib one), so each job's config
+is composed once. ``gaitbench.config.register_schemas`` stores it as ``hydra/sweeper=gaitbench``,
+which ``conf/config.yaml`` selects; it lives in ``hydra_plugins`` because Hydra instantiates
+sweepers from there only.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import replace
+from typing import Any
+
+from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+from hydra.types import HydraContext, TaskFunction
+from omegaconf import DictConfig
+
+
+class _ComposedOnce:
+    """The sweep's config loader, except that a job's config composed to validate the batch is
+    handed out (once) instead of being composed again."""
+
+    def __init__(self, loader: Any) -> None:
+        self.loader = loader
+        self.composed: dict[tuple[str, ...], DictConfig] = {}
+
+    def load_sweep_config(self, master_config: DictConfig, sweep_overrides: list[str]) -> Any:
+        kept = self.composed.pop(tuple(sweep_overrides), None)
+        if kept is not None:
+            return kept
+        return self.loader.load_sweep_config(master_config, sweep_overrides)
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.loader, name)
+
+
+class GaitbenchSweeper(BasicSweeper):
+    """``BasicSweeper`` (same overrides, batches and checks) with one composition per job."""
+
+    def setup(
+        self, *, hydra_context: HydraContext, task_function: TaskFunction, config: DictConfig
+    ) -> None:
+        loader = _ComposedOnce(hydra_context.config_loader)
+        super().setup(
+            hydra_context=replace(hydra_context, config_loader=loader),  # type: ignore[arg-type]
+            task_function=task_function,
+            config=config,
+        )
+
+    def validate_batch_is_legal(self, batch: Sequence[Sequence[str]]) -> None:
+        """Compose every job of the batch, as Hydra does, and keep the configs for the launch."""
+        assert self.hydra_context is not None and self.config is not None
+        loader = self.hydra_context.config_loader
+        assert isinstance(loader, _ComposedOnce)
+        for overrides in batch:
+            loader.composed[tuple(overrides)] = loader.loader.load_sweep_config(
+                self.config, list(overrides)
+            )
