@@ -9,17 +9,22 @@ run-loop time. From the one-worker run it prints:
   requested, where the duplicate cache makes some free);
 - a cost model: a job's loop is, generation by generation, the makespan of its measured
   episodes handed in order to ``w`` workers (as the process pool and Ray's ``ActorPool`` do),
-  plus the job's fixed cost outside the loop (measured: wall minus the loops, per job); on
+  plus a fixed cost per generation (the loop's time outside its episodes: optimiser, logging,
+  checkpoint, hand-over to the workers), plus the job's fixed cost outside the loop (from
+  MLflow's run times: the span from the first job's start to the last one's end, minus the
+  loops, per job), and the sweep's once-only cost (imports, the store, the parent run: the
+  wall time outside that span); on
   ``N`` cores the sweep runs ``J = max(1, N // pop_size)`` jobs at once (joblib launcher, or
   ``hydra.launcher.n_jobs`` with the ``ray`` evaluator on a cluster), each with ``N // J``
   workers, jobs taken in order by the first free slot;
-- the model's wall time for 1 and 2 workers on this machine beside the measured ones, and its
-  prediction for 2, 16, 64 and 256 cores.
+- the model's time for 1 and 2 workers on this machine beside the measured one (the jobs'
+  span, first start to last end, and the whole command's wall time), and its prediction for
+  2, 16, 64 and 256 cores.
 
     python benchmarks/sweep_cost.py [-- sweep overrides]
     python benchmarks/sweep_cost.py -- sim=mujoco,drake problem=paper optimizer=ga4 seed=0,1
 
-The default sweep is small (two engines × two seeds, population 8, 16 evaluations, 3-s
+The default sweep is small (two engines × two problems, population 8, 16 evaluations, 5-s
 episodes); give the real sweep's overrides to cost it (it is run twice).
 """
 
@@ -37,11 +42,12 @@ from pathlib import Path
 
 DEFAULT_SWEEP = [
     "sim=mujoco,drake",
-    "seed=0,1",
+    "problem=paper,uniform",
+    "seed=0",
     "optimizer=ga4",
     "optimizer.pop_size=8",
     "budget.evaluations=16",
-    "sim.max_seconds=3.0",
+    "sim.max_seconds=5.0",
 ]
 CORES = (2, 16, 64, 256)
 
@@ -57,8 +63,9 @@ class Job:
     requested: int
 
 
-def run_sweep(overrides: list[str], workers: int, folder: Path) -> tuple[float, list[Job]]:
-    """Run the sweep with ``workers`` process workers; (wall seconds, its jobs as measured)."""
+def run_sweep(overrides: list[str], workers: int, folder: Path) -> tuple[float, float, list[Job]]:
+    """Run the sweep with ``workers`` process workers; (wall seconds, seconds from the first
+    job's start to the last job's end, its jobs as measured)."""
     from mlflow.tracking import MlflowClient
 
     store = f"sqlite:///{folder}/mlflow.db"
@@ -84,9 +91,9 @@ def run_sweep(overrides: list[str], workers: int, folder: Path) -> tuple[float, 
     client = MlflowClient(store)
     runs = client.search_runs([client.get_experiment_by_name("gaitbench").experiment_id])
     jobs = []
-    for run in runs:
-        if "mlflow.parentRunId" not in run.data.tags:
-            continue
+    children = [run for run in runs if "mlflow.parentRunId" in run.data.tags]
+    span = (max(r.info.end_time for r in children) - min(r.info.start_time for r in children)) / 1e3
+    for run in children:
         folder_of_run = Path(run.data.tags["gaitbench.output_dir"])
         with (folder_of_run / "evaluations.csv").open() as rows:
             evaluations = list(csv.DictReader(rows))
@@ -104,7 +111,7 @@ def run_sweep(overrides: list[str], workers: int, folder: Path) -> tuple[float, 
                 requested=len(evaluations),
             )
         )
-    return wall, jobs
+    return wall, span, jobs
 
 
 def makespan(episodes: list[float], workers: int) -> float:
@@ -115,13 +122,23 @@ def makespan(episodes: list[float], workers: int) -> float:
     return max(free)
 
 
-def predicted_wall(jobs: list[Job], fixed: float, cores: int) -> tuple[float, int, int]:
-    """(the model's wall seconds, jobs at once, workers per job) on ``cores`` cores."""
-    pop = max(job.pop_size for job in jobs)
-    at_once = max(1, cores // pop)
+def predicted_wall(
+    jobs: list[Job],
+    costs: tuple[float, float, float],
+    cores: int,
+    at_once: int | None = None,
+) -> tuple[float, int, int]:
+    """(the model's wall seconds, jobs at once, workers per job) on ``cores`` cores; ``costs``
+    are the seconds once per sweep, per job outside its loop, and per generation in the loop
+    outside the episodes."""
+    once, fixed, per_generation = costs
+    if at_once is None:
+        at_once = max(1, cores // max(job.pop_size for job in jobs))
     workers = max(1, cores // at_once)
-    durations = [fixed + sum(makespan(g, workers) for g in job.generations) for job in jobs]
-    return makespan(durations, at_once), at_once, workers
+    durations = [
+        fixed + sum(per_generation + makespan(g, workers) for g in job.generations) for job in jobs
+    ]
+    return once + makespan(durations, at_once), at_once, workers
 
 
 def main() -> None:
@@ -131,12 +148,16 @@ def main() -> None:
     overrides = args.overrides or DEFAULT_SWEEP
     print(f"sweep: {' '.join(overrides)}\n")
     measured = {}
-    runs = {}
     for workers in (1, 2):
         with tempfile.TemporaryDirectory() as folder:
-            measured[workers], runs[workers] = run_sweep(overrides, workers, Path(folder))
-    jobs = runs[1]
-    fixed = (measured[1] - sum(job.loop_seconds for job in jobs)) / len(jobs)
+            measured[workers] = run_sweep(overrides, workers, Path(folder))
+    wall, span, jobs = measured[1]
+    fixed = (span - sum(job.loop_seconds for job in jobs)) / len(jobs)
+    once = wall - span
+    generations = sum(len(job.generations) for job in jobs)
+    episodes_seconds = sum(sum(map(sum, job.generations)) for job in jobs)
+    per_generation = (sum(job.loop_seconds for job in jobs) - episodes_seconds) / generations
+    costs = (once, fixed, per_generation)
 
     print("| problem | engine | episodes | core-s per episode | core-s per evaluation |")
     print("|---|---|---|---|---|")
@@ -152,17 +173,26 @@ def main() -> None:
             f"{seconds / requested:.3f} |"
         )
 
-    print(f"\nfixed cost per job outside its loop (1-worker run): {fixed:.2f} s\n")
-    print("| cores | jobs at once | workers per job | wall, model (s) | wall, measured (s) |")
-    print("|---|---|---|---|---|")
+    print(
+        f"\n1-worker run: fixed cost per job outside its loop {fixed:.2f} s, "
+        f"once per sweep {once:.2f} s, "
+        f"per generation outside its episodes {per_generation:.3f} s\n"
+    )
+    print(
+        "| cores | jobs at once | workers per job | jobs' span, model (s) | measured (s) "
+        "| wall, model (s) | measured (s) |"
+    )
+    print("|---|---|---|---|---|---|---|")
     for workers in (1, 2):
-        durations = [fixed + sum(makespan(g, workers) for g in job.generations) for job in jobs]
+        model, _, _ = predicted_wall(jobs, costs, workers, at_once=1)
+        wall_here, span_here, _ = measured[workers]
         print(
-            f"| {workers} (here) | 1 | {workers} | {sum(durations):.1f} | {measured[workers]:.1f} |"
+            f"| {workers} (here) | 1 | {workers} | {model - once:.1f} | {span_here:.1f} "
+            f"| {model:.1f} | {wall_here:.1f} |"
         )
     for cores in CORES:
-        wall, at_once, per_job = predicted_wall(jobs, fixed, cores)
-        print(f"| {cores} | {at_once} | {per_job} | {wall:.1f} | – |")
+        model, at_once, per_job = predicted_wall(jobs, costs, cores)
+        print(f"| {cores} | {at_once} | {per_job} | {model - once:.1f} | – | {model:.1f} | – |")
 
 
 if __name__ == "__main__":
