@@ -26,7 +26,7 @@ JOB = [
     "tracker.log_replay=false",
 ]
 
-#: (stage, [(file suffix, function)], [stages subtracted]) — a stage's cumulative seconds.
+#: (stage, [(file suffix, function)]): a stage is the cumulative seconds of those functions.
 STAGES = [
     (
         "sweep start (MLflow parent run, store creation)",
@@ -34,10 +34,16 @@ STAGES = [
     ),
     ("sweep end", [("mlflow/sweep.py", "gaitbench_sweep_end")]),
     (
-        "Hydra: compose every job to validate the batch",
-        [("basic_sweeper.py", "validate_batch_is_legal")],
+        "Hydra: compose job configs (calls = compositions)",
+        [("config_loader_impl.py", "load_sweep_config")],
     ),
-    ("Hydra: compose the job to launch it", [("config_loader_impl.py", "load_sweep_config")]),
+    (
+        "  of it, to validate the batch before the first job",
+        [
+            ("hydra/plugins/sweeper.py", "validate_batch_is_legal"),
+            ("gaitbench_sweeper/__init__.py", "validate_batch_is_legal"),
+        ],
+    ),
     ("Hydra: run_job (job folder, .hydra/*.yaml, logging)", [("hydra/core/utils.py", "run_job")]),
     ("gaitbench run(), all of it", [("gaitbench/run.py", "run")]),
     ("  config checks and resolution", [("gaitbench/run.py", "check_config")]),
