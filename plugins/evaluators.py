@@ -33,7 +33,8 @@ class EvaluatorConfig:
     """How many workers, and how long one episode may take before it is abandoned."""
 
     plugin: str = "process"
-    #: Worker processes; 0 means one per core, divided by the jobs a joblib launcher runs at once.
+    #: Workers; 0 means one per core (Ray: per cluster CPU), divided by the jobs a joblib
+    #: launcher runs at once.
     workers: int = ranged(0, ge=0)
     #: Wall-clock seconds one episode may take before its worker is replaced.
     episode_timeout: float = ranged(300.0, gt=0)
