@@ -36,7 +36,14 @@ class _ComposedOnce:
         return self.loader.load_sweep_config(master_config, sweep_overrides)
 
     def __getattr__(self, name: str) -> Any:
+        if name in ("loader", "composed"):  # not set yet: being unpickled
+            raise AttributeError(name)
         return getattr(self.loader, name)
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        """A launcher that sends the context to its workers (joblib) sends the loader alone,
+        not every job's kept config."""
+        return (_ComposedOnce, (self.loader,))
 
 
 class GaitbenchSweeper(BasicSweeper):
