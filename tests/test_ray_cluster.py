@@ -25,7 +25,7 @@ import pytest
 
 #: Seconds one `ray start` may take, and one sweep.
 START_TIMEOUT = 120
-SWEEP_TIMEOUT = 600
+SWEEP_TIMEOUT = 300
 
 #: Two jobs of real MuJoCo episodes: population 4, 8 evaluations, 2-s episodes.
 JOB = [
