@@ -102,23 +102,51 @@ def differences(logged: dict, replayed: Evaluation) -> list[str]:
     ]
 
 
+def caption(cfg: DictConfig, evaluation: Evaluation, run_id: str | None = None) -> str:
+    """What the replay page says over the animation: run, optimiser, seed, fitness, distance
+    and time, and what the red line is."""
+    run = f"run {run_id} · " if run_id else ""
+    optimizer = cfg.optimizer.get("name", cfg.optimizer.plugin)
+    return (
+        f"{run}{optimizer}, seed {cfg.seed} · fitness {evaluation.fitness:.4f} · "
+        f"{evaluation.distance:.3f} m in {evaluation.sim_seconds:.2f} s "
+        f"({evaluation.termination}) · red line: the goal, {float(cfg.sim.goal_distance):g} m"
+    )
+
+
+def with_caption(page: str, text: str) -> str:
+    """``page`` with ``text`` as a fixed caption over its top left corner."""
+    import html
+
+    overlay = (
+        '<div id="gaitbench-caption" style="position:fixed;top:8px;left:8px;z-index:1000;'
+        "background:rgba(255,255,255,0.85);padding:6px 10px;border-radius:4px;"
+        f'font:15px sans-serif;color:#111">{html.escape(text)}</div>'
+    )
+    return page.replace("</body>", overlay + "</body>", 1) if "</body>" in page else page + overlay
+
+
 def render(
     cfg: DictConfig,
     chromosome: np.ndarray,
     out_dir: Path,
     joints: bool = True,
     html: bool = True,
+    run_id: str | None = None,
 ) -> Replay:
     """Re-simulate ``chromosome`` as ``cfg`` says and write the animation and the pictures.
 
     ``joints=False`` skips the Fig. 2 joint figure (the tracker logs it already, as
     ``best_step.png``): it is the slowest picture. ``html=False`` skips the Meshcat page, and
-    with it the Meshcat server: the pictures need only the logged states.
+    with it the Meshcat server: the pictures need only the logged states. ``run_id`` goes into
+    the page's caption.
     """
     factory = recorder(cfg.sim.plugin)
     out_dir.mkdir(parents=True, exist_ok=True)
     page = out_dir / "replay.html" if html else None
-    evaluation, frames, gait = record(cfg, np.asarray(chromosome, dtype=float), page, factory)
+    evaluation, frames, gait = record(
+        cfg, np.asarray(chromosome, dtype=float), page, factory, run_id
+    )
     # A recorder may sit in reference cycles (Drake's diagram and Meshcat do): collect it now, so
     # a server's port and thread go with this replay rather than pile up over a multirun's jobs.
     gc.collect()
@@ -137,10 +165,15 @@ def render(
 
 
 def record(
-    cfg: DictConfig, chromosome: np.ndarray, html: Path | None, factory: Any = None
+    cfg: DictConfig,
+    chromosome: np.ndarray,
+    html: Path | None,
+    factory: Any = None,
+    run_id: str | None = None,
 ) -> tuple[Evaluation, Frames, Any]:
-    """Simulate with the recorder of ``cfg.sim`` and write its HTML animation to ``html`` unless
-    it is None; return the outcome, the stick-figure frames and the gait model."""
+    """Simulate with the recorder of ``cfg.sim`` and write its HTML animation, captioned, to
+    ``html`` unless it is None; return the outcome, the stick-figure frames and the gait
+    model."""
     # The pipeline is the optimisation's own (same gait, fitness and failure handling); only
     # its simulator is swapped for the recorder.
     factory = factory or recorder(cfg.sim.plugin)
@@ -148,8 +181,8 @@ def record(
     simulator = pipeline.simulator = factory(cfg.sim, html is not None)
     evaluation = pipeline.evaluate(chromosome)
     recording = simulator.recording(float(cfg.sim.goal_distance))
-    if html is not None:
-        html.write_text(recording.html)
+    if html is not None and recording.html is not None:
+        html.write_text(with_caption(recording.html, caption(cfg, evaluation, run_id)))
     return evaluation, recording.frames, pipeline.gait
 
 

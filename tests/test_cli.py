@@ -68,7 +68,10 @@ class TestRunLogsToMlflow:
         assert run.data.tags["seed"] == "0"
         history = client.get_metric_history(run.info.run_id, schema.BEST)
         assert [m.step for m in history] == [1, 2]
-        assert client.get_metric_history(run.info.run_id, "evaluations")[-1].value == 8
+        assert (
+            client.get_metric_history(run.info.run_id, schema.metric_name("evaluations"))[-1].value
+            == 8
+        )
         artifacts = {a.path for a in client.list_artifacts(run.info.run_id)}
         assert {
             "config.yaml",

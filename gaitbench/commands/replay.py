@@ -46,7 +46,7 @@ def main(argv: list[str] | None = None, store: RunStore | None = None) -> None:
             cfg, best = load_best(store, args.run_id, Path(folder))
         chromosome = np.array(list(best["genes"].values()), dtype=float)
         out_dir = (args.out or Path("replays") / args.run_id).resolve()
-        replay = render(cfg, chromosome, out_dir)
+        replay = render(cfg, chromosome, out_dir, run_id=args.run_id)
         for path in replay.files:
             store.log_artifacts(args.run_id, path, ARTIFACT_PATH)
     except (ReplayError, StoreError) as error:

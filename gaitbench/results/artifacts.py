@@ -168,6 +168,7 @@ class RunFiles:
                 run.output_dir / schema.REPLAY_DIR,
                 joints=False,
                 html=tracker.get("replay_html", False),
+                run_id=next(iter(run.tracked_as.values()), None),
             )
         except Exception as error:  # noqa: BLE001 - pictures must never fail a finished run
             print(f"gaitbench: replay not logged: {error}", file=sys.stderr)

@@ -39,24 +39,47 @@ class DrakeRecorder:
         return episode
 
     def recording(self, goal_distance: float) -> Recording:
+        frames = stick_frames(self.simulator)
         html = None
         if self.meshcat is not None:
             _decorate_scene(self.meshcat, goal_distance)
+            _follow(self.simulator.visualizer, frames)
             html = self.meshcat.StaticHtml()
-        return Recording(stick_frames(self.simulator), html)
+        return Recording(frames, html)
 
 
 def _decorate_scene(meshcat: Any, goal_distance: float) -> None:
-    """A red line across the floor at the goal distance, and a camera seeing the whole walk."""
+    """A red line across the floor at the goal distance, with a post at each end so that it
+    shows from the side (the page's caption names it), and the camera beside the robot's
+    start, close enough that the legs show."""
     from pydrake.geometry import Box, Rgba
     from pydrake.math import RigidTransform
 
-    meshcat.SetObject("/gaitbench/target", Box(0.01, 0.8, 0.002), Rgba(0.85, 0.1, 0.1, 1.0))
+    red = Rgba(0.85, 0.1, 0.1, 1.0)
+    meshcat.SetObject("/gaitbench/target", Box(0.01, 0.8, 0.002), red)
     meshcat.SetTransform("/gaitbench/target", RigidTransform([goal_distance, 0.0, 0.001]))
-    middle = goal_distance / 2
+    for side in (-1, 1):
+        post = f"/gaitbench/target_post_{'lr'[side > 0]}"
+        meshcat.SetObject(post, Box(0.01, 0.01, 0.3), red)
+        meshcat.SetTransform(post, RigidTransform([goal_distance, 0.4 * side, 0.15]))
     meshcat.SetCameraPose(
-        camera_in_world=np.array([middle, -1.6, 0.7]), target_in_world=np.array([middle, 0, 0.15])
+        camera_in_world=np.array([0.15, -0.9, 0.45]), target_in_world=np.array([0.15, 0, 0.2])
     )
+
+
+def _follow(visualizer: Any, frames: Frames) -> None:
+    """Keyframes that move the camera (Meshcat's ``/Cameras/default``) along x with the torso,
+    so the robot stays in view at the size the start frame has."""
+    from pydrake.math import RigidTransform
+
+    animation = visualizer.get_mutable_recording()
+    for time, x in zip(frames.times, frames.torso[:, 0], strict=True):
+        animation.SetTransform(
+            animation.frame(time),
+            "/Cameras/default",
+            RigidTransform([x - frames.torso[0, 0], 0, 0]),
+        )
+    visualizer.PublishRecording()
 
 
 def stick_frames(simulator: Any) -> Frames:
