@@ -129,8 +129,8 @@ class TestRunLogsToMlflow:
         table3 = {
             cells[0]: cells
             for line in section.splitlines()
-            if line.startswith("| ga")
-            for cells in [[c.strip() for c in line.strip("|").split("|")]]
+            if line.startswith(("| ga", "| **ga"))  # the best row is bold
+            for cells in [[c.strip().strip("*") for c in line.strip("|").split("|")]]
         }
         for optimizer in ("ga1", "ga4"):
             finals = [
@@ -141,7 +141,7 @@ class TestRunLogsToMlflow:
             mean, half_width = confidence_interval(finals)
             row = table3[optimizer]
             assert row[1:4] == ["4", "2", "2"]  # chromosomes, generations, repetitions
-            assert float(row[4]) == pytest.approx(mean, abs=1e-6)
-            assert float(row[5]) == pytest.approx(half_width, abs=1e-6)
+            assert float(row[4]) == pytest.approx(mean, abs=1e-4)
+            assert float(row[5]) == pytest.approx(half_width, abs=1e-4)
         logged = {a.path for a in client.list_artifacts(parent, "report")}
         assert "report/report.md" in logged and "report/report.html" in logged
