@@ -27,6 +27,8 @@ from gaitbench.hookspecs import hookimpl
 
 NOTE_TAG = "mlflow.note.content"
 WINNER_TAG = "gaitbench.winner"
+#: MLflow's longest tag value (characters); a longer verdict is cut there.
+NOTE_LIMIT = 8000
 
 
 def sweep_params(config: Any) -> dict[str, str]:
@@ -70,7 +72,10 @@ def publish(client: Any, uri: str, parent_id: str, final: bool = False) -> str |
     )
     now = int(time.time() * 1000)
     metrics = [Metric(key, value, now, done) for key, value in answer.metrics.items()]
-    tags = [RunTag(NOTE_TAG, note), RunTag(WINNER_TAG, answer.winner or "none detectable")]
+    tags = [
+        RunTag(NOTE_TAG, note[:NOTE_LIMIT]),
+        RunTag(WINNER_TAG, answer.winner or "none detectable"),
+    ]
     client.log_batch(parent_id, metrics=metrics, tags=tags)
     return answer.sentence
 
