@@ -1,7 +1,9 @@
 """The commands read runs through the run store and give what they gave when they read MLflow
 directly: a fixed tiny Drake sweep, then report, replay, crosscheck and export, compared with
 the outputs of the code before the run store (commit 6ae64d6; its random-search entries
-recaptured after random search got a stream of its own, which changes its draws), stored in
+recaptured after random search got a stream of its own, which changes its draws; the report
+recaptured when it gained its verdict line, protocol warning, bold best row, shorter Table 3
+headers and the sentence for an empty goal ECDF, a diff of exactly those), stored in
 ``fixtures/house_store_expected.json``. Volatile parts are left out: run ids, the store's
 path, wall times."""
 
@@ -21,8 +23,10 @@ EXPECTED = json.loads(FIXTURE.read_text())
 
 
 def _report_sections(markdown: str) -> str:
-    """The report without its first paragraph (store, ids, sweep time) and its wall times."""
-    body = "\n".join(markdown.split("\n")[3:])
+    """The report without its title (the date), its sweep paragraph (store, ids, sweep time)
+    and its wall times."""
+    lines = markdown.split("\n")[1:]
+    body = "\n".join(line for line in lines if not line.startswith("Sweep `"))
     return body.split("## Wall time", 1)[0]
 
 

@@ -249,13 +249,16 @@ class TestTamperedCheckpoint:
 
 
 def count_back(uri: str) -> tuple[int, int, int]:
-    """(runs, params, metric points) in the store, read back through the MLflow client."""
+    """(runs, and the params and metric points of the job runs) in the store, read back through
+    the MLflow client; a sweep's parent run counts as a run, its summary (as many points as
+    updates, which depend on the order jobs finish in) is not counted."""
     client = MlflowClient(uri)
     experiment = client.get_experiment_by_name("gaitbench").experiment_id
     runs = client.search_runs([experiment])
-    params = sum(len(r.data.params) for r in runs)
+    jobs = [r for r in runs if "optimizer" in r.data.tags]
+    params = sum(len(r.data.params) for r in jobs)
     points = sum(
-        len(client.get_metric_history(r.info.run_id, key)) for r in runs for key in r.data.metrics
+        len(client.get_metric_history(r.info.run_id, key)) for r in jobs for key in r.data.metrics
     )
     return len(runs), params, points
 
@@ -288,7 +291,7 @@ class TestConcurrentRuns:
         assert runs == 5 and len(children) == 4
         per_child_params = {len(c.data.params) for c in children}
         assert len(per_child_params) == 1
-        # 9 per-generation metrics x 2 generations + best_fitness_by_evaluations x 2 + 8 finals
+        # 9 per-generation metrics x 2 generations + fitness/best_by_evaluations x 2 + 8 finals
         assert {len(c.data.metrics) for c in children} == {18}
         assert points == 4 * (9 * 2 + 2 + 8)
 
@@ -355,7 +358,7 @@ class TestConcurrentRuns:
             )
             assert out.returncode == 0, out.stderr[-3000:]
             runs, params, points = count_back(server.uri)
-            assert runs == 1 and params > 50 and points == 9 * 2 + 2 + 8
+            assert runs == 1 and 20 <= params <= schema.MAX_PARAMS and points == 9 * 2 + 2 + 8
             (run,) = runs_of(server.uri)
             assert run.info.status == "FINISHED"
             artifacts = {a.path for a in MlflowClient(server.uri).list_artifacts(run.info.run_id)}

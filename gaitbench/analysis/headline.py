@@ -84,6 +84,10 @@ def _paired(data: ReportData, problem: str) -> list[bm.PairedComparison]:
     return bm.paired_tests(problem, paired_table(optimizers)[1])
 
 
+def _seeds(n: int) -> str:
+    return f"{n} seed" + ("s" if n != 1 else "")
+
+
 def headline(data: ReportData, bench: Benchmark | None = None) -> Headline:
     """The verdict of ``data`` on its paper problem (else its first problem), from the paired
     Wilcoxon tests of the benchmark section ``bench``; without ``bench``, the same tests from
@@ -106,7 +110,7 @@ def headline(data: ReportData, bench: Benchmark | None = None) -> Headline:
     seeds = len(groups[leader])
     if len(ranked) == 1:
         sentence = (
-            f"Only **{leader}** ran on **{problem}** ({seeds} seeds): mean final best fitness "
+            f"Only **{leader}** ran on **{problem}** ({_seeds(seeds)}): mean final best fitness "
             f"{best_mean:.3g}."
         )
         return Headline(sentence, leader, None, problem, metrics, bench.verdict if bench else "")
@@ -129,13 +133,13 @@ def headline(data: ReportData, bench: Benchmark | None = None) -> Headline:
         tied = _names([o for m, o in ranked if math.isclose(m, best_mean, abs_tol=1e-12)])
         sentence = (
             f"**No winner is detectable** on **{problem}**: {tied} tie at a mean final best "
-            f"fitness of {best_mean:.3g} ({n} seeds)."
+            f"fitness of {best_mean:.3g} ({_seeds(n)})."
         )
         return Headline(sentence, leader, None, problem, metrics, verdict)
     if len(beaten) == len(ranked) - 1:
         sentence = (
             f"**{leader} wins** on **{problem}**: mean final best fitness {gap} "
-            f"(paired Wilcoxon, {p}, {n} seeds; better than every other optimiser at "
+            f"(paired Wilcoxon, {p}, {_seeds(n)}; better than every other optimiser at "
             f"α = {alpha})."
         )
         winner: str | None = leader
@@ -144,7 +148,7 @@ def headline(data: ReportData, bench: Benchmark | None = None) -> Headline:
             f"**No winner is detectable** on **{problem}**: {leader} has the highest mean final "
             f"best fitness ({gap}), but the paired Wilcoxon test does not separate it from "
             f"{_names([o for _, o in ranked[1:] if o not in beaten])} ({p} against {runner}, "
-            f"{n} seeds, α = {alpha})."
+            f"{_seeds(n)}, α = {alpha})."
         )
         winner = None
     return Headline(sentence, leader, winner, problem, metrics, verdict)

@@ -473,7 +473,8 @@ def protocol_difference(data: ReportData) -> str | None:
         f"these runs do not follow the paper's protocol ({PAPER_POP_SIZE} chromosomes × "
         f"{PAPER_GENERATIONS} generations, {PAPER_EPISODE_SECONDS:g}-s episodes, "
         f"{PAPER_REPETITIONS} repetitions): here {pops} chromosomes × {generations} "
-        f"generations, {seconds or '?'}-s episodes, {repetitions} repetitions. The paper's "
+        f"generations, {seconds or '?'}-s episodes, repetitions per optimiser: {repetitions}. "
+        "The paper's "
         "Webots columns are for orientation only, not numbers to compare with."
     )
 
