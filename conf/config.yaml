@@ -10,6 +10,8 @@ defaults:
   - tracker: mlflow
   # What is optimised: initial distribution, box, fitness, budget and targets (conf/problem/).
   - problem: uniform
+  # The worlds each evaluation runs in: nominal (one, as built) or perturbed (conf/world/).
+  - world: nominal
   # A preset that pins a whole experiment (conf/experiment/*.yaml), or none.
   - optional experiment: null
   - _self_

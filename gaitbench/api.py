@@ -231,9 +231,13 @@ class SamplingOptimizerFactory(Protocol):
 
 @runtime_checkable
 class Evaluator(Protocol):
-    """Spreads a population's episodes over cores; returns one evaluation per row, in order."""
+    """Spreads a population's episodes over cores; returns one evaluation per row, in order.
 
-    def evaluate(self, chromosomes: FloatArray) -> list[Evaluation]: ...
+    A run with perturbed worlds also passes ``worlds``, one :class:`gaitbench.world.World` per
+    row (the row's chromosome is simulated in it); a nominal run passes chromosomes alone.
+    """
+
+    def evaluate(self, chromosomes: FloatArray, worlds: list[Any] | None = None) -> list[Evaluation]: ...
 
     def close(self) -> None: ...
 

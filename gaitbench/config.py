@@ -14,6 +14,7 @@ from typing import Any
 from omegaconf import MISSING, DictConfig
 
 from gaitbench.checks import ranged
+from gaitbench.world import WorldConfig
 
 CONFIG_MODULE = "gaitbench_conf"
 CONFIG_NAME = "config"
@@ -54,6 +55,8 @@ class GaitbenchConfig:
     tracker: Any = MISSING
     problem: ProblemConfig = field(default_factory=ProblemConfig)
     budget: BudgetConfig = field(default_factory=BudgetConfig)
+    #: The worlds every evaluation's episodes run in (``conf/world/``, docs/worlds.md).
+    world: WorldConfig = field(default_factory=WorldConfig)
     #: MLflow run id or checkpoint path to continue from.
     resume: str | None = None
     #: Where checkpoints and per-run files go; ``null`` means Hydra's output directory.

@@ -6,15 +6,19 @@ cannot be pickled), and everything it returns is plain data.
 
 from __future__ import annotations
 
+import json
+import math
 import time
 import traceback
-from dataclasses import asdict, dataclass
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 from omegaconf import DictConfig
 
 from gaitbench import plugins
 from gaitbench.episode import Episode
+from gaitbench.world import NOMINAL, SURVIVED, World, aggregate
 
 
 @dataclass
@@ -31,6 +35,10 @@ class Evaluation:
     fall_time: float | None = None
     tracking_rms: float = float("nan")
     failure: str | None = None
+    #: Share of the evaluation's worlds in which the robot stayed up (goal or timeout).
+    worlds_survived: float = math.nan
+    #: With K > 1 worlds: each world's [fitness, distance, termination], JSON, in world order.
+    world_outcomes: str = ""
     #: Filled by the run: which generation asked for it, its id, and whether it came from the cache.
     generation: int = -1
     chromosome_id: int = -1
@@ -61,13 +69,18 @@ class EvaluationPipeline:
         self.fitness_cfg = cfg.fitness
         self.episode_seconds = float(cfg.sim.max_seconds)
 
-    def episode(self, chromosome: np.ndarray) -> Episode:
-        """Simulate one chromosome; a bad chromosome or a solver fault becomes a failed episode."""
+    def episode(self, chromosome: np.ndarray, world: World = NOMINAL) -> Episode:
+        """Simulate one chromosome in ``world``; a bad chromosome or a solver fault becomes a
+        failed episode. A simulator is handed a world only when it is not the nominal one."""
         start = time.perf_counter()
         try:
             x = self.gait.layout.check(chromosome)
             trajectory = self.gait.trajectory(x, self.episode_seconds)
-            episode = self.simulator.run_episode(trajectory)
+            episode = (
+                self.simulator.run_episode(trajectory)
+                if world.nominal
+                else self.simulator.run_episode(trajectory, world)
+            )
             episode.cycle_seconds = trajectory.cycle_seconds
             return episode
         except Exception as error:  # noqa: BLE001 - one bad individual must never kill a run
@@ -76,8 +89,8 @@ class EvaluationPipeline:
             episode.extra["traceback"] = traceback.format_exc(limit=3)
             return episode
 
-    def evaluate(self, chromosome: np.ndarray) -> Evaluation:
-        episode = self.episode(chromosome)
+    def evaluate(self, chromosome: np.ndarray, world: World = NOMINAL) -> Evaluation:
+        episode = self.episode(chromosome, world)
         fitness = (
             0.0
             if episode.termination == "failed"
@@ -96,4 +109,39 @@ class EvaluationPipeline:
             fall_time=episode.fall_time,
             tracking_rms=episode.tracking_rms,
             failure=episode.failure,
+            worlds_survived=float(episode.termination in SURVIVED),
         )
+
+
+def combine(evaluations: Sequence[Evaluation], how: str, cvar_share: float) -> Evaluation:
+    """One chromosome's evaluation from its episodes in K worlds (world order).
+
+    The fitness is their ``how`` aggregate (:func:`gaitbench.world.aggregate`); distance,
+    drift, simulated time and tracking error are means, wall time the sum; the termination is
+    "failed" only if every world failed, else the worst of the others (fell < timeout <
+    goal). With one world the evaluation is that episode's, unchanged.
+    """
+    if len(evaluations) == 1:
+        return evaluations[0]
+    fitness = np.array([e.fitness for e in evaluations])
+    terminations = [e.termination for e in evaluations]
+    alive = [t for t in terminations if t != "failed"]
+    termination = min(alive, key=["fell", "timeout", "goal"].index) if alive else "failed"
+    failures = [e.failure for e in evaluations if e.failure]
+    return replace(
+        evaluations[0],
+        fitness=aggregate(fitness, how, cvar_share),
+        termination=termination,
+        distance=float(np.mean([e.distance for e in evaluations])),
+        lateral_drift=float(np.mean([e.lateral_drift for e in evaluations])),
+        sim_seconds=float(np.mean([e.sim_seconds for e in evaluations])),
+        wall_seconds=float(sum(e.wall_seconds for e in evaluations)),
+        goal_time=None,
+        fall_time=None,
+        tracking_rms=float(np.mean([e.tracking_rms for e in evaluations])),
+        failure=failures[0] if failures and not alive else None,
+        worlds_survived=float(np.mean([t in SURVIVED for t in terminations])),
+        world_outcomes=json.dumps(
+            [[e.fitness, e.distance, e.termination] for e in evaluations], separators=(",", ":")
+        ),
+    )

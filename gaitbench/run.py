@@ -23,11 +23,12 @@ from pymoo.core.problem import Problem
 from gaitbench import checkpoint as checkpoints
 from gaitbench import lineage, plugins
 from gaitbench.checks import check_section
-from gaitbench.evaluation import Evaluation
+from gaitbench.evaluation import Evaluation, combine
 from gaitbench.genome import GeneLayout
 from gaitbench.results.artifacts import RunFiles
 from gaitbench.results.schema import CHECKPOINT
 from gaitbench.results.store import StoreError, open_store
+from gaitbench.world import World, check_world, draw_worlds, world_section
 
 
 class ConfigError(ValueError):
@@ -73,6 +74,8 @@ class GenerationSummary:
     episode_wall_seconds: float
     distinct_share: float
     failures: int
+    #: Share of the generation's (evaluation, world) episodes in which the robot stayed up.
+    worlds_survived: float = float("nan")
 
     @property
     def stats(self) -> dict[str, float]:
@@ -87,6 +90,7 @@ class GenerationSummary:
             "wall_seconds": self.wall_seconds,
             "distinct_share": self.distinct_share,
             "failures": float(self.failures),
+            "worlds_survived": self.worlds_survived,
         }
 
 
@@ -177,6 +181,7 @@ def check_config(cfg: DictConfig) -> None:
             raise ConfigError(f"{key}.plugin: {error}") from None
     try:
         check_section("", cfg)
+        check_world(cfg.world, float(cfg.sim.max_seconds))
         plugins.plugin_manager().hook.gaitbench_check_config(cfg=cfg)
     except ValueError as error:
         raise ConfigError(str(error)) from None
@@ -366,28 +371,56 @@ def run(cfg: DictConfig, extra_plugins: list[object] = ()) -> RunResult:
                 pm.unregister(obj)
 
 
+def generation_worlds(cfg: DictConfig, generation: int) -> list[World]:
+    """The K worlds every chromosome of ``generation`` is evaluated in (common random numbers)."""
+    time_step = float(cfg.sim.get("time_step", 0.001))
+    return draw_worlds(world_section(cfg), int(cfg.seed), generation, time_step)
+
+
 def _evaluate_population(
-    chromosomes: np.ndarray, generation: int, progress: _Progress, evaluator: Any
+    chromosomes: np.ndarray,
+    generation: int,
+    progress: _Progress,
+    evaluator: Any,
+    worlds: list[World],
+    world_cfg: Any,
 ) -> list[Evaluation]:
-    """Evaluate a population, simulating only genomes never seen before in this run."""
+    """Evaluate a population in ``worlds``, simulating only (genome, world) pairs never seen
+    before in this run; the new ones of the whole generation go to the evaluator as one batch.
+
+    The cache keys on the genome's bytes and the world's (empty for the nominal world), so a
+    nominal run's keys are as they were before worlds existed.
+    """
     keys = [x.tobytes() for x in chromosomes]
-    new = {}
+    new: dict[bytes, tuple[np.ndarray, World]] = {}
     for key, x in zip(keys, chromosomes, strict=True):
-        if key not in progress.cache and key not in new:
-            new[key] = x
+        for world in worlds:
+            task = key + world.key()
+            if task not in progress.cache and task not in new:
+                new[task] = (x, world)
     if new:
-        for key, evaluation in zip(
-            new, evaluator.evaluate(np.array(list(new.values()))), strict=True
-        ):
-            progress.cache[key] = evaluation
+        batch = np.array([x for x, _ in new.values()])
+        tasks = [world for _, world in new.values()]
+        # An evaluator is handed worlds only when one is not nominal (evaluate(chromosomes)
+        # stays the whole interface of a nominal run).
+        results = (
+            evaluator.evaluate(batch)
+            if all(world.nominal for world in tasks)
+            else evaluator.evaluate(batch, tasks)
+        )
+        for task, evaluation in zip(new, results, strict=True):
+            progress.cache[task] = evaluation
             progress.episode_wall_seconds += evaluation.wall_seconds
     progress.episodes_simulated += len(new)
     evaluations = []
+    how, share = str(world_cfg.aggregate), float(world_cfg.cvar_share)
     for key in keys:
-        first_time = key in new
-        new.pop(key, None)
+        tasks = [key + world.key() for world in worlds]
+        first_time = any(task in new for task in tasks)
+        for task in tasks:
+            new.pop(task, None)
         evaluation = replace(
-            progress.cache[key],
+            combine([progress.cache[task] for task in tasks], how, share),
             generation=generation,
             chromosome_id=len(progress.evaluations) + len(evaluations),
             cached=not first_time,
@@ -420,7 +453,14 @@ def _optimise(
         first_id = len(progress.evaluations)
         # The ids travel with the individuals, so later children name their parents by them.
         population.set(lineage.ID_KEY, np.arange(first_id, first_id + len(population)))
-        evaluations = _evaluate_population(chromosomes, generation, progress, evaluator)
+        evaluations = _evaluate_population(
+            chromosomes,
+            generation,
+            progress,
+            evaluator,
+            generation_worlds(cfg, generation),
+            world_section(cfg),
+        )
         for evaluation in evaluations:
             pm.hook.gaitbench_evaluation_end(run=info, evaluation=evaluation)
         fitness = np.array([e.fitness for e in evaluations])
@@ -453,6 +493,7 @@ def _optimise(
             episode_wall_seconds=progress.episode_wall_seconds,
             distinct_share=distinct_share(np.asarray(algorithm.pop.get("X"))),
             failures=sum(e.failed for e in evaluations),
+            worlds_survived=float(np.mean([e.worlds_survived for e in evaluations])),
         )
         progress.generations.append(summary)
         pm.hook.gaitbench_generation_end(run=info, generation=summary)

@@ -24,6 +24,7 @@ from gaitbench.episode import Episode
 from gaitbench.hookspecs import hookimpl
 from gaitbench.robot import LEG_JOINTS, STANDING_TORSO_HEIGHT, WALK_READY
 from gaitbench.trajectory import JointTrajectory
+from gaitbench.world import NOMINAL, WORLD_KEYS, World, check_world_support
 
 START_POSTURES = ("first_knot", "walk_ready")
 #: The largest time step (s) an engine accepts.
@@ -292,6 +293,9 @@ class Engine(ABC):
     name: ClassVar[str]
     #: What the engine raises for a gait it cannot simulate (solver failure, bad numerics).
     errors: ClassVar[tuple[type[BaseException], ...]]
+    #: The world the current episode runs in (:class:`gaitbench.world.World`): set before
+    #: :meth:`load` and :meth:`reset`, which apply it; the nominal world changes nothing.
+    world: World = NOMINAL
 
     def __init__(self, sim_cfg: Any) -> None:
         """Build the model once; ``build_seconds`` is what that cost."""
@@ -327,18 +331,36 @@ class Engine(ABC):
     def read_state(self) -> RobotState:
         """The robot's state now."""
 
-    def run_episode(self, trajectory: JointTrajectory) -> Episode:
-        """Simulate one episode; a gait that cannot be simulated gives a failed Episode."""
+    def set_push(self, force: tuple[float, float] | None) -> None:
+        """Apply ``force`` (N, world x and y) on the torso's centre of mass from now on, or
+        none. An engine that applies pushes (``push_*`` in its world keys) overrides it."""
+        raise NotImplementedError(f"sim={self.name} cannot push the robot")
+
+    def run_episode(self, trajectory: JointTrajectory, world: World = NOMINAL) -> Episode:
+        """Simulate one episode in ``world``; a gait that cannot be simulated gives a failed
+        Episode."""
+        self.world = world
         return guarded_episode(trajectory, self._simulate, self.errors, self.name)
 
     def _simulate(self, trajectory: JointTrajectory, wall_start: float) -> Episode:
-        cfg = self.cfg
+        cfg, world = self.cfg, self.world
         trajectory = trajectory.in_order(LEG_JOINTS)
         stops = stop_times(float(cfg.max_seconds), float(cfg.path_rate), trajectory.cycle_seconds)
         q_desired = self.load(trajectory, stops)
-        self.reset(WALK_READY if cfg.start_posture == "walk_ready" else trajectory.positions[0])
+        posture = WALK_READY if cfg.start_posture == "walk_ready" else trajectory.positions[0]
+        self.reset(world.start_posture(posture))
         supervisor = Supervisor(cfg, trajectory.cycle_seconds, self.read_state().base)
+        # The push starts and ends between stops; the supervisor sees the stops only.
+        pushes: list[tuple[float, tuple[float, float] | None]] = (
+            [(world.push_start, world.push_force), (world.push_start + world.push_seconds, None)]
+            if world.pushes
+            else []
+        )
         for stop, q_d in zip(stops.tolist(), q_desired, strict=True):
+            while pushes and pushes[0][0] <= stop:
+                at, force = pushes.pop(0)
+                self.advance_to(at)
+                self.set_push(force)
             self.advance_to(stop)
             if not self.state_is_finite():
                 return Episode.failed(
@@ -370,14 +392,20 @@ def simulator_hooks(
     schema: type,
     check: Callable[[Any], None],
     legacy: Mapping[str, Any],
+    world_keys: tuple[str, ...] = (),
 ) -> dict[str, Callable[..., None]]:
     """The hooks every simulator plugin implements alike, by hook name, for ``sim=<name>``.
 
     They register ``factory`` as simulator ``name`` and ``schema`` as the config option
-    ``sim/<name>_schema``, run ``check`` on ``cfg.sim`` when ``sim.plugin`` is ``name``, and
-    give a logged run of ``name`` the ``legacy`` values of the keys it predates (what it ran
-    with). A plugin module takes them as its own: ``globals().update(simulator_hooks(...))``.
+    ``sim/<name>_schema``, run ``check`` on ``cfg.sim`` when ``sim.plugin`` is ``name`` and
+    refuse a ``world`` perturbation outside ``world_keys`` (those the engine applies,
+    :data:`gaitbench.world.WORLD_KEYS`), and give a logged run of ``name`` the ``legacy``
+    values of the keys it predates (what it ran with). A plugin module takes them as its own:
+    ``globals().update(simulator_hooks(...))``.
     """
+    unknown = sorted(set(world_keys) - set(WORLD_KEYS))
+    if unknown:
+        raise ValueError(f"simulator {name}: unknown world keys {unknown}")
 
     @hookimpl
     def gaitbench_register_simulators(register: Callable[..., None]) -> None:
@@ -391,6 +419,7 @@ def simulator_hooks(
     def gaitbench_check_config(cfg: Any) -> None:
         if cfg.sim.plugin == name:
             check(cfg.sim)
+            check_world_support(cfg.get("world"), name, world_keys)
 
     @hookimpl
     def gaitbench_upgrade_run_config(cfg: Any) -> None:

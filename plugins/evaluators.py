@@ -3,8 +3,9 @@
 ``serial`` runs them in this process; ``process`` (the default) keeps one worker
 per core, each building its simulator once and reusing it for every episode;
 ``ray`` does the same with long-lived Ray actors, on a local or an existing cluster.
-Workers receive plain config and chromosomes and return plain evaluations, so
-the ``spawn`` start method works (pydrake objects never cross a process boundary).
+Workers receive plain config, chromosomes and worlds and return plain evaluations, so
+the ``spawn`` start method works (pydrake objects never cross a process boundary). A batch is
+(chromosome, world) pairs: with K worlds a generation is K x pop_size tasks for the workers.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from omegaconf import DictConfig, OmegaConf
 from gaitbench.checks import ranged
 from gaitbench.evaluation import Evaluation, EvaluationPipeline
 from gaitbench.hookspecs import hookimpl
+from gaitbench.world import NOMINAL, World
 
 #: Config sections that define an evaluation pipeline (gait model, simulator, fitness).
 PIPELINE_SECTIONS = ("gait", "sim", "fitness")
@@ -86,8 +88,11 @@ class SerialEvaluator:
     def __init__(self, cfg: DictConfig) -> None:
         self.pipeline = EvaluationPipeline(cfg)
 
-    def evaluate(self, chromosomes: np.ndarray) -> list[Evaluation]:
-        return [self.pipeline.evaluate(x) for x in chromosomes]
+    def evaluate(
+        self, chromosomes: np.ndarray, worlds: list[World] | None = None
+    ) -> list[Evaluation]:
+        worlds = worlds or [NOMINAL] * len(chromosomes)
+        return [self.pipeline.evaluate(x, w) for x, w in zip(chromosomes, worlds, strict=True)]
 
     def close(self) -> None:
         """Nothing to release."""
@@ -117,8 +122,10 @@ def worker_pipeline(key: str, sections: dict) -> EvaluationPipeline:
     return pipeline
 
 
-def _evaluate_in_worker(key: str, sections: dict, chromosome: np.ndarray) -> Evaluation:
-    return worker_pipeline(key, sections).evaluate(chromosome)
+def _evaluate_in_worker(
+    key: str, sections: dict, chromosome: np.ndarray, world: World = NOMINAL
+) -> Evaluation:
+    return worker_pipeline(key, sections).evaluate(chromosome, world)
 
 
 #: How long closing the pool waits for a worker to exit before it kills it.
@@ -165,7 +172,10 @@ class ProcessEvaluator:
         self.pool.shutdown(wait=False, cancel_futures=True)
         self._new_pool()
 
-    def evaluate(self, chromosomes: np.ndarray) -> list[Evaluation]:
+    def evaluate(
+        self, chromosomes: np.ndarray, worlds: list[World] | None = None
+    ) -> list[Evaluation]:
+        self.worlds = worlds or [NOMINAL] * len(chromosomes)
         results: list[Evaluation | None] = [None] * len(chromosomes)
         suspects = self._run_batch(chromosomes, list(range(len(chromosomes))), results)
         # Retry each chromosome caught in a broken pool alone, so a deterministic
@@ -180,7 +190,9 @@ class ProcessEvaluator:
     ) -> list[int]:
         """Evaluate ``indices`` into ``results``; return those lost to a broken pool."""
         futures: dict[int, Future] = {
-            i: self.pool.submit(_evaluate_in_worker, self.key, self.sections, chromosomes[i])
+            i: self.pool.submit(
+                _evaluate_in_worker, self.key, self.sections, chromosomes[i], self.worlds[i]
+            )
             for i in indices
         }
         lost: list[int] = []
@@ -229,8 +241,10 @@ def in_multirun() -> bool:
 class _PipelineActor:
     """A Ray actor keeping its evaluation pipelines (Drake diagrams) for its lifetime."""
 
-    def evaluate(self, key: str, sections: dict, chromosome: np.ndarray) -> Evaluation:
-        return worker_pipeline(key, sections).evaluate(chromosome)
+    def evaluate(
+        self, key: str, sections: dict, chromosome: np.ndarray, world: World = NOMINAL
+    ) -> Evaluation:
+        return worker_pipeline(key, sections).evaluate(chromosome, world)
 
 
 class RayEvaluator:
@@ -275,13 +289,17 @@ class RayEvaluator:
         if self.shared:
             _sweep_actors[self.workers] = self.actors
 
-    def evaluate(self, chromosomes: np.ndarray) -> list[Evaluation]:
+    def evaluate(
+        self, chromosomes: np.ndarray, worlds: list[World] | None = None
+    ) -> list[Evaluation]:
         from ray.exceptions import RayActorError
 
         results = []
         key, sections = self.key, self.sections
+        worlds = worlds or [NOMINAL] * len(chromosomes)
         jobs = self.pool.map(
-            lambda actor, x: actor.evaluate.remote(key, sections, x), list(chromosomes)
+            lambda actor, task: actor.evaluate.remote(key, sections, *task),
+            list(zip(chromosomes, worlds, strict=True)),
         )
         died = False
         while True:

@@ -20,6 +20,7 @@ from gaitbench.simulation import (
     simulator_hooks,
     structured_config,
 )
+from gaitbench.world import WORLD_KEYS
 
 if TYPE_CHECKING:
     from gaitbench_plugins.drake.simulator import DrakeSimulator
@@ -121,7 +122,14 @@ def make_simulator(sim_cfg: Any, meshcat: Any = None, log_states: bool = False) 
 # The hooks gaitbench_register_simulators, gaitbench_register_configs, gaitbench_check_config
 # and gaitbench_upgrade_run_config, as every simulator plugin has them.
 globals().update(
-    simulator_hooks("drake", make_simulator, DrakeSimConfig, check_sim_config, LEGACY_VALUES)
+    simulator_hooks(
+        "drake",
+        make_simulator,
+        DrakeSimConfig,
+        check_sim_config,
+        LEGACY_VALUES,
+        world_keys=WORLD_KEYS,
+    )
 )
 
 

@@ -21,12 +21,20 @@ from pydrake.geometry import (
     MeshcatVisualizer,
     MeshcatVisualizerParams,
     ProximityProperties,
+    Role,
+    RoleAssign,
     Sphere,
 )
 from pydrake.math import BsplineBasis, RigidTransform
 from pydrake.multibody.parsing import Parser
-from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction, MultibodyPlantConfig
-from pydrake.multibody.tree import PdControllerGains
+from pydrake.multibody.math import SpatialForce
+from pydrake.multibody.plant import (
+    AddMultibodyPlant,
+    CoulombFriction,
+    ExternallyAppliedSpatialForce,
+    MultibodyPlantConfig,
+)
+from pydrake.multibody.tree import PdControllerGains, SpatialInertia
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
@@ -35,6 +43,7 @@ from pydrake.trajectories import BsplineTrajectory
 from gaitbench.robot import DRAKE_NAMESPACE, FEET, LEG_JOINTS, TORSO, WALK_READY, urdf
 from gaitbench.simulation import Engine, RobotState, stand_on_soles
 from gaitbench.trajectory import JointTrajectory
+from gaitbench.world import World
 
 
 def model_text(mass_scale: float, friction: float) -> str:
@@ -100,24 +109,17 @@ class DrakeSimulator(Engine):
             model_text(float(cfg.mass_scale), float(cfg.friction)), "urdf"
         )
         self._register_ground(plant)
-        # The stepped PD damps kp * time_step more than the continuous law; the symplectic
-        # servo takes it off again (docs/simulator.md, "Servos").
-        kp, kd = float(cfg.kp), float(cfg.kd)
-        if cfg.servo_discretization == "symplectic":
-            kd -= kp * float(cfg.time_step)
-        gains = PdControllerGains(p=kp, d=kd)
         # Without a model-instance argument: before Finalize() the per-instance overload can
         # return an empty list, which would silently leave every servo without gains.
-        for actuator_index in plant.GetJointActuatorIndices():
-            actuator = plant.get_joint_actuator(actuator_index)
-            actuator.set_controller_gains(gains)
-            actuator.set_effort_limit(float(cfg.effort_limit))
+        self.actuators = [plant.get_joint_actuator(i) for i in plant.GetJointActuatorIndices()]
+        self.plant = plant
+        self._set_servos(self.world)
+        for actuator in self.actuators:
             # armature is already the reflected inertia, so the gear ratio stays 1.
             actuator.set_default_rotor_inertia(float(cfg.armature))
             actuator.set_default_gear_ratio(1.0)
         plant.Finalize()
 
-        self.plant = plant
         self.torso = plant.GetBodyByName(TORSO, self.model)
         actuators = [plant.get_joint_actuator(i) for i in plant.GetJointActuatorIndices(self.model)]
         actuator_joint_names = [actuator.joint().name() for actuator in actuators]
@@ -154,6 +156,76 @@ class DrakeSimulator(Engine):
         self.default_context = self.context.Clone()
         self.scene_graph = scene_graph
         self._collect_foot_spheres(scene_graph)
+        self.bodies = [plant.get_body(i) for i in plant.GetBodyIndices(self.model)]
+        self.body_masses = [body.default_mass() for body in self.bodies]
+        self.torso_com = self.torso.CalcCenterOfMassInBodyFrame(self.plant_context)
+        inspector = scene_graph.model_inspector()
+        self.proximity = [
+            (geometry, inspector.GetProximityProperties(geometry))
+            for geometry in inspector.GetAllGeometryIds(Role.kProximity)
+        ]
+        self.push_port_fixed = False
+
+    def _set_servos(self, world: World) -> None:
+        """Gains, torque limit and gravity of ``world``, on the plant (not the Context: Drake's
+        Python binds no Context setter for them); the plant reads them at every step.
+
+        The stepped PD damps kp * time_step more than the continuous law; the symplectic servo
+        takes it off again (docs/simulator.md, "Servos").
+        """
+        cfg = self.cfg
+        kp, kd = float(cfg.kp) * world.kp_scale, float(cfg.kd) * world.kd_scale
+        if cfg.servo_discretization == "symplectic":
+            kd -= kp * float(cfg.time_step)
+        gains = PdControllerGains(p=kp, d=kd)
+        for actuator in self.actuators:
+            actuator.set_controller_gains(gains)
+            actuator.set_effort_limit(float(cfg.effort_limit) * world.effort_scale)
+        self.plant.mutable_gravity_field().set_gravity_vector(np.array(world.gravity))
+        self.servo_world = (world.kp_scale, world.kd_scale, world.effort_scale, world.gravity)
+
+    def _apply_world(self, world: World) -> None:
+        """``world`` on the freshly reset Context (masses, friction) and on the plant (servos,
+        gravity, where they differ from the last episode's); the nominal world sets nothing."""
+        if (world.kp_scale, world.kd_scale, world.effort_scale, world.gravity) != self.servo_world:
+            self._set_servos(world)
+        context = self.plant_context
+        if world.mass_scale != 1.0 or world.payload:
+            for body, mass in zip(self.bodies, self.body_masses, strict=True):
+                body.SetMass(context, mass * world.mass_scale)
+        if world.payload:
+            # A point mass at the torso's centre of mass: its central inertia is unchanged.
+            M = self.torso.CalcSpatialInertiaInBodyFrame(context)
+            central = M.Shift(self.torso_com).CalcRotationalInertia()
+            self.torso.SetSpatialInertiaInBodyFrame(
+                context,
+                SpatialInertia.MakeFromCentralInertia(
+                    M.get_mass() + world.payload, self.torso_com, central
+                ),
+            )
+        if world.friction is not None:
+            friction = CoulombFriction(world.friction, world.friction)
+            scene_context = self.scene_graph.GetMyMutableContextFromRoot(self.context)
+            for geometry, properties in self.proximity:
+                changed = ProximityProperties(properties)
+                changed.UpdateProperty("material", "coulomb_friction", friction)
+                self.scene_graph.AssignRole(
+                    scene_context, self.plant.get_source_id(), geometry, changed, RoleAssign.kReplace
+                )
+        if self.push_port_fixed or world.pushes:
+            self.set_push(None)
+
+    def set_push(self, force: tuple[float, float] | None) -> None:
+        """The torso's applied force, fixed on the plant's input port (none: an empty list)."""
+        forces = []
+        if force is not None:
+            push = ExternallyAppliedSpatialForce()
+            push.body_index = self.torso.index()
+            push.p_BoBq_B = self.torso_com
+            push.F_Bq_W = SpatialForce(np.zeros(3), np.array([force[0], force[1], 0.0]))
+            forces.append(push)
+        self.plant.get_applied_spatial_force_input_port().FixValue(self.plant_context, forces)
+        self.push_port_fixed = True
 
     def _add_replay_outputs(self, builder: DiagramBuilder, plant: Any, scene_graph: Any) -> None:
         """A log of [q; v] of the robot and, given a Meshcat, its visualizer, at ``frame_rate``."""
@@ -235,6 +307,7 @@ class DrakeSimulator(Engine):
     def reset(self, leg_positions: np.ndarray) -> None:
         """Restore the initial Context, then stand the robot on its soles over x = y = 0."""
         self.context.SetTimeStateAndParametersFrom(self.default_context)
+        self._apply_world(self.world)
         if self.state_log is not None:
             self.state_log.FindMutableLog(self.context).Clear()
         q = self.plant.GetPositions(self.plant_context)

@@ -18,6 +18,7 @@ from gaitbench.simulation import (
     simulator_hooks,
     structured_config,
 )
+from gaitbench.world import WORLD_KEYS
 
 if TYPE_CHECKING:
     from gaitbench_plugins.mujoco.simulator import MujocoSimulator
@@ -93,5 +94,12 @@ def make_simulator(sim_cfg: Any) -> MujocoSimulator:
 # The hooks gaitbench_register_simulators, gaitbench_register_configs, gaitbench_check_config
 # and gaitbench_upgrade_run_config, as every simulator plugin has them.
 globals().update(
-    simulator_hooks("mujoco", make_simulator, MujocoSimConfig, check_sim_config, LEGACY_VALUES)
+    simulator_hooks(
+        "mujoco",
+        make_simulator,
+        MujocoSimConfig,
+        check_sim_config,
+        LEGACY_VALUES,
+        world_keys=WORLD_KEYS,
+    )
 )

@@ -110,16 +110,42 @@ class MujocoSimulator(Engine):
         ]
         self.foot_bodies = [model.body(foot).id for foot in FEET]
         (self.foot_sphere_radius,) = set(model.geom_size[np.concatenate(self.foot_geoms), 0])
+        #: The compiled model's values a world changes, restored before every episode.
+        self.nominal = {
+            name: getattr(model, name).copy()
+            for name in ("geom_friction", "body_mass", "body_inertia")
+        }
+
+    def _apply_world(self) -> tuple[float, float]:
+        """``self.world`` written into the model's fields (from the compiled values, so the
+        nominal world leaves them exactly as compiled); returns the servo gains (kp, kd)."""
+        model, world, nominal, cfg = self.model, self.world, self.nominal, self.cfg
+        model.geom_friction[:] = nominal["geom_friction"]
+        if world.friction is not None:
+            model.geom_friction[:, 0] = world.friction
+        model.body_mass[:] = nominal["body_mass"] * world.mass_scale
+        model.body_inertia[:] = nominal["body_inertia"] * world.mass_scale
+        # A point mass at the torso's centre of mass: its central inertia is unchanged.
+        model.body_mass[self.torso] += world.payload
+        kp, kd = float(cfg.kp) * world.kp_scale, float(cfg.kd) * world.kd_scale
+        effort = float(cfg.effort_limit) * world.effort_scale
+        model.actuator_gainprm[:, 0] = kp
+        model.actuator_biasprm[:, 1] = -kp
+        model.actuator_biasprm[:, 2] = -kd
+        model.actuator_forcerange[:] = [-effort, effort]
+        model.opt.gravity[:] = world.gravity
+        return kp, kd
 
     def load(self, trajectory: JointTrajectory, stops: np.ndarray) -> np.ndarray:
-        """Per-step actuator inputs q_d + (kd / kp) v_d up to the last stop, speeds clipped to
-        the servo's."""
+        """The world applied, then per-step actuator inputs q_d + (kd / kp) v_d up to the last
+        stop, speeds clipped to the servo's."""
         dt = self.model.opt.timestep
         times = np.arange(round(stops[-1] / dt)) * dt
         limit = float(self.cfg.velocity_limit)
         q_desired = hold(trajectory.times, trajectory.positions, times)
         v_desired = np.clip(hold(trajectory.times, trajectory.velocities, times), -limit, limit)
-        controls = q_desired + float(self.cfg.kd) / float(self.cfg.kp) * v_desired
+        kp, kd = self._apply_world()
+        controls = q_desired + kd / kp * v_desired
         self.controls = np.ascontiguousarray(controls[:, self.actuator_columns])
         return hold(trajectory.times, trajectory.positions, stops)
 
@@ -157,6 +183,10 @@ class MujocoSimulator(Engine):
         if any(data.warning[w].number for w in BAD_NUMERICS):
             return False
         return bool(np.all(np.isfinite(data.qpos)) and np.all(np.isfinite(data.qvel)))
+
+    def set_push(self, force: tuple[float, float] | None) -> None:
+        """The torso's applied force (MuJoCo applies ``xfrc_applied`` at the centre of mass)."""
+        self.data.xfrc_applied[self.torso, :3] = (0.0, 0.0, 0.0) if force is None else (*force, 0.0)
 
     def read_state(self) -> RobotState:
         data = self.data
