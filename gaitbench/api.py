@@ -237,7 +237,9 @@ class Evaluator(Protocol):
     row (the row's chromosome is simulated in it); a nominal run passes chromosomes alone.
     """
 
-    def evaluate(self, chromosomes: FloatArray, worlds: list[Any] | None = None) -> list[Evaluation]: ...
+    def evaluate(
+        self, chromosomes: FloatArray, worlds: list[Any] | None = None
+    ) -> list[Evaluation]: ...
 
     def close(self) -> None: ...
 

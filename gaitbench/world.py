@@ -145,8 +145,7 @@ def check_world_support(world: Any, engine: str, supported: tuple[str, ...]) -> 
         if key not in supported:
             applies = ", ".join(supported) or "none"
             raise ValueError(
-                f"world.{key}={world[key]} cannot be applied by sim={engine}; it applies: "
-                f"{applies}"
+                f"world.{key}={world[key]} cannot be applied by sim={engine}; it applies: {applies}"
             )
 
 

@@ -21,7 +21,7 @@ from gaitbench.config import compose
 CONF = Path(__file__).parent.parent / "conf"
 #: Keeps a run that should have been refused (a regression) to seconds.
 TINY = ["optimizer.pop_size=4", "optimizer.generations=1", "sim.max_seconds=0.5"]
-GROUPS = ("sim", "gait", "fitness", "optimizer", "evaluator", "tracker")
+GROUPS = ("sim", "gait", "fitness", "optimizer", "evaluator", "tracker", "world")
 OPTIONS = [(group, path.stem) for group in GROUPS for path in sorted((CONF / group).glob("*.yaml"))]
 
 #: Leaf key -> a value that must be refused, by Hydra's type check or by check_config.
@@ -99,6 +99,22 @@ BAD = {
     "tracker.log_replay": "maybe",
     "tracker.replay_html": "maybe",
     "tracker.figures": "nope",
+    "world.samples": "0",
+    "world.aggregate": "nope",
+    "world.cvar_share": "1.5",
+    "world.resample": "nope",
+    "world.friction": "[-0.5,1.0]",
+    "world.payload": "[0.3,0.1]",
+    "world.mass_scale": "[0,1]",
+    "world.kp_scale": "[0,1]",
+    "world.kd_scale": "[-1,1]",
+    "world.effort_scale": "[1]",
+    "world.push_lateral": "[-1,0]",
+    "world.push_frontal": "[0.5,0.1]",
+    "world.push_seconds": "0",
+    "world.push_time": "[3,1]",
+    "world.slope_deg": "[0,30]",
+    "world.posture_noise": "-0.1",
 }
 
 #: Leaf keys (or prefixes ending in ".") for which any value of the schema's type is valid.

@@ -26,8 +26,8 @@ from pydrake.geometry import (
     Sphere,
 )
 from pydrake.math import BsplineBasis, RigidTransform
-from pydrake.multibody.parsing import Parser
 from pydrake.multibody.math import SpatialForce
+from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import (
     AddMultibodyPlant,
     CoulombFriction,
@@ -206,11 +206,12 @@ class DrakeSimulator(Engine):
         if world.friction is not None:
             friction = CoulombFriction(world.friction, world.friction)
             scene_context = self.scene_graph.GetMyMutableContextFromRoot(self.context)
+            source = self.plant.get_source_id()
             for geometry, properties in self.proximity:
                 changed = ProximityProperties(properties)
                 changed.UpdateProperty("material", "coulomb_friction", friction)
                 self.scene_graph.AssignRole(
-                    scene_context, self.plant.get_source_id(), geometry, changed, RoleAssign.kReplace
+                    scene_context, source, geometry, changed, RoleAssign.kReplace
                 )
         if self.push_port_fixed or world.pushes:
             self.set_push(None)
