@@ -1,5 +1,5 @@
 """Command line: ``python -m gaitbench [overrides]``, and ``plugins [--check]``, ``new-plugin``,
-``report``, ``replay``, ``crosscheck`` sub-commands.
+``report``, ``replay``, ``crosscheck``, ``export``, ``robustness`` sub-commands.
 
 The Hydra entry point is thin: it hands the composed config to
 :func:`gaitbench.run.run`. Heavy modules (pydrake, mlflow, pymoo) are imported
@@ -29,6 +29,7 @@ SUBCOMMANDS = {
     "replay": "gaitbench.commands.replay",
     "crosscheck": "gaitbench.commands.crosscheck",
     "export": "gaitbench.commands.export",
+    "robustness": "gaitbench.commands.robustness",
 }
 
 

@@ -232,3 +232,59 @@ def test_cli_refuses_a_push_longer_than_the_episode_in_one_line(cli, tmp_path):
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and "world.push_time=[1.0, 3.0]" in lines[0]
     assert "sim.max_seconds=2" in lines[0] and not (tmp_path / "mlflow.db").exists()
+
+
+def test_robustness_command_maps_a_real_run(cli, tmp_path, store):
+    """A real MuJoCo run, then ``robustness <run id>`` on a small grid: the CSV, both figures
+    and the survival metrics are logged to the run, the nominal cell is the run's own episode,
+    and the hard cells go the expected way."""
+    from mlflow.tracking import MlflowClient
+
+    run = cli(
+        [
+            "sim=mujoco",
+            "optimizer.pop_size=4",
+            "optimizer.generations=1",
+            "sim.max_seconds=3",
+            "evaluator=serial",
+            f"tracker.tracking_uri={store}",
+            f"output_dir={tmp_path}/out",
+        ],
+        cwd=tmp_path,
+    )
+    assert run.returncode == 0, run.stderr
+    client = MlflowClient(store)
+    (tracked,) = client.search_runs([client.get_experiment_by_name("gaitbench").experiment_id])
+    run_id = tracked.info.run_id
+    grid = ["--friction", "0.05,1", "--push", "0,1", "--payload", "0,0.5", "--slope", "0,4"]
+    mapped = cli(
+        ["robustness", run_id, *grid, "--push-start", "1", "--evaluator", "serial"]
+        + ["--tracking-uri", store],
+        cwd=tmp_path,
+    )
+    assert mapped.returncode == 0, mapped.stderr
+    metrics = client.get_run(run_id).data.metrics
+    assert 0 <= metrics["robustness_survival_best"] <= 1
+    assert 0 <= metrics["robustness_survival_reference"] <= 1
+    names = {a.path for a in client.list_artifacts(run_id, "robustness")}
+    assert names == {
+        f"robustness/{n}" for n in ("robustness.csv", "robustness_map.png", "robustness_sweeps.png")
+    }
+    path = client.download_artifacts(run_id, "robustness/robustness.csv", str(tmp_path))
+    with open(path) as file:
+        rows = list(csv.DictReader(file))
+    assert len(rows) == 2 * (2 * 2 * 2 + 2 + 2)
+
+    def cell(gait, **where):
+        return [r for r in rows if r["gait"] == gait and all(r[k] == v for k, v in where.items())]
+
+    nominal = cell("best", sweep="map", friction="1.0", push="0.0")
+    assert float(nominal[0]["fitness"]) == pytest.approx(metrics["final_best_fitness"], abs=0)
+    assert {r["termination"] for r in cell("reference", friction="1.0", push="1.0")} == {"fell"}
+    assert cell("reference", sweep="slope", slope_deg="4.0")[0]["termination"] == "fell"
+
+    bad = cli(["robustness", run_id, "--push-start", "9", "--tracking-uri", store], cwd=tmp_path)
+    # (MLflow's download progress bar precedes it on stderr.)
+    last = bad.stderr.strip().splitlines()[-1]
+    assert bad.returncode == 2 and "Traceback" not in bad.stderr
+    assert last.startswith("gaitbench robustness: error: --push-start=9: the push ends")

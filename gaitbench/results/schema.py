@@ -29,6 +29,7 @@ BEST_STEP = "best_step.png"
 REPLAY_DIR = "replay"
 CROSSCHECK_DIR = "crosscheck"
 REPORT_DIR = "report"
+ROBUSTNESS_DIR = "robustness"
 
 # --- metrics -----------------------------------------------------------------------------------
 
@@ -52,9 +53,15 @@ def summary_metrics(result: Any) -> dict[str, float]:
         "best_lateral_drift": best.lateral_drift,
         "best_goal_time": best.goal_time if best.goal_time is not None else float("nan"),
         "evaluations_requested": float(result.evaluations_requested),
+        "best_worlds_survived": best.worlds_survived,
         "run_wall_seconds": result.wall_seconds,
         "episode_wall_seconds": result.episode_wall_seconds,
     }
+
+
+def robustness_metric(gait: str) -> str:
+    """``robustness_survival_<gait>``: share of a robustness map's episodes ``gait`` survived."""
+    return f"robustness_survival_{gait}"
 
 
 def crosscheck_metric(sim: str, quantity: str) -> str:
