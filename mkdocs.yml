@@ -26,6 +26,7 @@ nav:
   - Optimisers: optimizers.md
   - "Optimiser libraries: Nevergrad, Optuna, pycma": optimizer-libraries.md
   - Problems, budgets and targets: problems.md
+  - Perturbed worlds and robust gaits: worlds.md
   - Writing a plugin: plugins.md
   - Bad input and failed runs: config-checks.md
   - Watching a gait (replay): replay.md
@@ -41,3 +42,4 @@ nav:
       - Paper protocol (salehi2018): results/salehi2018/report.md
       - Paper protocol, 10 seeds: results/salehi2018_10seeds/report.md
       - Speed preset: results/speed/report.md
+      - Robust gaits, nominal vs perturbed worlds: results/robust/README.md

@@ -171,6 +171,7 @@ def draw(table: list[dict], grid: Grid, gaits: list[str], folder: Path, title: s
             axes[1, column].plot(x, [r["survived"] for r in picked], "o-", label=gait)
         axes[0, column].set_ylabel("distance (m)")
         axes[1, column].set_ylabel("survived")
+        axes[1, column].set_ylim(-0.05, 1.05)
         axes[1, column].set_xlabel(label)
         axes[0, column].legend()
     fig.suptitle(title)
