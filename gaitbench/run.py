@@ -181,7 +181,7 @@ def check_config(cfg: DictConfig) -> None:
             raise ConfigError(f"{key}.plugin: {error}") from None
     try:
         check_section("", cfg)
-        check_world(cfg.world, float(cfg.sim.max_seconds))
+        check_world(world_section(cfg), float(cfg.sim.max_seconds))
         plugins.plugin_manager().hook.gaitbench_check_config(cfg=cfg)
     except ValueError as error:
         raise ConfigError(str(error)) from None

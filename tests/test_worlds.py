@@ -102,6 +102,8 @@ def test_worlds_are_drawn_from_the_seed_alone():
     cfg.seed = 1
     assert generation_worlds(cfg, 2) != draw_worlds(cfg.world, 0, 2, 0.008)
     assert generation_worlds(compose([]), 1) == [NOMINAL]
+    logged_before_worlds = OmegaConf.create({"seed": 0, "sim": {"time_step": 0.008}})
+    assert generation_worlds(logged_before_worlds, 1) == [NOMINAL]
 
 
 def test_perturbed_worlds_stay_in_their_ranges():
