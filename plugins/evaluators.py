@@ -79,6 +79,7 @@ def failed_evaluation(reason: str) -> Evaluation:
         sim_seconds=0.0,
         wall_seconds=0.0,
         failure=reason,
+        worlds_survived=0.0,
     )
 
 
