@@ -14,6 +14,8 @@ defaults:
   - world: nominal
   # A preset that pins a whole experiment (conf/experiment/*.yaml), or none.
   - optional experiment: null
+  # Hydra's basic sweeper, composing each job's config once, not twice (hydra_plugins/).
+  - override hydra/sweeper: gaitbench
   - _self_
 
 seed: 0

@@ -54,6 +54,7 @@ BAD = {
     "sim.mass_scale": "0",
     "sim.start_posture": "nope",
     "sim.path_rate": "0",
+    "sim.verbose": "maybe",
     "gait.plugin": "nope",
     "gait.step_seconds": "0",
     "gait.parameterisation": "nope",

@@ -242,6 +242,8 @@ def test_robustness_command_maps_a_real_run(cli, tmp_path, store):
     and the hard cells go the expected way."""
     from mlflow.tracking import MlflowClient
 
+    from gaitbench.results import schema
+
     run = cli(
         [
             "sim=mujoco",
@@ -281,7 +283,7 @@ def test_robustness_command_maps_a_real_run(cli, tmp_path, store):
         return [r for r in rows if r["gait"] == gait and all(r[k] == v for k, v in where.items())]
 
     nominal = cell("best", sweep="map", friction="1.0", push="0.0")
-    assert float(nominal[0]["fitness"]) == pytest.approx(metrics["final_best_fitness"], abs=0)
+    assert float(nominal[0]["fitness"]) == pytest.approx(metrics[schema.FINAL_BEST], abs=0)
     assert {r["termination"] for r in cell("reference", friction="1.0", push="1.0")} == {"fell"}
     assert cell("reference", sweep="slope", slope_deg="4.0")[0]["termination"] == "fell"
 
