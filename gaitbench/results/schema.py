@@ -30,6 +30,7 @@ BEST_STEP = "best_step.png"
 REPLAY_DIR = "replay"
 CROSSCHECK_DIR = "crosscheck"
 REPORT_DIR = "report"
+ROBUSTNESS_DIR = "robustness"
 
 # --- metrics -----------------------------------------------------------------------------------
 #
@@ -48,6 +49,8 @@ LATERAL_DRIFT = "gait/lateral_drift"
 #: Logged only when the best gait reached the goal; ``gait/reached_goal`` is 1 or 0 always.
 GOAL_TIME = "gait/goal_time"
 REACHED_GOAL = "gait/reached_goal"
+#: Share of its evaluation's worlds in which the best gait stayed up (docs/worlds.md).
+WORLDS_SURVIVED = "gait/worlds_survived"
 EVALUATIONS_REQUESTED = "budget/evaluations_requested"
 #: Evaluations spent until a walk first reached the goal (logged only when one did).
 EVALUATIONS_TO_GOAL = "budget/evaluations_to_goal"
@@ -73,6 +76,7 @@ ALIASES = {
     "failures": "budget/failures",
     "wall_seconds": "time/wall_seconds",
     "distinct_share": "population/distinct_share",
+    "worlds_survived": "population/worlds_survived",
     "best_fitness_by_evaluations": ANYTIME,
     "final_best_fitness": FINAL_BEST,
     "best_distance": DISTANCE,
@@ -124,6 +128,7 @@ def summary_metrics(result: Any) -> dict[str, float]:
         LATERAL_DRIFT: best.lateral_drift,
         REACHED_GOAL: float(best.goal_time is not None),
         EVALUATIONS_REQUESTED: float(result.evaluations_requested),
+        WORLDS_SURVIVED: best.worlds_survived,
         RUN_SECONDS: result.wall_seconds,
         EPISODE_SECONDS: result.episode_wall_seconds,
     }
@@ -177,6 +182,11 @@ def run_params(flat: dict[str, str]) -> dict[str, str]:
     chosen += [key for key in flat if key.startswith(OPTIMIZER_PARAMS) and key.count(".") <= 2]
     kept = [key for key in chosen if flat[key] != "None"]
     return {key: flat[key] for key in kept[:MAX_PARAMS]}
+
+
+def robustness_metric(gait: str) -> str:
+    """``robustness_survival_<gait>``: share of a robustness map's episodes ``gait`` survived."""
+    return f"robustness_survival_{gait}"
 
 
 def crosscheck_metric(sim: str, quantity: str) -> str:
