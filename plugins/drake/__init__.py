@@ -27,8 +27,15 @@ if TYPE_CHECKING:
 CONTACT_MODELS = ("point", "hydroelastic")
 DISCRETE_SOLVERS = ("sap",)
 SERVO_DISCRETIZATIONS = ("symplectic", "backward_euler")
+SERVOS = ("pd_constraint", "spring_damper")
+INTEGRATORS = ("discrete", "cenic")
 #: What runs logged before these keys existed (the servo armature and step) simulated with.
-LEGACY_VALUES = {"armature": 0.0, "servo_discretization": "backward_euler"}
+LEGACY_VALUES = {
+    "armature": 0.0,
+    "servo_discretization": "backward_euler",
+    "servo": "pd_constraint",
+    "integrator": "discrete",
+}
 
 
 @dataclass
@@ -48,6 +55,14 @@ class DrakeEngineConfig:
     #: and velocity at its end (MuJoCo's implicitfast does the same). "backward_euler": Drake's
     #: PD as is, which adds kp * time_step of numerical damping (+32 % at 8 ms).
     servo_discretization: str = "symplectic"
+    #: How the servo enters the solve. "pd_constraint": Drake's built-in PD, 12 constraints in
+    #: every SAP solve. "spring_damper": the spring kp (q_d - q) + kd' v_d on the actuation
+    #: input (clamped to the effort limit) and the damping as joint damping, which SAP steps
+    #: implicitly; unsaturated the same step, with no PD constraints (docs/simulator.md).
+    servo: str = "pd_constraint"
+    #: "discrete": the plant steps itself (SAP, ``time_step``). "cenic": a continuous plant
+    #: under Drake's CENIC integrator at a fixed step of ``time_step`` (no error control).
+    integrator: str = "discrete"
 
 
 @dataclass
@@ -76,6 +91,8 @@ def check_sim_config(cfg: Any) -> None:
             "contact_model": CONTACT_MODELS,
             "discrete_solver": DISCRETE_SOLVERS,
             "servo_discretization": SERVO_DISCRETIZATIONS,
+            "servo": SERVOS,
+            "integrator": INTEGRATORS,
         },
     )
     if cfg.servo_discretization == "symplectic":

@@ -26,10 +26,17 @@ from pydrake.geometry import (
 from pydrake.math import BsplineBasis, RigidTransform
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction, MultibodyPlantConfig
+from pydrake.multibody.contact_solvers import IcfSolverParameters
 from pydrake.multibody.tree import PdControllerGains
-from pydrake.systems.analysis import Simulator
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorConfig
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
+from pydrake.systems.primitives import (
+    Adder,
+    LogVectorOutput,
+    MatrixGain,
+    Saturation,
+    TrajectorySource,
+)
 from pydrake.trajectories import BsplineTrajectory
 
 from gaitbench.robot import DRAKE_NAMESPACE, FEET, LEG_JOINTS, TORSO, WALK_READY, urdf
@@ -88,8 +95,10 @@ class DrakeSimulator(Engine):
         """Plant, scene graph and trajectory source, with the servo gains and limits set."""
         cfg = self.cfg
         builder = DiagramBuilder()
+        cenic = cfg.integrator == "cenic"
         plant_config = MultibodyPlantConfig(
-            time_step=float(cfg.time_step),
+            # CENIC integrates a continuous plant; the discrete plant steps itself.
+            time_step=0.0 if cenic else float(cfg.time_step),
             discrete_contact_approximation=str(cfg.discrete_solver),
             contact_model="point" if cfg.contact_model == "point" else "hydroelastic_with_fallback",
             sap_near_rigid_threshold=float(cfg.near_rigid_threshold),
@@ -105,12 +114,18 @@ class DrakeSimulator(Engine):
         kp, kd = float(cfg.kp), float(cfg.kd)
         if cfg.servo_discretization == "symplectic":
             kd -= kp * float(cfg.time_step)
+        #: The stepped servo's gains (N·m/rad, N·m·s/rad), as SAP's PD constraint gets them.
+        self.servo_gains = (kp, kd)
         gains = PdControllerGains(p=kp, d=kd)
         # Without a model-instance argument: before Finalize() the per-instance overload can
         # return an empty list, which would silently leave every servo without gains.
         for actuator_index in plant.GetJointActuatorIndices():
             actuator = plant.get_joint_actuator(actuator_index)
-            actuator.set_controller_gains(gains)
+            if cfg.servo == "pd_constraint":
+                actuator.set_controller_gains(gains)
+            else:
+                # SAP steps joint damping implicitly, as it does the PD's velocity term.
+                actuator.joint().set_default_damping(kd + kp * float(cfg.time_step))
             actuator.set_effort_limit(float(cfg.effort_limit))
             # armature is already the reflected inertia, so the gear ratio stays 1.
             actuator.set_default_rotor_inertia(float(cfg.armature))
@@ -141,19 +156,74 @@ class DrakeSimulator(Engine):
                 )
             )
         )
-        builder.Connect(
-            self.trajectory_source.get_output_port(),
-            plant.get_desired_state_input_port(self.model),
-        )
+        if cfg.servo == "pd_constraint":
+            builder.Connect(
+                self.trajectory_source.get_output_port(),
+                plant.get_desired_state_input_port(self.model),
+            )
+        else:
+            self._add_spring_servo(builder, plant)
         if self.log_states:
             self._add_replay_outputs(builder, plant, scene_graph)
         self.diagram = builder.Build()
         self.simulator = Simulator(self.diagram)
+        if cenic:
+            self._use_cenic()
         self.context = self.simulator.get_mutable_context()
         self.plant_context = plant.GetMyMutableContextFromRoot(self.context)
         self.default_context = self.context.Clone()
         self.scene_graph = scene_graph
         self._collect_foot_spheres(scene_graph)
+
+    def _use_cenic(self) -> None:
+        """CENIC at a fixed step of ``time_step``, with the solver tolerances of issue 20.
+
+        ``pydrake.multibody.cenic`` registers the integrator's Python type, so that the
+        simulator hands back a CenicIntegrator with ``SetSolverParameters``.
+        """
+        import pydrake.multibody.cenic  # noqa: F401
+
+        ApplySimulatorConfig(
+            SimulatorConfig(
+                integration_scheme="cenic",
+                max_step_size=float(self.cfg.time_step),
+                use_error_control=False,
+            ),
+            self.simulator,
+        )
+        parameters = IcfSolverParameters()
+        parameters.min_tolerance = 1e-6
+        parameters.enable_hessian_reuse = True
+        self.simulator.get_mutable_integrator().SetSolverParameters(parameters)
+
+    def _add_spring_servo(self, builder: DiagramBuilder, plant: Any) -> None:
+        """The servo as an explicit spring on the actuation input and implicit joint damping.
+
+        u = clamp(kp (q_d - q) + kd' v_d, ±effort_limit), with kd' and the target lead of the
+        PD constraint, and joint damping kd' + kp h: unsaturated, the same step as SAP's PD
+        constraint (docs/simulator.md, "Servos"), without its 12 constraints in the SAP solve.
+        The clamp leaves the damping out, so it is approximate.
+        """
+        kp, kd = self.servo_gains
+        joints = len(self.actuator_columns)
+        identity = np.eye(joints)
+        target_gain = builder.AddSystem(MatrixGain(np.hstack([kp * identity, kd * identity])))
+        # The plant's [q; v] -> -kp q of the driven joints, in actuator order.
+        driven = [
+            plant.get_joint_actuator(i).joint().index()
+            for i in plant.GetJointActuatorIndices(self.model)
+        ]
+        selection = -kp * plant.MakeStateSelectorMatrix(driven)[:joints]
+        state_gain = builder.AddSystem(MatrixGain(selection))
+        adder = builder.AddSystem(Adder(2, joints))
+        limit = float(self.cfg.effort_limit)
+        clamp = builder.AddSystem(Saturation(np.full(joints, -limit), np.full(joints, limit)))
+        builder.Connect(self.trajectory_source.get_output_port(), target_gain.get_input_port())
+        builder.Connect(plant.get_state_output_port(), state_gain.get_input_port())
+        builder.Connect(target_gain.get_output_port(), adder.get_input_port(0))
+        builder.Connect(state_gain.get_output_port(), adder.get_input_port(1))
+        builder.Connect(adder.get_output_port(), clamp.get_input_port())
+        builder.Connect(clamp.get_output_port(), plant.get_actuation_input_port(self.model))
 
     def _add_replay_outputs(self, builder: DiagramBuilder, plant: Any, scene_graph: Any) -> None:
         """A log of [q; v] of the robot and, given a Meshcat, its visualizer, at ``frame_rate``."""
