@@ -69,9 +69,31 @@ class ProgressReporter:
                 f"{result.evaluations_requested} ({result.episodes_simulated})",
             ),
             ("wall time", f"{result.wall_seconds:.1f} s"),
+            *final_rows(result.final_check),
             ("artifacts", str(run.output_dir)),
         ):
             table.add_row(label, value)
         for label, value in run.tracked_as.items():
             table.add_row(label, value)
         self.console.print(table)
+
+
+def final_rows(check) -> list[tuple[str, str]]:
+    """The summary's lines on the final re-evaluation (gaitbench.final), none when it is off."""
+    if check is None:
+        return []
+    best, fast = check.faithful[0], check.fast[0]
+    rows = [
+        (
+            f"best fitness at {check.time_step * 1e3:g} ms",
+            f"{best.fitness:.4f} (gap {best.fitness - fast.fitness:+.4f}), "
+            f"{best.distance:.3f} m, {best.termination}",
+        ),
+        (
+            "final re-evaluation",
+            f"{len(check.faithful)} episodes, {check.wall_seconds:.1f} s",
+        ),
+    ]
+    if len(check.faithful) > 1:
+        rows.insert(1, (f"best of top {len(check.faithful)}", f"{check.best_faithful.fitness:.4f}"))
+    return rows

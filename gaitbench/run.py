@@ -24,6 +24,7 @@ from gaitbench import checkpoint as checkpoints
 from gaitbench import lineage, plugins
 from gaitbench.checks import check_section
 from gaitbench.evaluation import Evaluation
+from gaitbench.final import FinalCheck, reevaluate
 from gaitbench.genome import GeneLayout
 from gaitbench.results.artifacts import RunFiles
 from gaitbench.results.schema import CHECKPOINT
@@ -104,6 +105,8 @@ class RunResult:
     wall_seconds: float
     episode_wall_seconds: float
     output_dir: Path
+    #: The best gaits re-simulated at ``sim.final_time_step`` (gaitbench.final); None when off.
+    final_check: FinalCheck | None = None
 
 
 class GaitProblem(Problem):
@@ -349,6 +352,8 @@ def run(cfg: DictConfig, extra_plugins: list[object] = ()) -> RunResult:
         if verdict:
             result = None  # a FAILED run has no result (gaitbench_run_end's contract)
             raise RunFailed(verdict)
+        if cfg.sim.get("final_time_step") is not None:
+            result.final_check = reevaluate(cfg, result.best_chromosome, progress.cache)
         status = "FINISHED"
         return result
     except KeyboardInterrupt:

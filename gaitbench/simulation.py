@@ -1,11 +1,12 @@
 """The engine-independent episode, shared by every simulator plugin so that engines cannot drift.
 
-numpy only (no pydrake or mujoco import, so a MuJoCo worker never pays for Drake): the config
-fields every engine shares and their check, where an episode stops, which trajectories can be
-simulated, :class:`Supervisor`, which decides fall / goal / timeout at every stop and builds the
-:class:`~gaitbench.episode.Episode`, and :class:`Engine`, the episode loop around them. An
-engine plugin subclasses :class:`Engine` and only builds its model, loads the servo targets,
-resets, advances to the next stop and reads the state (docs/architecture.md, "Adding an engine").
+numpy and omegaconf only (no pydrake or mujoco import, so a MuJoCo worker never pays for
+Drake): the config fields every engine shares and their check, where an episode stops, which
+trajectories can be simulated, :class:`Supervisor`, which decides fall / goal / timeout at
+every stop and builds the :class:`~gaitbench.episode.Episode`, and :class:`Engine`, the
+episode loop around them. An engine plugin subclasses :class:`Engine` and only builds its
+model, loads the servo targets, resets, advances to the next stop and reads the state
+(docs/architecture.md, "Adding an engine").
 """
 
 from __future__ import annotations
@@ -18,8 +19,10 @@ from dataclasses import dataclass
 from typing import Any, ClassVar, TypeVar
 
 import numpy as np
+from omegaconf import OmegaConf
 
 from gaitbench import robot
+from gaitbench.checks import ranged
 from gaitbench.episode import Episode
 from gaitbench.hookspecs import hookimpl
 from gaitbench.robot import LEG_JOINTS, STANDING_TORSO_HEIGHT, WALK_READY
@@ -64,6 +67,11 @@ class SharedSimConfig:
     start_posture: str = "first_knot"
     #: Base path samples per second (the Episode's coarse ``base_path``).
     path_rate: float = 4.0
+    #: At the end of a run its best gait (and the next best, up to ``final_top_k``) is
+    #: simulated again at this time step (s), where the engine is faithful, and both values
+    #: are logged (docs/simulator.md, "Final re-evaluation"); None: no re-evaluation.
+    final_time_step: float | None = None
+    final_top_k: int = ranged(1, ge=1)
 
 
 def check_positive(cfg: Any, keys: Iterable[str]) -> None:
@@ -114,6 +122,17 @@ def check_shared_sim_config(cfg: Any) -> None:
     if not 0.0 < float(cfg.fall_tilt_deg) <= 90.0:
         raise ValueError(f"sim.fall_tilt_deg must be in (0, 90], got {cfg.fall_tilt_deg}")
     check_choices(cfg, {"start_posture": START_POSTURES})
+    final = cfg.get("final_time_step")
+    if final is not None and not 0.0 < float(final) <= MAX_TIME_STEP:
+        raise ValueError(
+            f"sim.final_time_step={final} is out of range; allowed: null or in (0, "
+            f"{MAX_TIME_STEP}] s"
+        )
+
+
+def final_sim_config(sim_cfg: Any) -> Any:
+    """The sim settings of the final re-evaluation: ``sim_cfg`` at ``final_time_step``."""
+    return OmegaConf.merge(sim_cfg, {"time_step": float(sim_cfg.final_time_step)})
 
 
 def stop_times(max_seconds: float, path_rate: float, cycle_seconds: float) -> np.ndarray:
@@ -389,8 +408,16 @@ def simulator_hooks(
 
     @hookimpl
     def gaitbench_check_config(cfg: Any) -> None:
-        if cfg.sim.plugin == name:
-            check(cfg.sim)
+        if cfg.sim.plugin != name:
+            return
+        check(cfg.sim)
+        if cfg.sim.get("final_time_step") is not None:
+            try:
+                check(final_sim_config(cfg.sim))
+            except ValueError as error:
+                raise ValueError(
+                    f"sim.final_time_step={cfg.sim.final_time_step}: at that step, {error}"
+                ) from None
 
     @hookimpl
     def gaitbench_upgrade_run_config(cfg: Any) -> None:

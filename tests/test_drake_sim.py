@@ -51,6 +51,9 @@ class TestConfig:
             ("near_rigid_threshold", 2.0, "[0, 1]"),
             ("armature", -0.001, ">= 0"),
             ("servo_discretization", "rk4", "symplectic, backward_euler"),
+            ("servo", "pid", "pd_constraint, spring_damper"),
+            ("integrator", "rk4", "discrete, cenic"),
+            ("final_time_step", 0.05, "null or in (0, 0.02]"),
         ],
     )
     def test_out_of_range_values_name_the_key_and_the_allowed_values(self, key, value, allowed):
@@ -121,6 +124,15 @@ class TestModel:
         for index in sim.plant.GetJointActuatorIndices():
             gains = sim.plant.get_joint_actuator(index).get_controller_gains()
             assert (gains.p, gains.d) == pytest.approx((20.0, damping))
+
+    def test_the_spring_damper_servo_leaves_sap_no_pd_constraint(self):
+        """sim.servo=spring_damper: no actuator has PD gains (so SAP gets no PD constraint);
+        each driven joint is damped by kd' + kp h = kd, the velocity term, stepped implicitly."""
+        sim = DrakeSimulator(default_sim_config(servo="spring_damper"))
+        for index in sim.plant.GetJointActuatorIndices():
+            actuator = sim.plant.get_joint_actuator(index)
+            assert not actuator.has_controller()
+            assert actuator.joint().default_damping() == pytest.approx(0.5)
 
     def test_total_mass_is_scaled_to_2_9_kg(self, simulator):
         """All masses scaled by 2.9/3.11: the robot weighs 2.9 kg."""
@@ -255,6 +267,22 @@ class TestEpisodes:
         ]
         assert distances[0] > 0.3
         assert distances[0] == pytest.approx(distances[1], rel=0.005)
+
+    @pytest.mark.parametrize("overrides", [{"servo": "spring_damper"}, {"integrator": "cenic"}])
+    def test_the_other_servo_and_integrator_walk_as_the_default(self, overrides):
+        """The spring-damper servo (unsaturated the same step) and CENIC at a fixed 8 ms step
+        walk the reference gait within 5 % of the default over four cycles (spring-damper:
+        0.15 % measured, CENIC 3 %: its compliant contact differs)."""
+        from gaitbench_plugins.poly_tfs import default_gait_config, make_gait_model
+
+        gait = make_gait_model(default_gait_config())
+        trajectory = gait.trajectory(gait.reference(), 3.84)
+        default, other = (
+            DrakeSimulator(default_sim_config(max_seconds=3.84, **extra)).run_episode(trajectory)
+            for extra in ({}, overrides)
+        )
+        assert default.distance > 0.3 and other.termination == "timeout"
+        assert other.distance == pytest.approx(default.distance, rel=0.05)
 
     def test_the_reference_walk_reaches_the_goal(self, simulator):
         """The gait model's reference chromosome walks 1.70 m inside 15 s without falling."""

@@ -384,6 +384,68 @@ def _crosscheck_table(data: ReportData) -> Table:
     )
 
 
+def _final_rows(data: ReportData) -> list[tuple[str, list[RunRecord], float, float]]:
+    """Per optimiser with re-evaluated runs: its runs, the mean best fitness at the run's
+    step and at the final step; ordered by the final step's mean (the faithful ranking)."""
+    rows = []
+    for name, records in data.groups().items():
+        checked = [r for r in records if math.isfinite(r.metric(schema.FINAL_TIME_STEP))]
+        if checked:
+            fast = float(np.mean([r.metric("final_best_fitness") for r in checked]))
+            faithful = float(np.mean([r.metric(schema.FAITHFUL_BEST_FITNESS) for r in checked]))
+            rows.append((name, checked, fast, faithful))
+    return sorted(rows, key=lambda row: -row[3])
+
+
+def _final_table(data: ReportData) -> Table:
+    rows = _final_rows(data)
+    fast_rank = {row[0]: rank for rank, row in enumerate(sorted(rows, key=lambda r: -r[2]), 1)}
+    body = []
+    for rank, (name, checked, _, _) in enumerate(rows, 1):
+        steps = _distinct(
+            [f"{float(r.params.get('sim.time_step', 'nan')) * 1e3:g}" for r in checked]
+        )
+        finals = _distinct([f"{r.metric(schema.FINAL_TIME_STEP) * 1e3:g}" for r in checked])
+        body.append(
+            [
+                name,
+                f"{len(checked)}/{len(data.groups()[name])}",
+                f"{steps} / {finals}",
+                _pm(*confidence_interval([r.metric("final_best_fitness") for r in checked])),
+                _pm(
+                    *confidence_interval([r.metric(schema.FAITHFUL_BEST_FITNESS) for r in checked])
+                ),
+                _pm(*confidence_interval([r.metric(schema.FAITHFUL_GAP) for r in checked])),
+                str(fast_rank[name]),
+                str(rank),
+            ]
+        )
+    header = [
+        "Optimiser",
+        "Runs re-evaluated",
+        "Time step, run / final (ms)",
+        "Best fitness at the run's step (mean ± CI)",
+        "Best fitness at the final step (mean ± CI)",
+        "Gap, final − run (mean ± CI)",
+        "Rank at the run's step",
+        "Rank at the final step",
+    ]
+    return Table(header, body)
+
+
+def _final_verdict(data: ReportData) -> str:
+    """Which ranking the report stands by: the final (faithful) step's, when the two differ."""
+    rows = _final_rows(data)
+    faithful = [row[0] for row in rows]
+    fast = [row[0] for row in sorted(rows, key=lambda r: -r[2])]
+    if faithful == fast:
+        return f"Both steps rank the optimisers alike: {' > '.join(faithful)}."
+    return (
+        f"The rankings disagree: at the run's step {' > '.join(fast)}, at the final step "
+        f"{' > '.join(faithful)}. The final step is the faithful one, so this report ranks by it."
+    )
+
+
 def _wall_table(data: ReportData) -> Table:
     rows = []
     for name, records in data.groups().items():
@@ -561,6 +623,18 @@ def _blocks(
                 "engine learned that engine's quirks. Runs never cross-checked count as –.",
             ),
             ("table", _crosscheck_table(data)),
+        ]
+    if _final_rows(data):
+        blocks += [
+            ("h2", "Final re-evaluation at a faithful time step"),
+            (
+                "p",
+                "Each run's best gait simulated again at `sim.final_time_step` "
+                "(`final_top_k` gaits per run, docs/simulator.md): optimising at a fast step "
+                "is fine if the result holds where the simulator is faithful. "
+                + _final_verdict(data),
+            ),
+            ("table", _final_table(data)),
         ]
     blocks += [
         ("h2", "Wall time"),

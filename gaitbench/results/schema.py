@@ -54,6 +54,33 @@ def summary_metrics(result: Any) -> dict[str, float]:
         "evaluations_requested": float(result.evaluations_requested),
         "run_wall_seconds": result.wall_seconds,
         "episode_wall_seconds": result.episode_wall_seconds,
+        **(final_metrics(result.final_check) if result.final_check is not None else {}),
+    }
+
+
+#: The final re-evaluation (gaitbench.final): its time step, how many gaits it simulated and
+#: the seconds that took, the run's best gait at that step, the best of the re-evaluated gaits
+#: there, and the gap faithful minus optimisation fitness of the run's best gait.
+FINAL_TIME_STEP = "final_time_step"
+FINAL_EPISODES = "final_episodes"
+FINAL_WALL_SECONDS = "final_wall_seconds"
+FAITHFUL_BEST_FITNESS = "faithful_best_fitness"
+FAITHFUL_BEST_DISTANCE = "faithful_best_distance"
+FAITHFUL_TOP_FITNESS = "faithful_top_fitness"
+FAITHFUL_GAP = "faithful_fitness_gap"
+
+
+def final_metrics(check: Any) -> dict[str, float]:
+    """The metrics of a :class:`gaitbench.final.FinalCheck` (step 0)."""
+    best = check.faithful[0]
+    return {
+        FINAL_TIME_STEP: check.time_step,
+        FINAL_EPISODES: float(len(check.faithful)),
+        FINAL_WALL_SECONDS: check.wall_seconds,
+        FAITHFUL_BEST_FITNESS: best.fitness,
+        FAITHFUL_BEST_DISTANCE: best.distance,
+        FAITHFUL_TOP_FITNESS: check.best_faithful.fitness,
+        FAITHFUL_GAP: best.fitness - check.fast[0].fitness,
     }
 
 

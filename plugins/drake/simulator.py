@@ -24,9 +24,9 @@ from pydrake.geometry import (
     Sphere,
 )
 from pydrake.math import BsplineBasis, RigidTransform
+from pydrake.multibody.contact_solvers import IcfSolverParameters
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction, MultibodyPlantConfig
-from pydrake.multibody.contact_solvers import IcfSolverParameters
 from pydrake.multibody.tree import PdControllerGains
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorConfig
 from pydrake.systems.framework import DiagramBuilder
