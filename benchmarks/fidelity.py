@@ -110,6 +110,21 @@ def summary(rows: list[tuple], label: str) -> str:
     return text + f"; faithful {sum(row[4] for row in rows)}/{len(rows)}"
 
 
+def verdict(rows: list[tuple]) -> str:
+    """Issue 20's criterion on the reference and the gaits that are not sensitive: fall/no-fall
+    agrees on >= 95 %, walkers' distance is within 2 % on >= 80 % and within 5 % on all."""
+    agree = sum(row[0] for row in rows)
+    errors = np.abs([row[2] for row in rows if row[1]])
+    within2 = int(np.sum(errors <= DISTANCE_TOLERANCE))
+    within5 = int(np.sum(errors <= 0.05))
+    met = agree >= 0.95 * len(rows) and within2 >= 0.8 * errors.size and within5 == errors.size
+    return (
+        f"criterion on the reference and the gaits not sensitive ({len(rows)}): fall/no-fall "
+        f"{agree}/{len(rows)} (>= 95 %), walkers within 2 % {within2}/{errors.size} (>= 80 %), "
+        f"within 5 % {within5}/{errors.size} (all): {'FAITHFUL' if met else 'not faithful'}"
+    )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--sim", choices=("drake", "mujoco"), default="drake")
@@ -140,7 +155,7 @@ def main() -> None:
         " gait | fell (coarse, fine) | distance coarse / fine (m) | lateral diff | sensitive "
         "| faithful"
     )
-    rows, robust_rows = [], []
+    rows, robust_rows, sensitive_of = [], [], []
     for index, (a, b, nudged) in enumerate(results):
         same_fall = a.fell == b.fell and "failed" not in (a.termination, b.termination)
         signed = (a.distance - b.distance) / max(abs(b.distance), 1e-3)
@@ -149,6 +164,7 @@ def main() -> None:
         walked = same_fall and not b.fell
         faithful = same_fall and (not walked or relative <= DISTANCE_TOLERANCE)
         sensitive = is_sensitive(b, nudged)
+        sensitive_of.append(sensitive)
         row = (same_fall, walked, signed, lateral, faithful)
         rows.append(row)
         if not sensitive:
@@ -163,6 +179,15 @@ def main() -> None:
     print(summary(rows, f"all {len(rows)} gaits"))
     if args.jitter:
         print(summary(robust_rows, f"{len(robust_rows)} gaits not sensitive"))
+        judged = [row for index, row in enumerate(rows) if index == 0 or not sensitive_of[index]]
+        print(verdict(judged))
+        for index, (_, fine, nudged) in enumerate(results):
+            if sensitive_of[index]:
+                falls = sum(e.fell for e in [fine, *nudged])
+                print(
+                    f"sensitive gait {index}: {falls}/{len(nudged) + 1} fine copies fall; "
+                    f"coarse {'falls' if results[index][0].fell else 'walks'}"
+                )
 
 
 if __name__ == "__main__":
