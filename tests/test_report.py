@@ -385,6 +385,38 @@ def test_crosscheck_gap_per_optimiser(sweep, tmp_path):
     assert rows["ga1"][1] == f"0/{len(data.groups()['ga1'])}"
 
 
+def test_final_reevaluation_ranks_by_the_faithful_step_when_the_steps_disagree(sweep, tmp_path):
+    """ga4 leads at the run's step (0.80 against 0.275) but ga1 at the final step (0.6 against
+    0.2): the table lists ga1 first with both ranks, and the prose says which ranking holds."""
+    from dataclasses import replace
+
+    _, store, parent, _ = sweep
+    data = collect(store, parent)
+    faithful = {"ga1": 0.6, "ga4": 0.2}
+    runs = []
+    for record in data.runs:
+        value = faithful[record.optimizer]
+        final = {
+            **record.final,
+            schema.FINAL_TIME_STEP: 0.002,
+            schema.FAITHFUL_BEST_FITNESS: value,
+            schema.FAITHFUL_GAP: value - record.final["final_best_fitness"],
+        }
+        runs.append(
+            replace(record, final=final, params={**record.params, "sim.time_step": "0.008"})
+        )
+    markdown = write_report(replace(data, runs=runs), tmp_path)["markdown"].read_text()
+    heading = "## Final re-evaluation at a faithful time step"
+    rows = _table_rows(markdown, heading)
+    assert list(rows) == ["ga1", "ga4"]
+    assert rows["ga1"][1:3] == ["2/2", "8 / 2"]
+    assert rows["ga1"][4] == "0.600 ± 0.000" and rows["ga1"][6:] == ["2", "1"]
+    assert rows["ga4"][3].startswith("0.800") and rows["ga4"][6:] == ["1", "2"]
+    prose = markdown.split(heading)[1]
+    assert "at the run's step ga4 > ga1, at the final step ga1 > ga4" in prose
+    assert heading not in write_report(data, tmp_path / "plain")["markdown"].read_text()
+
+
 def test_experiment_of_sweeps_names_their_parents(sweep):
     _, store, parent, _ = sweep
     with pytest.raises(StoreError, match=parent):
