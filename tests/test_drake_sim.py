@@ -241,9 +241,11 @@ class TestEpisodes:
             simulator_short.run_episode(shuffled).base_path, expected.base_path
         )
 
-    def test_context_reset_repeats_an_episode_bit_for_bit(self):
-        """The same trajectory gives identical results before and after another episode."""
-        simulator = DrakeSimulator(default_sim_config(max_seconds=3.0))
+    @pytest.mark.parametrize("overrides", [{}, {"servo": "spring_damper"}, {"integrator": "cenic"}])
+    def test_context_reset_repeats_an_episode_bit_for_bit(self, overrides):
+        """The same trajectory gives identical results before and after another episode (CENIC
+        too, whose reused Hessian would otherwise carry over from the episode before)."""
+        simulator = DrakeSimulator(default_sim_config(max_seconds=3.0, **overrides))
         lean = held_posture(3.0, {"l_ankle_roll": 0.05, "r_hip_pitch": -0.1})
         first = simulator.run_episode(lean)
         simulator.run_episode(held_posture(3.0, {"l_hip_pitch": -0.9, "r_hip_pitch": -0.9}))

@@ -324,6 +324,10 @@ class DrakeSimulator(Engine):
         self.plant.SetFreeBodyPose(
             self.plant_context, self.torso, RigidTransform(R_WB, [0.0, 0.0, base_height])
         )
+        if self.cfg.integrator == "cenic":
+            # CENIC keeps its Hessian for reuse across Initialize(): a fresh integrator keeps
+            # an episode from depending on the one before (1e-7 m apart after 3 s).
+            self._use_cenic()
         self.simulator.Initialize()
 
     def advance_to(self, t: float) -> None:
