@@ -128,7 +128,8 @@ def walk_steps(steps: int, overrides: dict) -> None:
     simulator.set_trajectory(reference)
     simulator.reset(reference.positions[0])
     simulator.simulator.AdvanceTo(WARM_SECONDS)
-    simulator.simulator.AdvanceTo(WARM_SECONDS + steps * float(simulator.cfg.time_step))
+    if steps:  # CENIC aborts on an AdvanceTo that goes nowhere
+        simulator.simulator.AdvanceTo(WARM_SECONDS + steps * float(simulator.cfg.time_step))
 
 
 def counted_instructions(steps: int, overrides: dict) -> int:
