@@ -74,7 +74,12 @@ class DrakeSimConfig(SharedSimConfig, DrakeEngineConfig):
     it agrees on fall/no-fall for 20 of 21 gaits; no step from 4 to 16 ms did better. The servo
     gains are Drake's built-in PD. Dataclass fields follow the bases from right to left:
     Drake's keys, then the shared ones, the order of conf/sim/drake.yaml.
+
+    ``final_time_step`` 2 ms: the one step measured faithful under issue 20's criterion
+    against a 4x smaller one (docs/simulator.md), so every run's best gait is checked there.
     """
+
+    final_time_step: float | None = 0.002
 
 
 def check_sim_config(cfg: Any) -> None:
