@@ -8,7 +8,7 @@ bests over ``--repeats``; CPU time is reported beside wall time because other pr
 shared 2-core machine slow the wall clock.
 
 ``--compare`` instead measures today's default and each speed candidate of issue 20
-(``servo=spring_damper``, ``integrator=cenic``) side by side in this one process: the
+(``servo=spring_damper``, ``integration_scheme=cenic``) side by side in this one process: the
 reference walk's CPU time per candidate, the candidates taken in turn within every repeat so
 that they share the VM's phase. ``--callgrind N`` adds, per candidate, valgrind's instruction
 count per step over N steps of walking (after 2 s of it; valgrind must be on PATH), which
@@ -41,7 +41,7 @@ SECONDS = 15.0
 CANDIDATES = {
     "default (pd_constraint, discrete SAP)": {},
     "servo=spring_damper": {"servo": "spring_damper"},
-    "integrator=cenic": {"integrator": "cenic"},
+    "integration_scheme=cenic": {"integration_scheme": "cenic"},
 }
 #: Walking time (s) before the instructions of ``--callgrind`` steps are counted.
 WARM_SECONDS = 2.0

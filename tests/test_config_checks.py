@@ -44,6 +44,7 @@ BAD = {
     "sim.solref_dampratio": "0",
     "sim.cone": "nope",
     "sim.integrator": "nope",
+    "sim.integration_scheme": "nope",
     "sim.friction": "0",
     "sim.goal_distance": "0",
     "sim.max_seconds": "0",

@@ -52,7 +52,7 @@ class TestConfig:
             ("armature", -0.001, ">= 0"),
             ("servo_discretization", "rk4", "symplectic, backward_euler"),
             ("servo", "pid", "pd_constraint, spring_damper"),
-            ("integrator", "rk4", "discrete, cenic"),
+            ("integration_scheme", "rk4", "discrete, cenic"),
             ("final_time_step", 0.05, "null or in (0, 0.02]"),
         ],
     )
@@ -241,7 +241,9 @@ class TestEpisodes:
             simulator_short.run_episode(shuffled).base_path, expected.base_path
         )
 
-    @pytest.mark.parametrize("overrides", [{}, {"servo": "spring_damper"}, {"integrator": "cenic"}])
+    @pytest.mark.parametrize(
+        "overrides", [{}, {"servo": "spring_damper"}, {"integration_scheme": "cenic"}]
+    )
     def test_context_reset_repeats_an_episode_bit_for_bit(self, overrides):
         """The same trajectory gives identical results before and after another episode (CENIC
         too, whose reused Hessian would otherwise carry over from the episode before)."""
@@ -270,7 +272,9 @@ class TestEpisodes:
         assert distances[0] > 0.3
         assert distances[0] == pytest.approx(distances[1], rel=0.005)
 
-    @pytest.mark.parametrize("overrides", [{"servo": "spring_damper"}, {"integrator": "cenic"}])
+    @pytest.mark.parametrize(
+        "overrides", [{"servo": "spring_damper"}, {"integration_scheme": "cenic"}]
+    )
     def test_the_other_servo_and_integrator_walk_as_the_default(self, overrides):
         """The spring-damper servo (unsaturated the same step) and CENIC at a fixed 8 ms step
         walk the reference gait within 5 % of the default over four cycles (spring-damper:

@@ -12,7 +12,7 @@ discrete_solver: sap
 near_rigid_threshold: 0.0
 servo_discretization: symplectic  # symplectic | backward_euler (docs/simulator.md)
 servo: pd_constraint        # pd_constraint | spring_damper (docs/simulator.md)
-integrator: discrete        # discrete | cenic (docs/simulator.md)
+integration_scheme: discrete  # discrete | cenic (docs/simulator.md)
 friction: 1.0
 goal_distance: 1.70         # m, the paper's sprint distance
 max_seconds: 15.0

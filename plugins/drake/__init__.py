@@ -28,13 +28,13 @@ CONTACT_MODELS = ("point", "hydroelastic")
 DISCRETE_SOLVERS = ("sap",)
 SERVO_DISCRETIZATIONS = ("symplectic", "backward_euler")
 SERVOS = ("pd_constraint", "spring_damper")
-INTEGRATORS = ("discrete", "cenic")
+INTEGRATION_SCHEMES = ("discrete", "cenic")
 #: What runs logged before these keys existed (the servo armature and step) simulated with.
 LEGACY_VALUES = {
     "armature": 0.0,
     "servo_discretization": "backward_euler",
     "servo": "pd_constraint",
-    "integrator": "discrete",
+    "integration_scheme": "discrete",
 }
 
 
@@ -62,7 +62,7 @@ class DrakeEngineConfig:
     servo: str = "pd_constraint"
     #: "discrete": the plant steps itself (SAP, ``time_step``). "cenic": a continuous plant
     #: under Drake's CENIC integrator at a fixed step of ``time_step`` (no error control).
-    integrator: str = "discrete"
+    integration_scheme: str = "discrete"
 
 
 @dataclass
@@ -97,7 +97,7 @@ def check_sim_config(cfg: Any) -> None:
             "discrete_solver": DISCRETE_SOLVERS,
             "servo_discretization": SERVO_DISCRETIZATIONS,
             "servo": SERVOS,
-            "integrator": INTEGRATORS,
+            "integration_scheme": INTEGRATION_SCHEMES,
         },
     )
     if cfg.servo_discretization == "symplectic":

@@ -95,7 +95,7 @@ class DrakeSimulator(Engine):
         """Plant, scene graph and trajectory source, with the servo gains and limits set."""
         cfg = self.cfg
         builder = DiagramBuilder()
-        cenic = cfg.integrator == "cenic"
+        cenic = cfg.integration_scheme == "cenic"
         plant_config = MultibodyPlantConfig(
             # CENIC integrates a continuous plant; the discrete plant steps itself.
             time_step=0.0 if cenic else float(cfg.time_step),
@@ -324,7 +324,7 @@ class DrakeSimulator(Engine):
         self.plant.SetFreeBodyPose(
             self.plant_context, self.torso, RigidTransform(R_WB, [0.0, 0.0, base_height])
         )
-        if self.cfg.integrator == "cenic":
+        if self.cfg.integration_scheme == "cenic":
             # CENIC keeps its Hessian for reuse across Initialize(): a fresh integrator keeps
             # an episode from depending on the one before (1e-7 m apart after 3 s).
             self._use_cenic()
