@@ -59,9 +59,10 @@ class TestConfig:
         assert "mujoco" in registry().names("simulator")
 
     def test_shared_keys_have_drake_defaults(self):
-        """Keys both schemas have (except the time step) default to the same values."""
+        """Keys both schemas have (except the time steps: an engine's own, and the final
+        re-evaluation's, measured for Drake only) default to the same values."""
         drake, mujoco = default_drake_config(), default_sim_config()
-        for key in set(drake) & set(mujoco) - {"plugin", "time_step"}:
+        for key in set(drake) & set(mujoco) - {"plugin", "time_step", "final_time_step"}:
             assert drake[key] == mujoco[key], key
 
     @pytest.mark.parametrize(
