@@ -287,8 +287,9 @@ class TestConcurrentRuns:
         per_child_params = {len(c.data.params) for c in children}
         assert len(per_child_params) == 1
         # 9 per-generation metrics x 2 generations + best_fitness_by_evaluations x 2 + 8 finals
-        assert {len(c.data.metrics) for c in children} == {18}
-        assert points == 4 * (9 * 2 + 2 + 8)
+        # + 7 of the final re-evaluation (Drake's default sim.final_time_step)
+        assert {len(c.data.metrics) for c in children} == {25}
+        assert points == 4 * (9 * 2 + 2 + 8 + 7)
 
     def test_four_runs_started_together_in_one_directory(self, quick, tmp_path):
         """Four runs at once into one fresh store (./mlflow.db): all FINISHED, each with its own
