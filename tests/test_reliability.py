@@ -354,7 +354,7 @@ class TestConcurrentRuns:
             )
             assert out.returncode == 0, out.stderr[-3000:]
             runs, params, points = count_back(server.uri)
-            assert runs == 1 and params > 50 and points == 9 * 2 + 2 + 8
+            assert runs == 1 and params > 50 and points == 9 * 2 + 2 + 8 + 7
             (run,) = runs_of(server.uri)
             assert run.info.status == "FINISHED"
             artifacts = {a.path for a in MlflowClient(server.uri).list_artifacts(run.info.run_id)}
