@@ -11,6 +11,8 @@ contact_model: point        # point | hydroelastic
 discrete_solver: sap
 near_rigid_threshold: 0.0
 servo_discretization: symplectic  # symplectic | backward_euler (docs/simulator.md)
+servo: pd_constraint        # pd_constraint | spring_damper (docs/simulator.md)
+integration_scheme: discrete  # discrete | cenic (docs/simulator.md)
 friction: 1.0
 goal_distance: 1.70         # m, the paper's sprint distance
 max_seconds: 15.0
@@ -24,3 +26,5 @@ armature: 0.0033            # kg·m², reflected rotor inertia per leg servo (es
 mass_scale: 0.932476        # 2.9 kg quoted / 3.11 kg in the source URDF
 start_posture: first_knot   # first_knot | walk_ready
 path_rate: 4.0              # base path samples per second
+final_time_step: 0.002      # s; the best gaits simulated again here at the end, null: off
+final_top_k: 1              # how many of the best distinct gaits

@@ -131,6 +131,7 @@ def summary_metrics(result: Any) -> dict[str, float]:
         WORLDS_SURVIVED: best.worlds_survived,
         RUN_SECONDS: result.wall_seconds,
         EPISODE_SECONDS: result.episode_wall_seconds,
+        **(final_metrics(result.final_check) if result.final_check is not None else {}),
     }
     if best.goal_time is not None:
         metrics[GOAL_TIME] = best.goal_time
@@ -138,6 +139,32 @@ def summary_metrics(result: Any) -> dict[str, float]:
         [evaluation_row(e) for e in result.evaluations]
     )
     return {key: float(value) for key, value in metrics.items() if math.isfinite(value)}
+
+
+#: The final re-evaluation (gaitbench.final), its own group: its time step, how many gaits it
+#: simulated and the seconds that took, the run's best gait at that step, the best of the
+#: re-evaluated gaits there, and the gap faithful minus optimisation fitness of the best gait.
+FINAL_TIME_STEP = "final/time_step"
+FINAL_EPISODES = "final/episodes"
+FINAL_WALL_SECONDS = "final/wall_seconds"
+FAITHFUL_BEST_FITNESS = "final/best_fitness"
+FAITHFUL_BEST_DISTANCE = "final/best_distance"
+FAITHFUL_TOP_FITNESS = "final/top_fitness"
+FAITHFUL_GAP = "final/fitness_gap"
+
+
+def final_metrics(check: Any) -> dict[str, float]:
+    """The metrics of a :class:`gaitbench.final.FinalCheck` (step 0)."""
+    best = check.faithful[0]
+    return {
+        FINAL_TIME_STEP: check.time_step,
+        FINAL_EPISODES: float(len(check.faithful)),
+        FINAL_WALL_SECONDS: check.wall_seconds,
+        FAITHFUL_BEST_FITNESS: best.fitness,
+        FAITHFUL_BEST_DISTANCE: best.distance,
+        FAITHFUL_TOP_FITNESS: check.best_faithful.fitness,
+        FAITHFUL_GAP: best.fitness - check.fast[0].fitness,
+    }
 
 
 def first_goal_evaluation(rows: Sequence[dict]) -> float:
@@ -164,6 +191,9 @@ RUN_PARAMS = (
     "sim.plugin",
     "sim.time_step",
     "sim.max_seconds",
+    "sim.final_time_step",
+    "world.samples",
+    "world.aggregate",
     "gait.plugin",
     "gait.parameterisation",
     "gait.init.kind",

@@ -28,8 +28,15 @@ if TYPE_CHECKING:
 CONTACT_MODELS = ("point", "hydroelastic")
 DISCRETE_SOLVERS = ("sap",)
 SERVO_DISCRETIZATIONS = ("symplectic", "backward_euler")
+SERVOS = ("pd_constraint", "spring_damper")
+INTEGRATION_SCHEMES = ("discrete", "cenic")
 #: What runs logged before these keys existed (the servo armature and step) simulated with.
-LEGACY_VALUES = {"armature": 0.0, "servo_discretization": "backward_euler"}
+LEGACY_VALUES = {
+    "armature": 0.0,
+    "servo_discretization": "backward_euler",
+    "servo": "pd_constraint",
+    "integration_scheme": "discrete",
+}
 
 
 @dataclass
@@ -53,6 +60,14 @@ class DrakeEngineConfig:
     #: (non-deformable) half spaces are not currently supported for deformable contact"); off,
     #: only its errors reach the terminal. Changes nothing simulated.
     verbose: bool = False
+    #: How the servo enters the solve. "pd_constraint": Drake's built-in PD, 12 constraints in
+    #: every SAP solve. "spring_damper": the spring kp (q_d - q) + kd' v_d on the actuation
+    #: input (clamped to the effort limit) and the damping as joint damping, which SAP steps
+    #: implicitly; unsaturated the same step, with no PD constraints (docs/simulator.md).
+    servo: str = "pd_constraint"
+    #: "discrete": the plant steps itself (SAP, ``time_step``). "cenic": a continuous plant
+    #: under Drake's CENIC integrator at a fixed step of ``time_step`` (no error control).
+    integration_scheme: str = "discrete"
 
 
 @dataclass
@@ -64,7 +79,12 @@ class DrakeSimConfig(SharedSimConfig, DrakeEngineConfig):
     it agrees on fall/no-fall for 20 of 21 gaits; no step from 4 to 16 ms did better. The servo
     gains are Drake's built-in PD. Dataclass fields follow the bases from right to left:
     Drake's keys, then the shared ones, the order of conf/sim/drake.yaml.
+
+    ``final_time_step`` 2 ms: the one step measured faithful under issue 20's criterion
+    against a 4x smaller one (docs/simulator.md), so every run's best gait is checked there.
     """
+
+    final_time_step: float | None = 0.002
 
 
 def check_sim_config(cfg: Any) -> None:
@@ -81,6 +101,8 @@ def check_sim_config(cfg: Any) -> None:
             "contact_model": CONTACT_MODELS,
             "discrete_solver": DISCRETE_SOLVERS,
             "servo_discretization": SERVO_DISCRETIZATIONS,
+            "servo": SERVOS,
+            "integration_scheme": INTEGRATION_SCHEMES,
         },
     )
     if cfg.servo_discretization == "symplectic":
@@ -129,6 +151,14 @@ def make_simulator(sim_cfg: Any, meshcat: Any = None, log_states: bool = False) 
     return DrakeSimulator(sim_cfg, meshcat=meshcat, log_states=log_states)
 
 
+def world_keys(sim_cfg: Any) -> tuple[str, ...]:
+    """The world keys Drake applies: all, but with ``sim.servo=spring_damper`` not the servo's
+    (its spring gain is fixed in the diagram and its damping in the joints when built)."""
+    if sim_cfg.servo == "spring_damper":
+        return tuple(k for k in WORLD_KEYS if k not in ("kp_scale", "kd_scale", "effort_scale"))
+    return WORLD_KEYS
+
+
 # The hooks gaitbench_register_simulators, gaitbench_register_configs, gaitbench_check_config
 # and gaitbench_upgrade_run_config, as every simulator plugin has them.
 globals().update(
@@ -138,7 +168,7 @@ globals().update(
         DrakeSimConfig,
         check_sim_config,
         LEGACY_VALUES,
-        world_keys=WORLD_KEYS,
+        world_keys=world_keys,
     )
 )
 
