@@ -418,8 +418,9 @@ def simulator_hooks(
     They register ``factory`` as simulator ``name`` and ``schema`` as the config option
     ``sim/<name>_schema``, run ``check`` on ``cfg.sim`` when ``sim.plugin`` is ``name`` and
     refuse a ``world`` perturbation outside ``world_keys`` (those the engine applies,
-    :data:`gaitbench.world.WORLD_KEYS`, or a function of ``cfg.sim`` giving them), and give a logged run of ``name`` the ``legacy``
-    values of the keys it predates (what it ran with). A plugin module takes them as its own:
+    :data:`gaitbench.world.WORLD_KEYS`, or a function of ``cfg.sim`` giving them), and give
+    a logged run of ``name`` the ``legacy`` values of the keys it predates (what it ran with).
+    A plugin module takes them as its own:
     ``globals().update(simulator_hooks(...))``.
     """
     unknown = sorted(set(world_keys if isinstance(world_keys, tuple) else ()) - set(WORLD_KEYS))
