@@ -3,7 +3,8 @@ directly: a fixed tiny Drake sweep, then report, replay, crosscheck and export, 
 the outputs of the code before the run store (commit 6ae64d6; its random-search entries
 recaptured after random search got a stream of its own, which changes its draws; the report
 recaptured when it gained its verdict line, protocol warning, bold best row, shorter Table 3
-headers and the sentence for an empty goal ECDF, a diff of exactly those), stored in
+headers and the sentence for an empty goal ECDF, a diff of exactly those; then again for the
+bounds table and the final re-evaluation section, only those added), stored in
 ``fixtures/house_store_expected.json``. Volatile parts are left out: run ids, the store's
 path, wall times."""
 
