@@ -22,17 +22,15 @@ from omegaconf import MISSING, DictConfig
 
 from gaitbench.checkpoint import CheckpointError
 from gaitbench.checks import ranged
-from gaitbench.episode import Episode
-from gaitbench.evaluation import Evaluation
 from gaitbench.genome import GeneLayout
 from gaitbench.hookspecs import TrackerUnavailable, hookimpl
+from gaitbench.records import Episode, Evaluation, GenerationSummary, RunInfo, RunResult
 from gaitbench.robot import LEG_JOINTS
 from gaitbench.trajectory import JointTrajectory
 
 if TYPE_CHECKING:
     from pymoo.core.algorithm import Algorithm
 
-    from gaitbench.run import GenerationSummary, RunInfo, RunResult
 
 __all__ = [
     "LEG_JOINTS",
@@ -142,10 +140,10 @@ class Simulator(Protocol):
     def run_episode(self, trajectory: JointTrajectory) -> Episode:
         """Simulate ``trajectory`` until the goal, the time limit or a fall.
 
-        Return :meth:`Episode.failed` (or raise: the pipeline records it) for a trajectory that
-        cannot be simulated. ``base_path`` columns are (t, x, y, z) in the world frame; the
-        core's ``Episode.distance`` is its x at the end minus its x at the start (the robot's
-        start position, whatever the world origin is)."""
+        Return :meth:`Episode.not_simulated` (or raise: the pipeline records it) for a
+        trajectory that cannot be simulated. ``base_path`` columns are (t, x, y, z) in the
+        world frame; the core's ``Episode.distance`` is its x at the end minus its x at the
+        start (the robot's start position, whatever the world origin is)."""
         ...
 
 

@@ -7,56 +7,17 @@ cannot be pickled), and everything it returns is plain data.
 from __future__ import annotations
 
 import json
-import math
 import time
 import traceback
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass, replace
+from dataclasses import replace
 
 import numpy as np
 from omegaconf import DictConfig
 
 from gaitbench import plugins
-from gaitbench.episode import Episode
-from gaitbench.world import NOMINAL, SURVIVED, World, aggregate
-
-
-@dataclass
-class Evaluation:
-    """One chromosome's fitness and the episode figures the tracker logs."""
-
-    fitness: float
-    termination: str
-    distance: float
-    lateral_drift: float
-    sim_seconds: float
-    wall_seconds: float
-    goal_time: float | None = None
-    fall_time: float | None = None
-    tracking_rms: float = float("nan")
-    failure: str | None = None
-    #: Share of the evaluation's worlds in which the robot stayed up (goal or timeout).
-    worlds_survived: float = math.nan
-    #: With K > 1 worlds: each world's [fitness, distance, termination], JSON, in world order.
-    world_outcomes: str = ""
-    #: Filled by the run: which generation asked for it, its id, and whether it came from the cache.
-    generation: int = -1
-    chromosome_id: int = -1
-    cached: bool = False
-
-    @property
-    def failed(self) -> bool:
-        return self.termination == "failed"
-
-    @property
-    def speed(self) -> float:
-        """Forward speed (m/s) over the simulated time."""
-        return self.distance / self.sim_seconds if self.sim_seconds > 0 else 0.0
-
-    def as_row(self) -> dict:
-        row = asdict(self)
-        row["speed"] = self.speed
-        return row
+from gaitbench.records import SURVIVED, Episode, Evaluation
+from gaitbench.world import NOMINAL, World, aggregate
 
 
 class EvaluationPipeline:
@@ -85,7 +46,7 @@ class EvaluationPipeline:
             return episode
         except Exception as error:  # noqa: BLE001 - one bad individual must never kill a run
             reason = f"{type(error).__name__}: {error}".splitlines()[0]
-            episode = Episode.failed(reason, time.perf_counter() - start)
+            episode = Episode.not_simulated(reason, time.perf_counter() - start)
             episode.extra["traceback"] = traceback.format_exc(limit=3)
             return episode
 
@@ -98,19 +59,7 @@ class EvaluationPipeline:
         )
         if not np.isfinite(fitness):
             fitness, episode.failure, episode.termination = 0.0, "non-finite fitness", "failed"
-        return Evaluation(
-            fitness=float(fitness),
-            termination=episode.termination,
-            distance=episode.distance,
-            lateral_drift=episode.lateral_drift,
-            sim_seconds=episode.sim_seconds,
-            wall_seconds=episode.wall_seconds,
-            goal_time=episode.goal_time,
-            fall_time=episode.fall_time,
-            tracking_rms=episode.tracking_rms,
-            failure=episode.failure,
-            worlds_survived=float(episode.termination in SURVIVED),
-        )
+        return Evaluation.of(episode, float(fitness))
 
 
 def combine(evaluations: Sequence[Evaluation], how: str, cvar_share: float) -> Evaluation:

@@ -10,30 +10,13 @@ and fitness with only the time step changed; the engine stays behind its plugin 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
 
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
-from gaitbench.evaluation import Evaluation, EvaluationPipeline
+from gaitbench.evaluation import EvaluationPipeline
+from gaitbench.records import Evaluation, FinalCheck
 from gaitbench.simulation import final_sim_config
-
-
-@dataclass
-class FinalCheck:
-    """The re-evaluated gaits, best (by the optimisation's fitness) first."""
-
-    time_step: float
-    chromosomes: list[np.ndarray]
-    #: Each gait's evaluation during the run and at ``time_step``.
-    fast: list[Evaluation]
-    faithful: list[Evaluation]
-    wall_seconds: float
-
-    @property
-    def best_faithful(self) -> Evaluation:
-        """The best of the re-evaluated gaits at the faithful step (the run's pick)."""
-        return max(self.faithful, key=lambda e: e.fitness)
 
 
 def candidates(

@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING, Any
 import pluggy
 
 if TYPE_CHECKING:
-    from gaitbench.api import Evaluation, GenerationSummary, RunInfo
+    from gaitbench.records import Evaluation, GenerationSummary, RunInfo
 
 hookspec = pluggy.HookspecMarker("gaitbench")
 hookimpl = pluggy.HookimplMarker("gaitbench")

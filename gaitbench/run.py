@@ -23,9 +23,10 @@ from pymoo.core.problem import Problem
 from gaitbench import checkpoint as checkpoints
 from gaitbench import lineage, plugins
 from gaitbench.checks import check_section
-from gaitbench.evaluation import Evaluation, combine
-from gaitbench.final import FinalCheck, reevaluate
+from gaitbench.evaluation import combine
+from gaitbench.final import reevaluate
 from gaitbench.genome import GeneLayout
+from gaitbench.records import Evaluation, GenerationSummary, RunInfo, RunResult
 from gaitbench.results.artifacts import RunFiles
 from gaitbench.results.schema import CHECKPOINT
 from gaitbench.results.store import StoreError, open_store
@@ -38,79 +39,6 @@ class ConfigError(ValueError):
 
 class RunFailed(RuntimeError):
     """Too many evaluations failed for the run's best to mean anything: the run ends FAILED."""
-
-
-@dataclass
-class RunInfo:
-    """What lifecycle hooks see of a run. ``state`` is for trackers to keep their handles."""
-
-    cfg: DictConfig
-    layout: GeneLayout
-    seed: int
-    output_dir: Path
-    gait: Any
-    resumed: bool = False
-    state: dict = field(default_factory=dict)
-    #: The evaluations made before this start: a resumed run's checkpoint holds them.
-    evaluations: list[Evaluation] = field(default_factory=list)
-    #: Files the run wrote for trackers to send: path -> folder among the run's artifacts
-    #: ("" for the top level); filled by :class:`gaitbench.results.artifacts.RunFiles`.
-    files: dict[Path, str] = field(default_factory=dict)
-    #: What the tracker calls this run, as label -> value lines of the terminal summary.
-    tracked_as: dict[str, str] = field(default_factory=dict)
-
-
-@dataclass
-class GenerationSummary:
-    """One generation: its population's fitness and the run's counters after it."""
-
-    generation: int
-    fitness: np.ndarray
-    best_fitness: float
-    best_chromosome: np.ndarray
-    best_evaluation: Evaluation
-    evaluations_requested: int
-    episodes_simulated: int
-    wall_seconds: float
-    episode_wall_seconds: float
-    distinct_share: float
-    failures: int
-    #: Share of the generation's (evaluation, world) episodes in which the robot stayed up.
-    worlds_survived: float = float("nan")
-
-    @property
-    def stats(self) -> dict[str, float]:
-        """The per-generation metrics trackers log (Fig. 5's four curves and counters)."""
-        return {
-            "best_fitness": self.best_fitness,
-            "max_fitness": float(self.fitness.max()),
-            "mean_fitness": float(self.fitness.mean()),
-            "min_fitness": float(self.fitness.min()),
-            "evaluations": float(self.evaluations_requested),
-            "episodes_simulated": float(self.episodes_simulated),
-            "wall_seconds": self.wall_seconds,
-            "distinct_share": self.distinct_share,
-            "failures": float(self.failures),
-            "worlds_survived": self.worlds_survived,
-        }
-
-
-@dataclass
-class RunResult:
-    """What a finished run found."""
-
-    best_fitness: float
-    best_chromosome: np.ndarray
-    best_evaluation: Evaluation
-    generations: list[GenerationSummary]
-    evaluations: list[Evaluation]
-    evaluations_requested: int
-    episodes_simulated: int
-    wall_seconds: float
-    episode_wall_seconds: float
-    output_dir: Path
-    #: The best gaits re-simulated at ``sim.final_time_step`` (gaitbench.final); None when off.
-    final_check: FinalCheck | None = None
 
 
 class GaitProblem(Problem):

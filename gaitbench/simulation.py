@@ -3,7 +3,7 @@
 numpy and omegaconf only (no pydrake or mujoco import, so a MuJoCo worker never pays for
 Drake): the config fields every engine shares and their check, where an episode stops, which
 trajectories can be simulated, :class:`Supervisor`, which decides fall / goal / timeout at
-every stop and builds the :class:`~gaitbench.episode.Episode`, and :class:`Engine`, the
+every stop and builds the :class:`~gaitbench.records.Episode`, and :class:`Engine`, the
 episode loop around them. An engine plugin subclasses :class:`Engine` and only builds its
 model, loads the servo targets, resets, advances to the next stop and reads the state
 (docs/architecture.md, "Adding an engine").
@@ -23,8 +23,8 @@ from omegaconf import OmegaConf
 
 from gaitbench import robot
 from gaitbench.checks import ranged
-from gaitbench.episode import Episode
 from gaitbench.hookspecs import hookimpl
+from gaitbench.records import Episode
 from gaitbench.robot import LEG_JOINTS, STANDING_TORSO_HEIGHT, WALK_READY
 from gaitbench.trajectory import JointTrajectory
 from gaitbench.world import NOMINAL, WORLD_KEYS, World, check_world_support
@@ -178,11 +178,11 @@ def guarded_episode(
     wall_start = time.perf_counter()
     problem = trajectory_problem(trajectory)
     if problem is not None:
-        return Episode.failed(problem, time.perf_counter() - wall_start)
+        return Episode.not_simulated(problem, time.perf_counter() - wall_start)
     try:
         return simulate(trajectory, wall_start)
     except engine_errors as error:
-        return Episode.failed(f"{engine}: {error}", time.perf_counter() - wall_start)
+        return Episode.not_simulated(f"{engine}: {error}", time.perf_counter() - wall_start)
 
 
 class Supervisor:
@@ -259,6 +259,7 @@ class Supervisor:
             fall_time=self.fall_time,
             goal_time=self.goal_time,
             tracking_rms=math.sqrt(float(np.mean(self.squared_errors))),
+            cycle_seconds=self.cycle_seconds,
             extra={
                 "min_torso_height": float(self.lowest_height),
                 "max_torso_tilt_deg": math.degrees(math.acos(min(1.0, self.least_cos_tilt))),
@@ -382,7 +383,7 @@ class Engine(ABC):
                 self.set_push(force)
             self.advance_to(stop)
             if not self.state_is_finite():
-                return Episode.failed(
+                return Episode.not_simulated(
                     f"state became NaN before t = {stop:.3f} s", time.perf_counter() - wall_start
                 )
             state = self.read_state()

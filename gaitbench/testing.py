@@ -367,6 +367,7 @@ def _episode(distances: Sequence[float], termination: str, seconds: float, drift
         wall_seconds=0.1,
         fall_time=float(times[-1]) if termination == "fell" else None,
         goal_time=float(times[-1]) if termination == "goal" else None,
+        cycle_seconds=0.96,
     )
 
 
@@ -465,7 +466,7 @@ def check_fitness(
         return float(function(episode, cfg))
 
     for reason in ("SolverError: contact", "episode exceeded 300 s wall clock"):
-        scored = _score(counting, cfg, Episode.failed(reason))
+        scored = _score(counting, cfg, Episode.not_simulated(reason))
         _require(
             scored.fitness == 0.0 and scored.failed and not calls,
             kind,

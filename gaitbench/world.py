@@ -34,8 +34,6 @@ WORLD_KEYS = (
     "slope_deg",
     "posture_noise",
 )
-#: Terminations that count as surviving a world.
-SURVIVED = ("goal", "timeout")
 #: Mixed into the seed so that the worlds' stream is not the optimiser's or the population's.
 _WORLD_STREAM = 1701
 #: The largest ground slope (deg) a world may have: beyond it the robot slides off by design.

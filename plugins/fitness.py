@@ -18,8 +18,8 @@ from omegaconf import DictConfig
 
 from gaitbench import api
 from gaitbench.checks import ranged
-from gaitbench.episode import Episode
 from gaitbench.hookspecs import hookimpl
+from gaitbench.records import Episode
 
 
 @dataclass

@@ -82,11 +82,10 @@ def log_tracked_run(
     from gaitbench_plugins.mlflow.tracker import MlflowTracker
     from omegaconf import OmegaConf
 
-    from gaitbench.evaluation import Evaluation
     from gaitbench.genome import GeneLayout
     from gaitbench.plugins import make_plugin_manager
+    from gaitbench.records import Evaluation, GenerationSummary, RunInfo, RunResult
     from gaitbench.results.artifacts import RunFiles
-    from gaitbench.run import GenerationSummary, RunInfo, RunResult
 
     tracker_cfg = {"plugin": "mlflow", "tracking_uri": uri, "experiment": experiment}
     tracker_cfg |= {"run_name": None, "log_replay": False}

@@ -10,7 +10,7 @@ from gaitbench_plugins.fitness import (
 )
 from omegaconf import OmegaConf
 
-from gaitbench.episode import Episode
+from gaitbench.records import Episode
 
 CFG = OmegaConf.structured(FitnessConfig)
 

@@ -274,7 +274,9 @@ def test_run_records_are_importable_from_api():
 
     assert api.RunInfo is run.RunInfo and api.GenerationSummary is run.GenerationSummary
     assert issubclass(api.NotResumable, ValueError)
-    assert isinstance(stub_layout(), GeneLayout) and Episode.failed("x").termination == "failed"
+    assert (
+        isinstance(stub_layout(), GeneLayout) and Episode.not_simulated("x").termination == "failed"
+    )
 
 
 def test_builtin_schemas_extend_the_base_configs():

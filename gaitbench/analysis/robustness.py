@@ -16,7 +16,8 @@ from typing import Any
 
 import numpy as np
 
-from gaitbench.world import GRAVITY, NOMINAL, SURVIVED, World
+from gaitbench.records import SURVIVED
+from gaitbench.world import GRAVITY, NOMINAL, World
 
 MAP = "robustness_map.png"
 SWEEPS = "robustness_sweeps.png"

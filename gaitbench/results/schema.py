@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from gaitbench.evaluation import Evaluation
+from gaitbench.records import Evaluation
 
 # --- artifacts: file names in a run's output folder and among its tracked artifacts ----------
 
