@@ -32,7 +32,7 @@ def test_final_time_step_is_in_the_metrics_the_summary_and_the_report(cli, quick
     assert metrics[schema.FINAL_EPISODES] == 2
     assert metrics[schema.FINAL_WALL_SECONDS] > 0
     assert metrics[schema.FAITHFUL_GAP] == pytest.approx(
-        metrics[schema.FAITHFUL_BEST_FITNESS] - metrics["final_best_fitness"]
+        metrics[schema.FAITHFUL_BEST_FITNESS] - metrics[schema.FINAL_BEST]
     )
     assert metrics[schema.FAITHFUL_TOP_FITNESS] >= metrics[schema.FAITHFUL_BEST_FITNESS]
 
@@ -52,7 +52,7 @@ def test_final_time_step_is_in_the_metrics_the_summary_and_the_report(cli, quick
     (row,) = [line for line in section.splitlines() if line.startswith("| ga4")]
     cells = [cell.strip() for cell in row.strip("|").split("|")]
     assert cells[1:3] == ["1/1", "8 / 2"]
-    assert float(cells[3]) == pytest.approx(metrics["final_best_fitness"], abs=5e-4)
+    assert float(cells[3]) == pytest.approx(metrics[schema.FINAL_BEST], abs=5e-4)
     assert float(cells[4]) == pytest.approx(metrics[schema.FAITHFUL_BEST_FITNESS], abs=5e-4)
 
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 import csv
 import math
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -406,7 +407,7 @@ def test_final_reevaluation_ranks_by_the_faithful_step_when_the_steps_disagree(s
             **record.final,
             schema.FINAL_TIME_STEP: 0.002,
             schema.FAITHFUL_BEST_FITNESS: value,
-            schema.FAITHFUL_GAP: value - record.final["final_best_fitness"],
+            schema.FAITHFUL_GAP: value - record.final[schema.FINAL_BEST],
         }
         runs.append(
             replace(record, final=final, params={**record.params, "sim.time_step": "0.008"})
@@ -443,6 +444,31 @@ def test_unknown_target_exits_2(sweep, capsys):
         report.main(["nosuchid"], store=store)
     assert exit_info.value.code == 2
     assert "'nosuchid' is neither a run id nor an experiment name" in capsys.readouterr().err
+
+
+def test_sweeps_pair_across_reports_by_problem_and_seed(tmp_path, capsys):
+    """A later sweep of another optimiser on the same seeds: one report over both pairs its
+    runs with the first sweep's, is logged back to both parents, and the same run twice is
+    refused in one line."""
+    store = MemoryRunStore()
+    parent, _ = _experiment(store, "gaitbench", tmp_path, nested=True)
+    later = store.add(MemoryRun("later-sweep", "gaitbench", end_ms=40_000)).run_id
+    for seed in (0, 1):
+        job = _job("gaitbench", later, "ga4", seed, tmp_path / "files" / "later")
+        job.run_id = job.record.run_id = f"later-ga2-{seed}"
+        job.record.optimizer = job.record.tags["optimizer"] = "ga2"
+        store.add(job)
+    report.main([parent, later, "--out", str(tmp_path / "both")], store=store)
+    markdown = (tmp_path / "both" / "report.md").read_text()
+    assert set(_table_rows(markdown, "## Table 3")) == {"ga1", "ga2", "ga4"}
+    # ga2 (the later sweep) against ga1 (the first), paired on both seeds.
+    assert re.search(r"\| ga1 \| ga2 \| 2 \|", markdown)
+    for run_id in (parent, later):
+        assert any(name.startswith("report/") for name in store.runs[run_id].artifacts)
+    with pytest.raises(SystemExit) as exit_info:
+        report.main([later, later], store=store)
+    assert exit_info.value.code == 2
+    assert "are both ga2 seed 0" in capsys.readouterr().err
 
 
 def _cli(args: list[str], cwd: Path) -> subprocess.CompletedProcess:

@@ -86,6 +86,39 @@ def collect(store: RunStore, target: str) -> ReportData:
     return ReportData.of(store.sweep(target))
 
 
+def collect_many(store: RunStore, targets: Sequence[str]) -> ReportData:
+    """Several sweeps of one store as one report's runs: runs with the same problem and seed
+    pair across sweeps (a later sweep adds optimisers to an earlier one's seeds). Raises
+    :class:`StoreError` if two sweeps hold the same (problem, optimiser, seed)."""
+    from dataclasses import replace
+
+    from gaitbench.analysis.runs import problem_name
+    from gaitbench.results.store import StoreError
+
+    parts = [collect(store, target) for target in targets]
+    if len(parts) == 1:
+        return parts[0]
+    seen: dict[tuple[str, str, str], str] = {}
+    for part in parts:
+        for record in part.runs:
+            key = (problem_name(record), record.optimizer, record.seed)
+            if key in seen:
+                raise StoreError(
+                    f"runs {seen[key]} and {record.run_id} are both {key[1]} seed {key[2]} on "
+                    f"{key[0]}: report those sweeps separately"
+                )
+            seen[key] = record.run_id
+    return replace(
+        parts[0],
+        target=" + ".join(targets),
+        parent_id=None,
+        runs=[r for part in parts for r in part.runs],
+        skipped=[s for part in parts for s in part.skipped],
+        sweep_seconds=sum(part.sweep_seconds for part in parts),
+        parents=[p.parent_id for p in parts if p.parent_id],
+    )
+
+
 def _int_or(text: str) -> int:
     try:
         return int(text)

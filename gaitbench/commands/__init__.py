@@ -32,16 +32,27 @@ def fail(command: str, message: object, status: int = 2) -> NoReturn:
     raise SystemExit(status)
 
 
+def target_arguments(parser: argparse.ArgumentParser) -> None:
+    """``targets``: one sweep, or several whose runs pair by problem and seed."""
+    parser.add_argument(
+        "targets",
+        nargs="+",
+        metavar="target",
+        help="a parent run id (a multirun's sweep) or an experiment name; several: their runs "
+        "together, paired by problem and seed (e.g. a later sweep of more optimisers)",
+    )
+
+
 def collect_sweep(
     command: str, args: argparse.Namespace, store: RunStore | None
 ) -> tuple[Any, Any]:
     """``(store, sweep)``: the store ``--tracker``/``--tracking-uri`` name (or ``store``) and the
-    runs of ``args.target`` read from it; one line and exit 2 if either cannot be had."""
-    from gaitbench.analysis.report import collect
+    runs of ``args.targets`` read from it; one line and exit 2 if either cannot be had."""
+    from gaitbench.analysis.report import collect_many
     from gaitbench.results.store import StoreError, command_store
 
     try:
         store = store or command_store(args.tracker, args.tracking_uri)
-        return store, collect(store, args.target)
+        return store, collect_many(store, args.targets)
     except StoreError as error:
         fail(command, error)

@@ -15,7 +15,7 @@ import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from gaitbench.commands import collect_sweep, store_arguments
+from gaitbench.commands import collect_sweep, store_arguments, target_arguments
 
 if TYPE_CHECKING:
     from gaitbench.results.store import RunStore
@@ -27,7 +27,7 @@ def _parser() -> argparse.ArgumentParser:
         description="Write a sweep's runs in the IOHprofiler format (one folder per optimiser), "
         "read from the tracker's store, for IOHanalyzer or iohinspector.",
     )
-    parser.add_argument("target", help="a parent run id (a multirun's sweep) or an experiment name")
+    target_arguments(parser)
     store_arguments(parser)
     parser.add_argument("--out", type=Path, help="output folder (default: ./ioh/<target>)")
     return parser
@@ -57,7 +57,7 @@ def main(argv: list[str] | None = None, store: RunStore | None = None) -> None:
 
     store, data = collect_sweep("export", args, store)
     runs = [problem_run(r) for records in data.groups().values() for r in records]
-    out_dir = (args.out or Path("ioh") / re.sub(r"[^\w.-]", "_", args.target)).resolve()
+    out_dir = (args.out or Path("ioh") / re.sub(r"[^\w.-]", "_", "+".join(args.targets))).resolve()
     written = ioh_export.write(runs, out_dir, best_chromosomes(store, [r.run_id for r in runs]))
     exported = sum(1 for r in runs if r.fitness.size)
     print(

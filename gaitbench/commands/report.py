@@ -9,7 +9,7 @@ import re
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from gaitbench.commands import collect_sweep, fail, store_arguments
+from gaitbench.commands import collect_sweep, fail, store_arguments, target_arguments
 
 if TYPE_CHECKING:
     from gaitbench.results.store import RunStore
@@ -21,7 +21,7 @@ def _parser() -> argparse.ArgumentParser:
         description="Compare the optimisers of a sweep: Table 3, Fig. 5, Fig. 6 and more, "
         "read from the tracker's store; writes report.md and report.html.",
     )
-    parser.add_argument("target", help="a parent run id (a multirun's sweep) or an experiment name")
+    target_arguments(parser)
     store_arguments(parser)
     parser.add_argument("--out", type=Path, help="output folder (default: ./reports/<target>)")
     return parser
@@ -34,15 +34,16 @@ def main(argv: list[str] | None = None, store: RunStore | None = None) -> None:
     from gaitbench.results.store import StoreError
 
     store, data = collect_sweep("report", args, store)
-    out_dir = (args.out or Path("reports") / re.sub(r"[^\w.-]", "_", args.target)).resolve()
+    out_dir = args.out or Path("reports") / re.sub(r"[^\w.-]", "_", "+".join(args.targets))
+    out_dir = out_dir.resolve()
     paths = write_report(data, out_dir)
     print(f"Report: {paths['markdown']}\n        {paths['html']}")
-    if data.parent_id:
+    for parent in [data.parent_id] if data.parent_id else data.parents:
         try:
-            store.log_artifacts(data.parent_id, out_dir, ARTIFACT_PATH)
+            store.log_artifacts(parent, out_dir, ARTIFACT_PATH)
         except StoreError as error:
             fail("report", error, status=1)
-        print(f"Logged to run {data.parent_id} under artifacts/{ARTIFACT_PATH}/")
+        print(f"Logged to run {parent} under artifacts/{ARTIFACT_PATH}/")
     hint = store.browse_hint(data.experiment_id)
     if hint:
         print(hint)

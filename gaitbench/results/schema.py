@@ -326,6 +326,8 @@ class Sweep:
     sweep_seconds: float = math.nan
     #: The experiment's name (the report's title), when the store has one.
     experiment: str = ""
+    #: Of a report over several sweeps: their parent runs, which it is logged back to.
+    parents: list[str] = field(default_factory=list)
 
 
 def span_seconds(start_ms: list[int], end_ms: list[int | None]) -> float:
