@@ -590,7 +590,12 @@ def _blocks(
 ) -> list[Block]:
     groups = data.groups()
     fitnesses = sorted({r.fitness for r in data.runs})
-    logged = f"parent run `{data.parent_id}`" if data.parent_id else "no run (experiment report)"
+    if data.parent_id:
+        logged = f"parent run `{data.parent_id}`"
+    elif data.parents:
+        logged = "parent runs " + ", ".join(f"`{parent}`" for parent in data.parents)
+    else:
+        logged = "no run (experiment report)"
     blocks: list[Block] = [("h1", title(data))]
     if verdict:
         blocks.append(("verdict", verdict))
