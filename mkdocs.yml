@@ -40,6 +40,9 @@ nav:
   - Performance: performance.md
   - Results:
       - Overview: results/README.md
+      - The benchmark suite, verdict: results/suite/README.md
+      - The suite's report (MuJoCo, 4 problems): results/suite/report.md
+      - The paper problem with Drake, 7 optimisers: results/suite_paper_drake/report.md
       - Benchmark, paper problem, 15 seeds: results/suite_paper/report.md
       - The optimiser libraries, paper problem: results/suite_paper_libraries/report.md
       - Paper protocol (salehi2018): results/salehi2018/report.md
