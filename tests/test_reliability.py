@@ -291,10 +291,11 @@ class TestConcurrentRuns:
         assert runs == 5 and len(children) == 4
         per_child_params = {len(c.data.params) for c in children}
         assert len(per_child_params) == 1
-        # 9 per-generation metrics x 2 generations + fitness/best_by_evaluations x 2 + 8 finals
-        # + 7 of the final re-evaluation (Drake's default sim.final_time_step)
-        assert {len(c.data.metrics) for c in children} == {25}
-        assert points == 4 * (9 * 2 + 2 + 8 + 7)
+        # 10 per-generation metrics (worlds survived among them) x 2 generations +
+        # fitness/best_by_evaluations x 2 + 9 finals + 7 of the final re-evaluation (Drake's
+        # default sim.final_time_step)
+        assert {len(c.data.metrics) for c in children} == {10 + 1 + 9 + 7}
+        assert points == 4 * (10 * 2 + 2 + 9 + 7)
 
     def test_four_runs_started_together_in_one_directory(self, quick, tmp_path):
         """Four runs at once into one fresh store (./mlflow.db): all FINISHED, each with its own
@@ -360,7 +361,7 @@ class TestConcurrentRuns:
             assert out.returncode == 0, out.stderr[-3000:]
             runs, params, points = count_back(server.uri)
             assert runs == 1 and 20 <= params <= schema.MAX_PARAMS
-            assert points == 9 * 2 + 2 + 8 + 7
+            assert points == 10 * 2 + 2 + 9 + 7
             (run,) = runs_of(server.uri)
             assert run.info.status == "FINISHED"
             artifacts = {a.path for a in MlflowClient(server.uri).list_artifacts(run.info.run_id)}
