@@ -14,6 +14,7 @@ import inspect
 import pickle
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, cast
 
 import numpy as np
@@ -44,6 +45,7 @@ __all__ = [
     "check_gait_model",
     "check_optimizer",
     "check_simulator",
+    "processes_with",
     "stub_config",
     "stub_fitness",
     "stub_layout",
@@ -730,3 +732,16 @@ CHECKS: dict[str, Callable[..., Any]] = {
     "simulator": check_simulator,
     "gait_model": check_gait_model,
 }
+
+
+def processes_with(marker: str) -> list[int]:
+    """Live processes whose environment holds ``marker`` (Linux ``/proc``): a command started
+    with the marker in its environment and everything it started, to check none outlives it."""
+    found = []
+    for environ in Path("/proc").glob("[0-9]*/environ"):
+        try:
+            if marker.encode() in environ.read_bytes():
+                found.append(int(environ.parent.name))
+        except OSError:  # gone meanwhile, or not ours to read
+            continue
+    return found

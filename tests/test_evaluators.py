@@ -11,6 +11,7 @@ import pytest
 
 from gaitbench import plugins
 from gaitbench.config import compose
+from gaitbench.testing import processes_with
 
 SHORT = ["sim.max_seconds=2.0"]
 
@@ -95,18 +96,6 @@ def test_episode_over_the_wall_clock_limit_fails_alone(population):
         assert not any(e.failed for e in evaluator.evaluate(population[:2]))
     finally:
         evaluator.close()
-
-
-def processes_with(marker: str) -> list[int]:
-    """Live processes whose environment holds ``marker``: a command and all it started."""
-    found = []
-    for environ in Path("/proc").glob("[0-9]*/environ"):
-        try:
-            if marker.encode() in environ.read_bytes():
-                found.append(int(environ.parent.name))
-        except OSError:  # gone meanwhile, or not ours to read
-            continue
-    return found
 
 
 @pytest.mark.slow

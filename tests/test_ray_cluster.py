@@ -23,6 +23,8 @@ from pathlib import Path
 
 import pytest
 
+from gaitbench.testing import processes_with
+
 #: Seconds one `ray start` may take, and one sweep.
 START_TIMEOUT = 120
 SWEEP_TIMEOUT = 300
@@ -46,18 +48,6 @@ def free_ports(n: int) -> list[int]:
     for s in sockets:
         s.close()
     return ports
-
-
-def processes_with(marker: str) -> list[int]:
-    """Live processes whose environment holds ``marker``."""
-    found = []
-    for environ in Path("/proc").glob("[0-9]*/environ"):
-        try:
-            if marker.encode() in environ.read_bytes():
-                found.append(int(environ.parent.name))
-        except OSError:  # gone meanwhile, or not ours to read
-            continue
-    return found
 
 
 def stop_nodes(marker: str) -> list[int]:
