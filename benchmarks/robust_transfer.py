@@ -22,8 +22,9 @@ import numpy as np
 from gaitbench import plugins
 from gaitbench.analysis.stats import confidence_interval
 from gaitbench.config import compose
+from gaitbench.records import SURVIVED
 from gaitbench.run import run
-from gaitbench.world import NOMINAL, SURVIVED, draw_worlds
+from gaitbench.world import NOMINAL, draw_worlds
 
 
 def train(
