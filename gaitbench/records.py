@@ -144,6 +144,8 @@ class FinalCheck:
     fast: list[Evaluation]
     faithful: list[Evaluation]
     wall_seconds: float
+    #: Episodes simulated for it: one per gait and world.
+    episodes: int
 
     @property
     def best_faithful(self) -> Evaluation:

@@ -286,7 +286,7 @@ def run(cfg: DictConfig, extra_plugins: list[object] = ()) -> RunResult:
             result = None  # a FAILED run has no result (gaitbench_run_end's contract)
             raise RunFailed(verdict)
         if cfg.sim.get("final_time_step") is not None:
-            result.final_check = reevaluate(cfg, result.best_chromosome, progress.cache)
+            result.final_check = reevaluate(cfg, result.best_chromosome, _scored(progress))
         status = "FINISHED"
         return result
     except KeyboardInterrupt:
@@ -302,6 +302,19 @@ def run(cfg: DictConfig, extra_plugins: list[object] = ()) -> RunResult:
         finally:
             for obj in run_objects:
                 pm.unregister(obj)
+
+
+def _scored(progress: _Progress) -> list[tuple[np.ndarray, Evaluation]]:
+    """Every evaluation of the run with its genome (from the lineage's genome table); only
+    the best's when a checkpoint from before lineage carries none."""
+    if progress.lineage is None:
+        _, best, evaluation = progress.best
+        return [(best, evaluation)]
+    genomes = [np.frombuffer(key, dtype=float) for key in progress.lineage.genomes]
+    return [
+        (genomes[number], evaluation)
+        for number, evaluation in zip(progress.lineage.genome_of, progress.evaluations, strict=True)
+    ]
 
 
 def generation_worlds(cfg: DictConfig, generation: int) -> list[World]:

@@ -66,19 +66,23 @@ def test_a_bad_final_time_step_is_refused_in_one_line(cli, tmp_path, store):
 
 
 def test_candidates_are_the_best_then_the_next_best_distinct_genomes():
-    """Failed evaluations are skipped; the run's best comes first even on a tie."""
+    """Failed evaluations are skipped; the run's best comes first even on a tie; a genome
+    evaluated twice (worlds redrawn each generation) counts once, with its better value."""
     from gaitbench.evaluation import Evaluation
 
     def evaluation(fitness, termination="timeout"):
         return Evaluation(fitness, termination, 0.0, 0.0, 1.0, 0.1)
 
     genomes = [np.full(3, float(i)) for i in range(4)]
-    cache = {
-        genomes[0].tobytes(): evaluation(0.5),
-        genomes[1].tobytes(): evaluation(0.9),
-        genomes[2].tobytes(): evaluation(0.9),
-        genomes[3].tobytes(): evaluation(0.0, "failed"),
-    }
-    chosen = candidates(genomes[2], cache, 3)
+    scored = [
+        (genomes[0], evaluation(0.5)),
+        (genomes[1], evaluation(0.9)),
+        (genomes[2], evaluation(0.9)),
+        (genomes[3], evaluation(0.0, "failed")),
+        (genomes[0], evaluation(0.7)),
+        (genomes[1], evaluation(0.2)),
+    ]
+    chosen = candidates(genomes[2], scored, 3)
     assert [c[0][0] for c in chosen] == [2.0, 1.0, 0.0]
-    assert [c[0][0] for c in candidates(genomes[2], cache, 1)] == [2.0]
+    assert [c[1].fitness for c in chosen] == [0.9, 0.9, 0.7]
+    assert [c[0][0] for c in candidates(genomes[2], scored, 1)] == [2.0]

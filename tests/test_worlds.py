@@ -228,6 +228,23 @@ def test_k_worlds_run_in_parallel_and_resume_bit_identically(tmp_path):
     ]
 
 
+def test_final_re_evaluation_of_a_k_world_run_uses_the_same_worlds(tmp_path):
+    """With K worlds the final check simulates each top gait in the K worlds that scored it
+    (K episodes a gait), aggregated the same way, at the faithful step."""
+    cfg = K_WORLDS(tmp_path, "sim.final_time_step=0.0005", "sim.final_top_k=2")
+    result = run(cfg)
+    check = result.final_check
+    assert check.episodes == 2 * 3
+    assert check.fast[0] == result.best_evaluation
+    best = check.faithful[0]
+    assert len(json.loads(best.world_outcomes)) == 3
+    fine = EvaluationPipeline(compose(["sim=mujoco", "sim.max_seconds=2", "sim.time_step=0.0005"]))
+    worlds = generation_worlds(cfg, result.best_evaluation.generation)
+    again = combine([fine.evaluate(result.best_chromosome, w) for w in worlds], "mean", 0.25)
+    assert best.fitness == again.fitness
+    assert best.world_outcomes == again.world_outcomes
+
+
 def test_cli_refuses_a_push_longer_than_the_episode_in_one_line(cli, tmp_path):
     result = cli(["world=perturbed", "sim.max_seconds=2"], cwd=tmp_path)
     assert result.returncode == 2

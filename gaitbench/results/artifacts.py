@@ -19,6 +19,7 @@ from omegaconf import OmegaConf
 from gaitbench.hookspecs import hookimpl
 from gaitbench.lineage import FILE as LINEAGE_FILE
 from gaitbench.results import schema
+from gaitbench.world import perturbed_keys, world_section
 
 
 def write_evaluations(rows: list[dict], path: Path) -> Path:
@@ -175,6 +176,9 @@ class RunFiles:
             return
         for path in rendered.files:
             run.files[path] = schema.REPLAY_DIR
+        world = world_section(run.cfg)
+        if int(world.samples) > 1 or perturbed_keys(world):
+            return  # the replay is the nominal world; the run scored its best in other worlds
         logged = schema.evaluation_row(result.best_evaluation)
         for line in replay.differences(logged, rendered.evaluation):
             print(f"gaitbench: replay differs from the run's best: {line}", file=sys.stderr)

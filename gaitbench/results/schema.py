@@ -158,7 +158,7 @@ def final_metrics(check: Any) -> dict[str, float]:
     best = check.faithful[0]
     return {
         FINAL_TIME_STEP: check.time_step,
-        FINAL_EPISODES: float(len(check.faithful)),
+        FINAL_EPISODES: float(check.episodes),
         FINAL_WALL_SECONDS: check.wall_seconds,
         FAITHFUL_BEST_FITNESS: best.fitness,
         FAITHFUL_BEST_DISTANCE: best.distance,
