@@ -13,6 +13,7 @@ from typing import Any
 
 from omegaconf import MISSING, DictConfig
 
+from gaitbench.analysis.robustness import RobustnessConfig
 from gaitbench.checks import ranged
 from gaitbench.world import WorldConfig
 
@@ -57,6 +58,8 @@ class GaitbenchConfig:
     budget: BudgetConfig = field(default_factory=BudgetConfig)
     #: The worlds every evaluation's episodes run in (``conf/world/``, docs/worlds.md).
     world: WorldConfig = field(default_factory=WorldConfig)
+    #: The robustness map of the best gait, drawn at the run's end when ``at_end`` is true.
+    robustness: RobustnessConfig = field(default_factory=RobustnessConfig)
     #: MLflow run id or checkpoint path to continue from.
     resume: str | None = None
     #: Where checkpoints and per-run files go; ``null`` means Hydra's output directory.

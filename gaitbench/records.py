@@ -225,3 +225,5 @@ class RunResult:
     output_dir: Path
     #: The best gaits re-simulated at ``sim.final_time_step`` (gaitbench.final); None when off.
     final_check: FinalCheck | None = None
+    #: The survival metrics of the robustness map drawn at the end (``robustness.at_end``).
+    robustness: dict[str, float] = field(default_factory=dict)

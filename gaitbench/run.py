@@ -9,6 +9,7 @@ duplicate cache, honest counting), tracking hooks and checkpoints.
 from __future__ import annotations
 
 import inspect
+import math
 import secrets
 import time
 from collections import Counter
@@ -22,13 +23,14 @@ from pymoo.core.problem import Problem
 
 from gaitbench import checkpoint as checkpoints
 from gaitbench import lineage, plugins
+from gaitbench.analysis import robustness
 from gaitbench.checks import check_section
 from gaitbench.evaluation import combine
 from gaitbench.final import reevaluate
 from gaitbench.genome import GeneLayout
 from gaitbench.records import Evaluation, GenerationSummary, RunInfo, RunResult
 from gaitbench.results.artifacts import RunFiles
-from gaitbench.results.schema import CHECKPOINT
+from gaitbench.results.schema import CHECKPOINT, ROBUSTNESS_DIR
 from gaitbench.results.store import StoreError, open_store
 from gaitbench.world import World, check_world, draw_worlds, world_section
 
@@ -113,6 +115,9 @@ def check_config(cfg: DictConfig) -> None:
     try:
         check_section("", cfg)
         check_world(world_section(cfg), float(cfg.sim.max_seconds))
+        if cfg.get("robustness") is not None:  # the push's end matters only if it runs
+            episode = float(cfg.sim.max_seconds) if cfg.robustness.at_end else math.inf
+            robustness.check_grid(robustness.grid_of(cfg.robustness), episode)
         plugins.plugin_manager().hook.gaitbench_check_config(cfg=cfg)
     except ValueError as error:
         raise ConfigError(str(error)) from None
@@ -287,6 +292,8 @@ def run(cfg: DictConfig, extra_plugins: list[object] = ()) -> RunResult:
             raise RunFailed(verdict)
         if cfg.sim.get("final_time_step") is not None:
             result.final_check = reevaluate(cfg, result.best_chromosome, _scored(progress))
+        if cfg.get("robustness") is not None and cfg.robustness.at_end:
+            result.robustness = _robustness_map(info, result.best_chromosome, evaluator)
         status = "FINISHED"
         return result
     except KeyboardInterrupt:
@@ -302,6 +309,19 @@ def run(cfg: DictConfig, extra_plugins: list[object] = ()) -> RunResult:
         finally:
             for obj in run_objects:
                 pm.unregister(obj)
+
+
+def _robustness_map(info: RunInfo, best: np.ndarray, evaluator: Any) -> dict[str, float]:
+    """``robustness.at_end``: the best gait's map on the run's own evaluator, its files in the
+    run's ``robustness/`` folder (logged with the run's other files); its metrics returned."""
+    grid = robustness.grid_of(info.cfg.robustness)
+    table = robustness.simulate(robustness.gaits_of(info.gait, best), grid, evaluator)
+    name = f"{info.cfg.optimizer.get('name', info.cfg.optimizer.plugin)}, seed {info.seed}"
+    folder = info.output_dir / ROBUSTNESS_DIR
+    paths, metrics = robustness.write(table, grid, folder, robustness.title(name, info.cfg))
+    for path in paths:
+        info.files[path] = ROBUSTNESS_DIR
+    return metrics
 
 
 def _scored(progress: _Progress) -> list[tuple[np.ndarray, Evaluation]]:

@@ -120,6 +120,11 @@ BAD = {
     "world.push_time": "[3,1]",
     "world.slope_deg": "[0,30]",
     "world.posture_noise": "-0.1",
+    "robustness.friction": "[0,1]",
+    "robustness.push": "[-0.2]",
+    "robustness.payload": "[]",
+    "robustness.slope_deg": "[.nan]",
+    "robustness.push_start": "-1",
 }
 
 #: Leaf keys (or prefixes ending in ".") for which any value of the schema's type is valid.
@@ -129,6 +134,7 @@ ANY_VALUE = {
     "tracker.run_name": "a free label shown in MLflow; null names the run after optimiser+seed",
     "optimizer.name": "a free label (tags, report rows); which algorithm runs is `plugin`",
     "problem.name": "a free label (tag, report sections); what the problem is, the other keys say",
+    "robustness.at_end": "a boolean: whether the run draws the map at its end",
     "evaluator.address": "Ray's own address syntax (null, auto, ray://host:port): Ray parses it",
     "optimizer.options.": "the baselines' keyword arguments, passed unchanged to pymoo "
     "(BaselineConfig.options is a free-form mapping); pymoo accepts unknown ones silently, so "

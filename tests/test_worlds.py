@@ -309,3 +309,69 @@ def test_robustness_command_maps_a_real_run(cli, tmp_path, store):
     last = bad.stderr.strip().splitlines()[-1]
     assert bad.returncode == 2 and "Traceback" not in bad.stderr
     assert last.startswith("gaitbench robustness: error: --push-start=9: the push ends")
+
+
+def test_robustness_map_at_the_end_of_a_run(cli, tmp_path, store):
+    """``robustness.at_end=true``: the run maps its own best gait on its evaluator and logs
+    the CSV, both figures and the survival metrics with its other files."""
+    from mlflow.tracking import MlflowClient
+
+    from gaitbench.results import schema
+
+    grid = ["robustness.friction=[0.05,1]", "robustness.push=[0,1]"]
+    grid += ["robustness.payload=[0]", "robustness.slope_deg=[0]", "robustness.push_start=1"]
+    result = cli(
+        [
+            "sim=mujoco",
+            "optimizer.pop_size=4",
+            "optimizer.generations=1",
+            "sim.max_seconds=3",
+            "evaluator=serial",
+            "robustness.at_end=true",
+            *grid,
+            f"tracker.tracking_uri={store}",
+            f"output_dir={tmp_path}/out",
+        ],
+        cwd=tmp_path,
+    )
+    assert result.returncode == 0, result.stderr
+    client = MlflowClient(store)
+    (tracked,) = client.search_runs([client.get_experiment_by_name("gaitbench").experiment_id])
+    metrics = tracked.data.metrics
+    names = {a.path for a in client.list_artifacts(tracked.info.run_id, "robustness")}
+    assert names == {
+        f"robustness/{n}" for n in ("robustness.csv", "robustness_map.png", "robustness_sweeps.png")
+    }
+    with (tmp_path / "out" / "robustness" / "robustness.csv").open() as file:
+        rows = list(csv.DictReader(file))
+    assert len(rows) == 2 * (2 * 2 * 2 + 1 + 1)
+    for gait in ("best", "reference"):
+        mapped = [r for r in rows if r["gait"] == gait and r["sweep"] == "map"]
+        share = np.mean([int(r["survived"]) for r in mapped])
+        assert metrics[f"robustness_survival_{gait}"] == pytest.approx(share)
+    # The nominal cell is the run's own episode of its best gait.
+    (nominal,) = [r for r in rows if r["gait"] == "best" and r["sweep"] == "payload"]
+    assert float(nominal["fitness"]) == metrics[schema.FINAL_BEST]
+
+
+@pytest.mark.parametrize(
+    ("override", "named"),
+    [
+        ("robustness.friction=[0,1]", "robustness.friction=[0.0, 1.0] is refused"),
+        ("robustness.push=[]", "robustness.push=[] is refused"),
+        ("robustness.push_start=14.95", "robustness.push_start=14.95: the push ends at 15.05 s"),
+    ],
+)
+def test_a_bad_robustness_grid_is_refused_in_one_line(cli, tmp_path, override, named):
+    result = cli([override, "robustness.at_end=true"], cwd=tmp_path)
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and named in lines[0], result.stderr
+    assert not (tmp_path / "mlflow.db").exists()
+
+
+def test_the_robustness_command_refuses_a_bad_grid_in_one_line(cli, tmp_path):
+    result = cli(["robustness", "0123abcd", "--friction", "0,1"], cwd=tmp_path)
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and "--friction=[0.0, 1.0] is refused" in lines[0], result.stderr

@@ -2,21 +2,25 @@
 
 The grid is deterministic (no draws): friction x lateral push impulse (each cell pushed once
 to the left and once to the right), and one-key sweeps of payload and forward slope. Each
-gait is simulated in every world of the grid; :func:`rows` tabulates the outcomes,
-:func:`draw` makes the map (survival and distance per gait) and the sweeps.
+gait is simulated in every world of the grid (:func:`simulate`, one batch on an evaluator);
+:func:`rows` tabulates the outcomes, :func:`write` saves the CSV, the map (survival and
+distance per gait) and the sweeps. Both the ``robustness`` command and a run's end
+(``robustness.at_end=true``) use these.
 """
 
 from __future__ import annotations
 
 import csv
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from gaitbench.checks import ranged
 from gaitbench.records import SURVIVED
+from gaitbench.results import schema
 from gaitbench.world import GRAVITY, NOMINAL, World
 
 MAP = "robustness_map.png"
@@ -72,6 +76,91 @@ class Grid:
             world = World(gravity=gravity) if degrees else NOMINAL
             cells.append(({"sweep": "slope", "slope_deg": degrees}, world))
         return cells
+
+
+@dataclass
+class RobustnessConfig:
+    """The ``robustness`` section: the map a run draws of its best gait at its end when
+    ``at_end`` (the grid's defaults are :class:`Grid`'s)."""
+
+    at_end: bool = False
+    friction: list[float] = field(default_factory=lambda: list(Grid.friction))
+    push: list[float] = field(default_factory=lambda: list(Grid.push))
+    payload: list[float] = field(default_factory=lambda: list(Grid.payload))
+    slope_deg: list[float] = field(default_factory=lambda: list(Grid.slope_deg))
+    push_start: float = ranged(Grid.push_start, ge=0)
+
+
+def grid_of(section: Any) -> Grid:
+    """The :class:`Grid` a ``robustness`` config section describes."""
+    return Grid(
+        friction=tuple(float(v) for v in section.friction),
+        push=tuple(float(v) for v in section.push),
+        payload=tuple(float(v) for v in section.payload),
+        slope_deg=tuple(float(v) for v in section.slope_deg),
+        push_start=float(section.push_start),
+    )
+
+
+def check_grid(grid: Grid, max_seconds: float, names: dict[str, str] | None = None) -> None:
+    """Raise ValueError naming the first list that is empty or unphysical, or a push that
+    would end after an episode of ``max_seconds``; ``names`` are how the user spelt the keys
+    (default: ``robustness.<field>``)."""
+
+    def name(key: str) -> str:
+        return (names or {}).get(key, f"robustness.{key}")
+
+    for key, values, low, strict in (
+        ("friction", grid.friction, 0.0, True),
+        ("push", grid.push, 0.0, False),
+        ("payload", grid.payload, 0.0, False),
+        ("slope_deg", grid.slope_deg, -math.inf, False),
+    ):
+        bad = not values or not all(math.isfinite(v) for v in values)
+        bad = bad or any(v <= low if strict else v < low for v in values)
+        if bad:
+            allowed = f"{'>' if strict else '>='} {low:g}" if math.isfinite(low) else "finite"
+            raise ValueError(
+                f"{name(key)}={list(values)} is refused; allowed: a non-empty list, each {allowed}"
+            )
+    push_end = grid.push_start + grid.push_seconds
+    if push_end > max_seconds:
+        raise ValueError(
+            f"{name('push_start')}={grid.push_start:g}: the push ends at {push_end:g} s, after "
+            f"the episode's sim.max_seconds={max_seconds:g}"
+        )
+
+
+def gaits_of(gait_model: Any, best: np.ndarray) -> dict[str, np.ndarray]:
+    """The gaits a map shows: the best, and the gait model's reference walk if it has one."""
+    gaits = {"best": np.asarray(best, dtype=float)}
+    if hasattr(gait_model, "reference"):
+        gaits["reference"] = np.asarray(gait_model.reference(), dtype=float)
+    return gaits
+
+
+def simulate(gaits: dict[str, np.ndarray], grid: Grid, evaluator: Any) -> list[dict]:
+    """Every gait in every world of ``grid``, as one batch on ``evaluator``: the table's rows."""
+    cells = grid.worlds()
+    batch = np.array([x for x in gaits.values() for _ in cells])
+    evaluations = evaluator.evaluate(batch, [world for _ in gaits for _, world in cells])
+    table = []
+    for index, name in enumerate(gaits):
+        table += rows(name, cells, evaluations[index * len(cells) : (index + 1) * len(cells)])
+    return table
+
+
+def title(name: str, cfg: Any) -> str:
+    """The figures' title: the run's ``name``, its engine, how long its episodes are."""
+    return f"{name} ({cfg.sim.plugin}, {cfg.sim.max_seconds:g}-s episodes)"
+
+
+def write(table: list[dict], grid: Grid, folder: Path, title: str) -> tuple[list[Path], dict]:
+    """The CSV and both figures in ``folder``, and each gait's survival metric."""
+    gaits = list(dict.fromkeys(r["gait"] for r in table))
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = [write_csv(table, folder / TABLE), *draw(table, grid, gaits, folder, title)]
+    return paths, {schema.robustness_metric(g): survival(table, g) for g in gaits}
 
 
 def rows(gait: str, cells: list[tuple[dict[str, Any], World]], evaluations: list[Any]) -> list:

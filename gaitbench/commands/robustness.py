@@ -12,6 +12,7 @@ of the map's episodes survived). See docs/worlds.md.
 from __future__ import annotations
 
 import argparse
+import math
 import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -24,6 +25,16 @@ from gaitbench.results import schema
 
 if TYPE_CHECKING:
     from gaitbench.results.store import RunStore
+
+
+#: How this command spells the grid's keys, for its one-line refusals.
+FLAGS = {
+    "friction": "--friction",
+    "push": "--push",
+    "payload": "--payload",
+    "slope_deg": "--slope",
+    "push_start": "--push-start",
+}
 
 
 class RobustnessError(Exception):
@@ -75,42 +86,28 @@ def _parser() -> argparse.ArgumentParser:
 def evaluate_grid(run_cfg, best: dict, grid, evaluator_name: str, workers: int) -> list[dict]:
     """The rows of every gait (best, and the reference if the gait model has one) x world."""
     from gaitbench import plugins
-    from gaitbench.analysis.robustness import rows
+    from gaitbench.analysis.robustness import check_grid, gaits_of, simulate
     from gaitbench.commands.crosscheck import chromosome
     from gaitbench.run import ConfigError, check_config
 
     try:
         check_config(run_cfg)
-    except ConfigError as error:
+        check_grid(grid, float(run_cfg.sim.max_seconds), FLAGS)
+    except (ConfigError, ValueError) as error:
         raise RobustnessError(str(error)) from None
-    push_end = grid.push_start + grid.push_seconds
-    if push_end > float(run_cfg.sim.max_seconds):
-        raise RobustnessError(
-            f"--push-start={grid.push_start:g}: the push ends at {push_end:g} s, after the "
-            f"episode's {run_cfg.sim.max_seconds:g} s"
-        )
     gait = plugins.get("gait_model", run_cfg.gait.plugin)(run_cfg.gait)
-    gaits = {"best": chromosome(best, list(gait.layout.names))}
-    if hasattr(gait, "reference"):
-        gaits["reference"] = np.asarray(gait.reference(), dtype=float)
-    cells = grid.worlds()
+    gaits = gaits_of(gait, chromosome(best, list(gait.layout.names)))
     cfg = OmegaConf.merge(run_cfg, {"evaluator": {"plugin": evaluator_name, "workers": workers}})
     evaluator = plugins.get("evaluator", evaluator_name)(cfg)
     try:
-        batch = np.array([x for x in gaits.values() for _ in cells])
-        worlds = [world for _ in gaits for _, world in cells]
-        evaluations = evaluator.evaluate(batch, worlds)
+        return simulate(gaits, grid, evaluator)
     finally:
         evaluator.close()
-    table = []
-    for index, name in enumerate(gaits):
-        table += rows(name, cells, evaluations[index * len(cells) : (index + 1) * len(cells)])
-    return table
 
 
 def main(argv: list[str] | None = None, store: RunStore | None = None) -> None:
     """``python -m gaitbench robustness``: exit 2 with one line on a user error."""
-    from gaitbench.analysis.robustness import TABLE, Grid, draw, survival, write_csv
+    from gaitbench.analysis.robustness import Grid, check_grid, title, write
     from gaitbench.commands.crosscheck import CrosscheckError
     from gaitbench.results.store import StoreError, command_store, load_best
 
@@ -122,8 +119,10 @@ def main(argv: list[str] | None = None, store: RunStore | None = None) -> None:
         slope_deg=args.slope,
         push_start=args.push_start,
     )
-    if min(grid.friction) <= 0 or min(grid.push) < 0 or min(grid.payload) < 0:
-        fail("robustness", "--friction must be > 0, --push and --payload >= 0")
+    try:
+        check_grid(grid, math.inf, FLAGS)  # the episode's length is checked once it is known
+    except ValueError as error:
+        fail("robustness", error)
     try:
         store = store or command_store(args.tracker, args.tracking_uri)
         with tempfile.TemporaryDirectory() as tmp:
@@ -132,15 +131,8 @@ def main(argv: list[str] | None = None, store: RunStore | None = None) -> None:
             if args.seconds is not None:
                 run_cfg.sim.max_seconds = float(args.seconds)
             table = evaluate_grid(run_cfg, best, grid, args.evaluator, args.workers)
-            gaits = list(dict.fromkeys(r["gait"] for r in table))
             out = folder / schema.ROBUSTNESS_DIR
-            out.mkdir()
-            title = (
-                f"run {args.run_id[:8]} ({run_cfg.sim.plugin}, "
-                f"{run_cfg.sim.max_seconds:g}-s episodes)"
-            )
-            paths = [write_csv(table, out / TABLE), *draw(table, grid, gaits, out, title)]
-            metrics = {schema.robustness_metric(g): survival(table, g) for g in gaits}
+            paths, metrics = write(table, grid, out, title(f"run {args.run_id[:8]}", run_cfg))
             store.log_metrics(args.run_id, metrics)
             store.log_artifacts(args.run_id, out, schema.ROBUSTNESS_DIR)
             if args.output is not None:
@@ -150,7 +142,7 @@ def main(argv: list[str] | None = None, store: RunStore | None = None) -> None:
     except (RobustnessError, CrosscheckError, StoreError) as error:
         fail("robustness", error)
     print(f"run {args.run_id}: {len(table)} episodes in {run_cfg.sim.plugin}")
-    for gait in gaits:
+    for gait in dict.fromkeys(r["gait"] for r in table):
         picked = [r for r in table if r["gait"] == gait and r["sweep"] == "map"]
         print(
             f"  {gait:<9} survived {metrics[schema.robustness_metric(gait)]:.0%} of the map, "

@@ -132,6 +132,7 @@ def summary_metrics(result: Any) -> dict[str, float]:
         RUN_SECONDS: result.wall_seconds,
         EPISODE_SECONDS: result.episode_wall_seconds,
         **(final_metrics(result.final_check) if result.final_check is not None else {}),
+        **result.robustness,
     }
     if best.goal_time is not None:
         metrics[GOAL_TIME] = best.goal_time
