@@ -9,10 +9,17 @@ run's seed), in the breeding engine, and the crosscheck in the other engine (nom
 and the first ``--other-worlds`` held-out worlds). Writes a JSON and prints the paired table.
 
     python benchmarks/robust_transfer.py --out docs/results/robust [--seeds 10] [--sim mujoco]
+    python benchmarks/robust_transfer.py --table docs/results/robust/results.json
+
+``--table`` prints the paired Markdown table of a results file: per measure the mean ± 95 %
+interval (Eq. 4) of each arm and of the paired difference, the seeds robust won, the two-sided
+Wilcoxon signed-rank p (zsplit, exact or permutation as the suite's tests), Holm over the
+measures, and Cohen's d_z.
 """
 
 import argparse
 import json
+import math
 import tempfile
 import time
 from pathlib import Path
@@ -20,6 +27,15 @@ from pathlib import Path
 import numpy as np
 
 from gaitbench import plugins
+from gaitbench.analysis.benchmark import (
+    ALPHA,
+    ZERO_METHOD,
+    cohen_dz,
+    detectable_effect,
+    holm,
+    seeds_needed,
+    wilcoxon_method,
+)
 from gaitbench.analysis.stats import confidence_interval
 from gaitbench.config import compose
 from gaitbench.records import SURVIVED
@@ -77,9 +93,76 @@ def summary(values: list[float]) -> str:
     return f"{mean:.3f} ± {half:.3f}"
 
 
+def table(path: Path) -> None:
+    """The paired Markdown table of a ``results.json``."""
+    from scipy import stats
+
+    saved = json.loads(path.read_text())
+    own, other = saved["args"]["sim"], saved["args"]["other"]
+    runs = saved["runs"]
+    nominal = [r for r in runs if r["world"] == "nominal"]
+    robust = [r for r in runs if r["world"] == "perturbed"]
+    measures = {
+        f"{own}, nominal world: fitness": lambda r: r["nominal"]["fitness"],
+        f"{own}, {saved['args']['held_out']} held-out worlds: survival": lambda r: r[
+            "held_out_survival"
+        ],
+        f"{own}, held-out worlds: distance (m)": lambda r: r["held_out_distance"],
+        f"{own}, held-out worlds: fitness": lambda r: r["held_out_fitness"],
+        f"{other}, nominal world: fitness": lambda r: r["other_nominal"]["fitness"],
+        f"{other} − {own} fitness, nominal world (transfer gap)": lambda r: (
+            r["other_nominal"]["fitness"] - r["nominal"]["fitness"]
+        ),
+        f"{other}, {saved['args']['other_worlds']} held-out worlds: survival": lambda r: r[
+            "other_survival"
+        ],
+    }
+    rows, pvalues = [], []
+    for name, value in measures.items():
+        a = np.array([value(r) for r in nominal])
+        b = np.array([value(r) for r in robust])
+        d = b - a
+        p = math.nan
+        if np.any(d != 0):
+            p = float(
+                stats.wilcoxon(b, a, zero_method=ZERO_METHOD, method=wilcoxon_method(d)).pvalue
+            )
+        wins = f"{int(np.sum(d > 0))}/{d.size}" + (
+            f" ({int(np.sum(d == 0))} tie)" if np.any(d == 0) else ""
+        )
+        rows.append([name, summary(a), summary(b), summary(d), wins, p, cohen_dz(b, a)])
+        pvalues.append(p)
+    print(
+        "| per best gait | nominal optimisation | robust optimisation | robust − nominal "
+        "| robust better | Wilcoxon p | p Holm | d_z | seeds for 80 % power |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|")
+    for row, p_holm in zip(rows, holm(pvalues), strict=True):
+        name, a, b, d, wins, p, dz = row
+        needed = seeds_needed(dz, ALPHA)
+        print(
+            f"| {name} | {a} | {b} | {d} | {wins} | {p:.3g} | {p_holm:.3g} | {dz:+.2f} "
+            f"| {needed:.0f} |"
+        )
+    n = len(nominal)
+    print(
+        f"\nwith {n} paired seeds the Wilcoxon test detects d_z >= "
+        f"{detectable_effect(n, ALPHA):.2f} with 80 % power at alpha = {ALPHA}"
+    )
+    for label, picked in (("nominal", nominal), ("robust", robust)):
+        up = sum(r["other_nominal"]["termination"] in SURVIVED for r in picked)
+        episodes = np.mean([r["episodes"] for r in picked])
+        wall = np.mean([r["wall_seconds"] for r in picked])
+        print(
+            f"{label}: {other} nominal world stays up {up}/{len(picked)}; "
+            f"{episodes:.0f} episodes and {wall:.0f} s a run"
+        )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser()
-    parser.add_argument("--out", type=Path, required=True)
+    parser.add_argument("--table", type=Path, help="print the table of this results.json")
+    parser.add_argument("--out", type=Path)
     parser.add_argument("--sim", default="mujoco")
     parser.add_argument("--other", default="drake")
     parser.add_argument("--seeds", type=int, default=10)
@@ -90,6 +173,11 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--override", action="append", default=[], help="e.g. a smoke test's")
     args = parser.parse_args()
+    if args.table is not None:
+        table(args.table)
+        return
+    if args.out is None:
+        parser.error("--out is required (or --table)")
     args.out.mkdir(parents=True, exist_ok=True)
 
     runs = []
