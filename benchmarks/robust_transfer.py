@@ -93,13 +93,20 @@ def summary(values: list[float]) -> str:
     return f"{mean:.3f} ± {half:.3f}"
 
 
-def table(path: Path) -> None:
-    """The paired Markdown table of a ``results.json``."""
+def table(paths: list[Path]) -> None:
+    """The paired Markdown table of one or more ``results.json`` of the same protocol."""
     from scipy import stats
 
-    saved = json.loads(path.read_text())
+    files = [json.loads(path.read_text()) for path in paths]
+    saved = files[0]
+    keys = ("sim", "other", "samples", "held_out", "held_out_seed", "other_worlds", "override")
+    if any({k: f["args"][k] for k in keys} != {k: saved["args"][k] for k in keys} for f in files):
+        raise SystemExit(f"robust_transfer: {paths} differ in protocol ({', '.join(keys)})")
+    runs = [r for f in files for r in f["runs"]]
+    seeds = [r["seed"] for r in runs if r["world"] == "nominal"]
+    if len(set(seeds)) != len(seeds):
+        raise SystemExit(f"robust_transfer: a seed appears twice in {paths}")
     own, other = saved["args"]["sim"], saved["args"]["other"]
-    runs = saved["runs"]
     nominal = [r for r in runs if r["world"] == "nominal"]
     robust = [r for r in runs if r["world"] == "perturbed"]
     measures = {
@@ -161,11 +168,14 @@ def table(path: Path) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser()
-    parser.add_argument("--table", type=Path, help="print the table of this results.json")
+    parser.add_argument(
+        "--table", type=Path, nargs="+", help="print the table of these results.json (seeds joined)"
+    )
     parser.add_argument("--out", type=Path)
     parser.add_argument("--sim", default="mujoco")
     parser.add_argument("--other", default="drake")
     parser.add_argument("--seeds", type=int, default=10)
+    parser.add_argument("--first-seed", type=int, default=0, help="seeds first..first+seeds-1")
     parser.add_argument("--samples", type=int, default=4)
     parser.add_argument("--held-out", type=int, default=50)
     parser.add_argument("--held-out-seed", type=int, default=1000)
@@ -182,7 +192,7 @@ def main() -> None:
 
     runs = []
     with tempfile.TemporaryDirectory() as folder:
-        for seed in range(args.seeds):
+        for seed in range(args.first_seed, args.first_seed + args.seeds):
             for world in ("nominal", "perturbed"):
                 runs.append(
                     train(
