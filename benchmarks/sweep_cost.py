@@ -40,6 +40,8 @@ from collections import defaultdict
 from dataclasses import dataclass
 from pathlib import Path
 
+from gaitbench.results import schema
+
 DEFAULT_SWEEP = [
     "sim=mujoco,drake",
     "problem=paper,uniform",
@@ -106,7 +108,7 @@ def run_sweep(overrides: list[str], workers: int, folder: Path) -> tuple[float, 
                 problem=run.data.tags["problem"],
                 engine=run.data.tags["sim"],
                 pop_size=int(run.data.params["optimizer.pop_size"]),
-                loop_seconds=run.data.metrics["run_wall_seconds"],
+                loop_seconds=schema.canonical(run.data.metrics)[schema.RUN_SECONDS],
                 generations=[by_generation[g] for g in sorted(by_generation)],
                 requested=len(evaluations),
             )
