@@ -49,3 +49,4 @@ nav:
       - Paper protocol, 10 seeds: results/salehi2018_10seeds/report.md
       - Speed preset: results/speed/report.md
       - Robust gaits, nominal vs perturbed worlds: results/robust/README.md
+      - Robust gaits bred in Drake, crosschecked in MuJoCo: results/robust_drake/README.md
