@@ -10,12 +10,14 @@ shared 2-core machine slow the wall clock.
 ``--compare`` instead measures today's default and each speed candidate of issue 20
 (``servo=spring_damper``, ``integration_scheme=cenic``) side by side in this one process: the
 reference walk's CPU time per candidate, the candidates taken in turn within every repeat so
-that they share the VM's phase. ``--callgrind N`` adds, per candidate, valgrind's instruction
+that they share the VM's phase; ``--candidate key=value,key=value`` adds one (e.g. CENIC with
+re-tuned contact), once per use. ``--callgrind N`` adds, per candidate, valgrind's instruction
 count per step over N steps of walking (after 2 s of it; valgrind must be on PATH), which
 does not depend on the phase.
 
     python benchmarks/drake_speed.py [--cpu 1] [--repeats 5] [sim overrides, e.g. time_step=0.01]
     python benchmarks/drake_speed.py --compare [--callgrind 25] [--cpu 1] [--repeats 5]
+        [--candidate integration_scheme=cenic,point_contact_stiffness=1e5]
 """
 
 import argparse
@@ -94,13 +96,13 @@ def walking_config(overrides: dict):
     return default_sim_config(**{"goal_distance": 1e3, "max_seconds": SECONDS, **overrides})
 
 
-def compare(repeats: int) -> None:
+def compare(repeats: int, candidates: dict[str, dict]) -> None:
     """The reference walk's CPU cost per candidate, side by side, one candidate after the
     other within each repeat."""
     gait = make_gait_model(default_gait_config())
     reference = gait.trajectory(gait.reference(), SECONDS)
-    simulators = {name: DrakeSimulator(walking_config(o)) for name, o in CANDIDATES.items()}
-    cpus: dict[str, list[float]] = {name: [] for name in CANDIDATES}
+    simulators = {name: DrakeSimulator(walking_config(o)) for name, o in candidates.items()}
+    cpus: dict[str, list[float]] = {name: [] for name in candidates}
     episodes = {}
     for _ in range(repeats):
         for name, simulator in simulators.items():
@@ -153,18 +155,18 @@ def counted_instructions(steps: int, overrides: dict) -> int:
         return int(total.split()[1])
 
 
-def callgrind(steps: int) -> None:
+def callgrind(steps: int, candidates: dict[str, dict]) -> None:
     """Instructions per walking step of each candidate: the count of WARM_SECONDS of walking
     and ``steps`` more, minus that of WARM_SECONDS alone (the episode is deterministic), over
     ``steps``. Two valgrind processes at a time."""
-    jobs = [(n, overrides) for overrides in CANDIDATES.values() for n in (0, steps)]
+    jobs = [(n, overrides) for overrides in candidates.values() for n in (0, steps)]
     with ThreadPoolExecutor(2) as pool:
         counts = list(pool.map(lambda job: counted_instructions(*job), jobs))
     print(f"callgrind, instructions per step over {steps} steps after {WARM_SECONDS:g} s walking:")
     print("| candidate | instructions per step (M) | vs default |")
     print("|---|---|---|")
     base = None
-    for index, name in enumerate(CANDIDATES):
+    for index, name in enumerate(candidates):
         per_step = (counts[2 * index + 1] - counts[2 * index]) / steps
         base = base or per_step
         print(f"| {name} | {per_step / 1e6:.2f} | {100 * (base / per_step - 1):+.0f} % |")
@@ -176,6 +178,12 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--compare", action="store_true", help="the candidates side by side")
     parser.add_argument("--callgrind", type=int, default=0, help="with --compare: steps to count")
+    parser.add_argument(
+        "--candidate",
+        action="append",
+        default=[],
+        help="with --compare: one more candidate, as key=value,key=value sim overrides",
+    )
     parser.add_argument("--walk-steps", type=int, default=None, help=argparse.SUPPRESS)
     parser.add_argument("overrides", nargs="*", help="sim settings as key=value")
     args = parser.parse_args()
@@ -190,9 +198,12 @@ def main() -> None:
         walk_steps(args.walk_steps, overrides)
         return
     if args.compare:
-        compare(args.repeats)
+        candidates = dict(CANDIDATES)
+        for extra in args.candidate:
+            candidates[extra.replace(",", " ")] = dict(i.split("=", 1) for i in extra.split(","))
+        compare(args.repeats, candidates)
         if args.callgrind:
-            callgrind(args.callgrind)
+            callgrind(args.callgrind, candidates)
         return
     cfg = walking_config(overrides)
 

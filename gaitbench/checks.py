@@ -87,7 +87,11 @@ def check_section(path: str, node: DictConfig) -> None:
             continue
         value = node[key]
         allowed = fields[key].metadata.get(RANGE)
-        if allowed is not None and not allowed.allows(value):
-            raise ValueError(f"{name}={value!r} is out of range; allowed: {allowed.describe()}")
+        # A field whose default is None is Optional: null passes (OmegaConf's type check
+        # already refuses null on any other field), and the message says it is allowed.
+        optional = fields[key].default is None
+        if allowed is not None and not (optional and value is None) and not allowed.allows(value):
+            describe = ("null or " if optional else "") + allowed.describe()
+            raise ValueError(f"{name}={value!r} is out of range; allowed: {describe}")
         if isinstance(value, DictConfig):
             check_section(name, value)

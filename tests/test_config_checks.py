@@ -45,6 +45,8 @@ BAD = {
     "sim.cone": "nope",
     "sim.integrator": "nope",
     "sim.integration_scheme": "nope",
+    "sim.point_contact_stiffness": "0",
+    "sim.hunt_crossley_dissipation": "-1",
     "sim.friction": "0",
     "sim.goal_distance": "0",
     "sim.max_seconds": "0",
@@ -252,6 +254,10 @@ class TestRefusedByTheCli:
             (["gait.step_seconds=0"], ["gait.step_seconds=0", "> 0"]),
             (["gait.step_seconds=-1"], ["gait.step_seconds=-1", "> 0"]),
             (["max_failed_share=1.5"], ["max_failed_share=1.5", "<= 1"]),
+            (
+                ["sim.point_contact_stiffness=-1e5"],
+                ["sim.point_contact_stiffness=-100000.0", "null or > 0"],
+            ),
         ],
         ids=lambda v: " ".join(v) if isinstance(v, list) else None,
     )

@@ -299,3 +299,39 @@ class TestEpisodes:
         assert episode.termination == "goal"
         assert episode.goal_time < 15.0
         assert episode.distance >= 1.70
+
+
+class TestContactParameters:
+    """``point_contact_stiffness`` and ``hunt_crossley_dissipation`` on the foot contact."""
+
+    @staticmethod
+    def walk(**overrides):
+        """Two seconds of the reference walk (the start ramp and the first steps)."""
+        from gaitbench_plugins.poly_tfs import default_gait_config, make_gait_model
+
+        gait = make_gait_model(default_gait_config())
+        cfg = default_sim_config(max_seconds=2.0, **overrides)
+        return DrakeSimulator(cfg).run_episode(gait.trajectory(gait.reference(), 2.0))
+
+    @pytest.mark.parametrize("scheme", ["discrete", "cenic"])
+    def test_null_is_todays_contact_and_a_changed_stiffness_is_not(self, scheme):
+        """Null keys are bit-identical to keys not given and to SceneGraph's defaults written
+        out (5e5 N/m for the pair, 50 s/m); a softer contact walks differently."""
+        today = self.walk(integration_scheme=scheme)
+        for contact in (
+            {"point_contact_stiffness": None, "hunt_crossley_dissipation": None},
+            {"point_contact_stiffness": 5e5, "hunt_crossley_dissipation": 50.0},
+        ):
+            same = self.walk(integration_scheme=scheme, **contact)
+            np.testing.assert_array_equal(same.base_path, today.base_path)
+        softer = self.walk(integration_scheme=scheme, point_contact_stiffness=3e4)
+        assert softer.distance != today.distance
+        assert not np.array_equal(softer.base_path, today.base_path)
+
+    def test_the_dissipation_acts_on_cenic_only(self):
+        """Hunt-Crossley dissipation is CENIC's contact damping; SAP ignores it (it damps by
+        its relaxation time), so a discrete episode does not change."""
+        for scheme, changes in (("discrete", False), ("cenic", True)):
+            today = self.walk(integration_scheme=scheme)
+            other = self.walk(integration_scheme=scheme, hunt_crossley_dissipation=5.0)
+            assert (not np.array_equal(other.base_path, today.base_path)) is changes

@@ -11,6 +11,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
+from gaitbench.checks import ranged
 from gaitbench.hookspecs import hookimpl
 from gaitbench.simulation import (
     SharedSimConfig,
@@ -36,6 +37,8 @@ LEGACY_VALUES = {
     "servo_discretization": "backward_euler",
     "servo": "pd_constraint",
     "integration_scheme": "discrete",
+    "point_contact_stiffness": None,
+    "hunt_crossley_dissipation": None,
 }
 
 
@@ -68,6 +71,14 @@ class DrakeEngineConfig:
     #: "discrete": the plant steps itself (SAP, ``time_step``). "cenic": a continuous plant
     #: under Drake's CENIC integrator at a fixed step of ``time_step`` (no error control).
     integration_scheme: str = "discrete"
+    #: Stiffness (N/m) of each foot sphere's point contact with the ground; null: SceneGraph's
+    #: default, 1e6 N/m per geometry, so 5e5 N/m for the pair. The discrete plant (SAP) and
+    #: CENIC both use it.
+    point_contact_stiffness: float | None = ranged(None, gt=0)
+    #: Hunt-Crossley dissipation (s/m) of that contact; null: SceneGraph's default, 50 s/m.
+    #: CENIC uses it; SAP does not (it damps contact by its relaxation time, 0.1 s), so it
+    #: leaves discrete episodes unchanged (docs/simulator.md, "Contact").
+    hunt_crossley_dissipation: float | None = ranged(None, ge=0)
 
 
 @dataclass

@@ -118,6 +118,7 @@ class DrakeSimulator(Engine):
             model_text(float(cfg.mass_scale), float(cfg.friction)), "urdf"
         )
         self._register_ground(plant)
+        self._set_foot_contact(plant, scene_graph)
         # Without a model-instance argument: before Finalize() the per-instance overload can
         # return an empty list, which would silently leave every servo without gains.
         self.actuators = [plant.get_joint_actuator(i) for i in plant.GetJointActuatorIndices()]
@@ -322,8 +323,34 @@ class DrakeSimulator(Engine):
         if self.cfg.contact_model == "hydroelastic":
             AddRigidHydroelasticProperties(properties=properties)
         plant.RegisterCollisionGeometry(
-            plant.world_body(), RigidTransform(), HalfSpace(), "ground", properties
+            plant.world_body(), RigidTransform(), HalfSpace(), "ground", self._contact(properties)
         )
+
+    def _contact(self, properties: ProximityProperties) -> ProximityProperties:
+        """A copy of ``properties`` with the configured point-contact stiffness and dissipation.
+
+        Drake combines a pair's stiffnesses in series (k1 k2 / (k1 + k2)) and its dissipations
+        weighted by the other's stiffness, so writing twice the stiffness and the dissipation
+        into both the feet and the ground gives the pair exactly the configured values (as
+        Drake's own estimate does). A null key writes nothing: Drake's estimate stays.
+        """
+        changed = ProximityProperties(properties)
+        for key, factor in (("point_contact_stiffness", 2.0), ("hunt_crossley_dissipation", 1.0)):
+            if self.cfg.get(key) is not None:
+                changed.UpdateProperty("material", key, factor * float(self.cfg[key]))
+        return changed
+
+    def _set_foot_contact(self, plant: Any, scene_graph: Any) -> None:
+        """The foot spheres' proximity properties, with the configured contact (``_contact``)."""
+        if self.cfg.point_contact_stiffness is None and self.cfg.hunt_crossley_dissipation is None:
+            return
+        inspector = scene_graph.model_inspector()
+        for name in FEET:
+            for geometry in plant.GetCollisionGeometriesForBody(plant.GetBodyByName(name)):
+                properties = self._contact(inspector.GetProximityProperties(geometry))
+                scene_graph.AssignRole(
+                    plant.get_source_id(), geometry, properties, RoleAssign.kReplace
+                )
 
     def _collect_foot_spheres(self, scene_graph: Any) -> None:
         """Sphere centres in each foot frame and their radius, to rest the soles on the ground."""
