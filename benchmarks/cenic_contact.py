@@ -5,11 +5,11 @@ first Drake's defaults, which the keys' null keeps), runs a few gaits of ``fidel
 (the reference walk and the perturbed copies listed in ``--gaits``) for the full 15 s under
 ``integration_scheme=cenic`` at ``time_step`` and at ``time_step / --divisor``, and prints one
 table row per pair: the reference walk's distance at both steps and its error, how many of the
-other gaits agree on fall/no-fall, the walkers' largest distance error, and the CPU seconds
-of the episodes at the coarse step. The line above the table gives the reference walk of
-today's default (discrete SAP) at the fine step: a re-tune that walks far from it changed the
-robot, not just the integration. The full criterion is ``fidelity.py --jitter 4`` with the
-chosen pair.
+other gaits agree on fall/no-fall, the walkers' largest distance error and how many are within
+2 %, and the CPU seconds of the episodes at both steps. The line above the table gives the
+reference walk of today's default (discrete SAP) at the fine step: a re-tune that walks far
+from it changed the robot, not just the integration. The full criterion is
+``fidelity.py --jitter 4`` with the chosen pair.
 
     python benchmarks/cenic_contact.py [--stiffness 3e4 1e5 5e5 2e6] [--dissipation 10 50 250]
         [--gaits 1 2 4 6 8] [--divisor 4] [sim overrides, e.g. time_step=0.008]
@@ -18,7 +18,7 @@ chosen pair.
 import argparse
 import time
 
-from fidelity import SECONDS, perturbed_chromosomes, sim_configs
+from fidelity import DISTANCE_TOLERANCE, SECONDS, perturbed_chromosomes, sim_configs
 from gaitbench_plugins.drake import make_simulator
 from gaitbench_plugins.poly_tfs import default_gait_config, make_gait_model
 
@@ -61,7 +61,7 @@ def main() -> None:
     )
     print(
         "| stiffness (N/m) | dissipation (s/m) | reference coarse / fine (m) | error | vs discrete "
-        "| others fall/no-fall agree | walkers' max error | CPU s coarse / fine |"
+        "| others fall/no-fall agree | walkers' max error, within 2 % | CPU s coarse / fine |"
     )
     print("|---|---|---|---|---|---|---|---|")
     pairs = [(None, None)] + [(k, d) for k in args.stiffness for d in args.dissipation]
@@ -81,7 +81,12 @@ def main() -> None:
             for a, b in zip(coarse, fine, strict=True)
             if not a.fell and not b.fell
         ]
-        worst = f"{100 * max(walkers):.1f} % ({len(walkers)} walk)" if walkers else "none walk"
+        within = sum(error <= DISTANCE_TOLERANCE for error in walkers)
+        worst = (
+            f"{100 * max(walkers):.1f} %, {within}/{len(walkers)} within 2 %"
+            if walkers
+            else "none walk"
+        )
         print(
             f"| {stiffness or 'null'} | {dissipation or 'null'} | {coarse[0].distance:.3f} / "
             f"{fine[0].distance:.3f} | {100 * relative(coarse[0], fine[0]):+.2f} % | "

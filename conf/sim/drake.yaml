@@ -13,6 +13,8 @@ near_rigid_threshold: 0.0
 servo_discretization: symplectic  # symplectic | backward_euler (docs/simulator.md)
 servo: pd_constraint        # pd_constraint | spring_damper (docs/simulator.md)
 integration_scheme: discrete  # discrete | cenic (docs/simulator.md)
+point_contact_stiffness: null    # N/m, each foot sphere on the ground; null: Drake's 5e5
+hunt_crossley_dissipation: null  # s/m; null: Drake's 50; CENIC only, SAP ignores it
 friction: 1.0
 goal_distance: 1.70         # m, the paper's sprint distance
 max_seconds: 15.0
