@@ -331,8 +331,8 @@ class DrakeSimulator(Engine):
 
         Drake combines a pair's stiffnesses in series (k1 k2 / (k1 + k2)) and its dissipations
         weighted by the other's stiffness, so writing twice the stiffness and the dissipation
-        into both the feet and the ground gives the pair exactly the configured values (as
-        Drake's own estimate does). A null key writes nothing: Drake's estimate stays.
+        into both the feet and the ground gives the pair exactly the configured values. A null
+        key writes nothing: SceneGraph's default (1e6 N/m per geometry, 50 s/m) stays.
         """
         changed = ProximityProperties(properties)
         for key, factor in (("point_contact_stiffness", 2.0), ("hunt_crossley_dissipation", 1.0)):
@@ -346,7 +346,8 @@ class DrakeSimulator(Engine):
             return
         inspector = scene_graph.model_inspector()
         for name in FEET:
-            for geometry in plant.GetCollisionGeometriesForBody(plant.GetBodyByName(name)):
+            foot = plant.GetBodyByName(name, self.model)
+            for geometry in plant.GetCollisionGeometriesForBody(foot):
                 properties = self._contact(inspector.GetProximityProperties(geometry))
                 scene_graph.AssignRole(
                     plant.get_source_id(), geometry, properties, RoleAssign.kReplace
