@@ -253,29 +253,41 @@ def test_cli_refuses_a_push_longer_than_the_episode_in_one_line(cli, tmp_path):
     assert "sim.max_seconds=2" in lines[0] and not (tmp_path / "mlflow.db").exists()
 
 
+#: A 4-chromosome, 1-generation MuJoCo run of 3-s episodes: a real run whose best is mapped.
+ONE_GENERATION = [
+    "sim=mujoco",
+    "optimizer.pop_size=4",
+    "optimizer.generations=1",
+    "sim.max_seconds=3",
+    "evaluator=serial",
+]
+
+
+def one_generation_run(cli, tmp_path, store, *extra):
+    """:data:`ONE_GENERATION` through the CLI into ``store``: the client and the run."""
+    from mlflow.tracking import MlflowClient
+
+    overrides = [*ONE_GENERATION, *extra, f"tracker.tracking_uri={store}"]
+    run = cli([*overrides, f"output_dir={tmp_path}/out"], cwd=tmp_path)
+    assert run.returncode == 0, run.stderr
+    client = MlflowClient(store)
+    (tracked,) = client.search_runs([client.get_experiment_by_name("gaitbench").experiment_id])
+    return client, tracked
+
+
+ROBUSTNESS_FILES = {
+    f"robustness/{n}" for n in ("robustness.csv", "robustness_map.png", "robustness_sweeps.png")
+}
+
+
 def test_robustness_command_maps_a_real_run(cli, tmp_path, store):
     """A real MuJoCo run, then ``robustness <run id>`` on a small grid: the CSV, both figures
     and the survival metrics are logged to the run, the nominal cell is the run's own episode,
     and the hard cells go the expected way."""
-    from mlflow.tracking import MlflowClient
 
     from gaitbench.results import schema
 
-    run = cli(
-        [
-            "sim=mujoco",
-            "optimizer.pop_size=4",
-            "optimizer.generations=1",
-            "sim.max_seconds=3",
-            "evaluator=serial",
-            f"tracker.tracking_uri={store}",
-            f"output_dir={tmp_path}/out",
-        ],
-        cwd=tmp_path,
-    )
-    assert run.returncode == 0, run.stderr
-    client = MlflowClient(store)
-    (tracked,) = client.search_runs([client.get_experiment_by_name("gaitbench").experiment_id])
+    client, tracked = one_generation_run(cli, tmp_path, store)
     run_id = tracked.info.run_id
     grid = ["--friction", "0.05,1", "--push", "0,1", "--payload", "0,0.5", "--slope", "0,4"]
     mapped = cli(
@@ -288,9 +300,7 @@ def test_robustness_command_maps_a_real_run(cli, tmp_path, store):
     assert 0 <= metrics["robustness_survival_best"] <= 1
     assert 0 <= metrics["robustness_survival_reference"] <= 1
     names = {a.path for a in client.list_artifacts(run_id, "robustness")}
-    assert names == {
-        f"robustness/{n}" for n in ("robustness.csv", "robustness_map.png", "robustness_sweeps.png")
-    }
+    assert names == ROBUSTNESS_FILES
     path = client.download_artifacts(run_id, "robustness/robustness.csv", str(tmp_path))
     with open(path) as file:
         rows = list(csv.DictReader(file))
@@ -314,34 +324,15 @@ def test_robustness_command_maps_a_real_run(cli, tmp_path, store):
 def test_robustness_map_at_the_end_of_a_run(cli, tmp_path, store):
     """``robustness.at_end=true``: the run maps its own best gait on its evaluator and logs
     the CSV, both figures and the survival metrics with its other files."""
-    from mlflow.tracking import MlflowClient
 
     from gaitbench.results import schema
 
     grid = ["robustness.friction=[0.05,1]", "robustness.push=[0,1]"]
     grid += ["robustness.payload=[0]", "robustness.slope_deg=[0]", "robustness.push_start=1"]
-    result = cli(
-        [
-            "sim=mujoco",
-            "optimizer.pop_size=4",
-            "optimizer.generations=1",
-            "sim.max_seconds=3",
-            "evaluator=serial",
-            "robustness.at_end=true",
-            *grid,
-            f"tracker.tracking_uri={store}",
-            f"output_dir={tmp_path}/out",
-        ],
-        cwd=tmp_path,
-    )
-    assert result.returncode == 0, result.stderr
-    client = MlflowClient(store)
-    (tracked,) = client.search_runs([client.get_experiment_by_name("gaitbench").experiment_id])
+    client, tracked = one_generation_run(cli, tmp_path, store, "robustness.at_end=true", *grid)
     metrics = tracked.data.metrics
     names = {a.path for a in client.list_artifacts(tracked.info.run_id, "robustness")}
-    assert names == {
-        f"robustness/{n}" for n in ("robustness.csv", "robustness_map.png", "robustness_sweeps.png")
-    }
+    assert names == ROBUSTNESS_FILES
     with (tmp_path / "out" / "robustness" / "robustness.csv").open() as file:
         rows = list(csv.DictReader(file))
     assert len(rows) == 2 * (2 * 2 * 2 + 1 + 1)
