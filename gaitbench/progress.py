@@ -7,6 +7,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.table import Table
 
 from gaitbench.hookspecs import hookimpl
+from gaitbench.results.schema import ROBUSTNESS_PREFIX
 
 
 class ProgressReporter:
@@ -70,6 +71,7 @@ class ProgressReporter:
             ),
             ("wall time", f"{result.wall_seconds:.1f} s"),
             *final_rows(result.final_check),
+            *robustness_rows(result.robustness),
         ):
             table.add_row(label, value)
         for label, value in run.tracked_as.items():
@@ -77,6 +79,16 @@ class ProgressReporter:
         self.console.print(table)
         # Below the table, unwrapped: a path cut or folded by the table cannot be copied.
         self.console.print(f"artifacts: {run.output_dir}", soft_wrap=True, highlight=False)
+
+
+def robustness_rows(metrics: dict[str, float]) -> list[tuple[str, str]]:
+    """The summary's line on the robustness map drawn at the end, none when it was not."""
+    if not metrics:
+        return []
+    shares = ", ".join(
+        f"{key.removeprefix(ROBUSTNESS_PREFIX)} {value:.0%}" for key, value in metrics.items()
+    )
+    return [("robustness map survived", shares)]
 
 
 def final_rows(check) -> list[tuple[str, str]]:
@@ -92,7 +104,7 @@ def final_rows(check) -> list[tuple[str, str]]:
         ),
         (
             "final re-evaluation",
-            f"{len(check.faithful)} episodes, {check.wall_seconds:.1f} s",
+            f"{check.episodes} episodes, {check.wall_seconds:.1f} s",
         ),
     ]
     if len(check.faithful) > 1:

@@ -264,7 +264,8 @@ ONE_GENERATION = [
 
 
 def one_generation_run(cli, tmp_path, store, *extra):
-    """:data:`ONE_GENERATION` through the CLI into ``store``: the client and the run."""
+    """:data:`ONE_GENERATION` through the CLI into ``store``: the client, the tracked run and
+    what the command printed."""
     from mlflow.tracking import MlflowClient
 
     overrides = [*ONE_GENERATION, *extra, f"tracker.tracking_uri={store}"]
@@ -272,7 +273,7 @@ def one_generation_run(cli, tmp_path, store, *extra):
     assert run.returncode == 0, run.stderr
     client = MlflowClient(store)
     (tracked,) = client.search_runs([client.get_experiment_by_name("gaitbench").experiment_id])
-    return client, tracked
+    return client, tracked, run
 
 
 ROBUSTNESS_FILES = {
@@ -287,7 +288,7 @@ def test_robustness_command_maps_a_real_run(cli, tmp_path, store):
 
     from gaitbench.results import schema
 
-    client, tracked = one_generation_run(cli, tmp_path, store)
+    client, tracked, _ = one_generation_run(cli, tmp_path, store)
     run_id = tracked.info.run_id
     grid = ["--friction", "0.05,1", "--push", "0,1", "--payload", "0,0.5", "--slope", "0,4"]
     mapped = cli(
@@ -329,7 +330,9 @@ def test_robustness_map_at_the_end_of_a_run(cli, tmp_path, store):
 
     grid = ["robustness.friction=[0.05,1]", "robustness.push=[0,1]"]
     grid += ["robustness.payload=[0]", "robustness.slope_deg=[0]", "robustness.push_start=1"]
-    client, tracked = one_generation_run(cli, tmp_path, store, "robustness.at_end=true", *grid)
+    client, tracked, done = one_generation_run(
+        cli, tmp_path, store, "robustness.at_end=true", *grid
+    )
     metrics = tracked.data.metrics
     names = {a.path for a in client.list_artifacts(tracked.info.run_id, "robustness")}
     assert names == ROBUSTNESS_FILES
@@ -340,6 +343,9 @@ def test_robustness_map_at_the_end_of_a_run(cli, tmp_path, store):
         mapped = [r for r in rows if r["gait"] == gait and r["sweep"] == "map"]
         share = np.mean([int(r["survived"]) for r in mapped])
         assert metrics[f"robustness_survival_{gait}"] == pytest.approx(share)
+    best, reference = (metrics[f"robustness_survival_{g}"] for g in ("best", "reference"))
+    assert "robustness map survived" in done.stderr
+    assert f"best {best:.0%}, reference {reference:.0%}" in done.stderr
     # The nominal cell is the run's own episode of its best gait.
     (nominal,) = [r for r in rows if r["gait"] == "best" and r["sweep"] == "payload"]
     assert float(nominal["fitness"]) == metrics[schema.FINAL_BEST]

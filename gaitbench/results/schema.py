@@ -215,9 +215,13 @@ def run_params(flat: dict[str, str]) -> dict[str, str]:
     return {key: flat[key] for key in kept[:MAX_PARAMS]}
 
 
+#: ``robustness_survival_<gait>``: share of a robustness map's episodes ``gait`` survived.
+ROBUSTNESS_PREFIX = "robustness_survival_"
+
+
 def robustness_metric(gait: str) -> str:
-    """``robustness_survival_<gait>``: share of a robustness map's episodes ``gait`` survived."""
-    return f"robustness_survival_{gait}"
+    """The metric of :data:`ROBUSTNESS_PREFIX` for ``gait``."""
+    return f"{ROBUSTNESS_PREFIX}{gait}"
 
 
 def crosscheck_metric(sim: str, quantity: str) -> str:
