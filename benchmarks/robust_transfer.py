@@ -11,18 +11,21 @@ and the first ``--other-worlds`` held-out worlds). Writes a JSON and prints the 
     python benchmarks/robust_transfer.py --out docs/results/robust [--seeds 10] [--sim mujoco]
     python benchmarks/robust_transfer.py --table docs/results/robust/results.json
 
-``--table`` prints the paired Markdown table of a results file: per measure the mean ± 95 %
-interval (Eq. 4) of each arm and of the paired difference, the seeds robust won, the two-sided
-Wilcoxon signed-rank p (zsplit, exact or permutation as the suite's tests), Holm over the
-measures, and Cohen's d_z.
+``--table`` prints the paired Markdown table of results files (runs paired by seed): per
+measure the mean ± 95 % interval (Eq. 4) of each arm and of the paired difference, the seeds
+robust won, the two-sided Wilcoxon signed-rank p (zsplit, exact or permutation as the suite's
+tests), Holm over the measures, the matched-pairs rank-biserial r (the test's own effect size)
+and Cohen's d_z (for power), and the seeds an 80 %-power design needs at α and at α/m.
 """
 
 import argparse
 import json
 import math
+import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import NoReturn
 
 import numpy as np
 
@@ -33,6 +36,7 @@ from gaitbench.analysis.benchmark import (
     cohen_dz,
     detectable_effect,
     holm,
+    rank_biserial,
     seeds_needed,
     wilcoxon_method,
 )
@@ -93,6 +97,12 @@ def summary(values: list[float]) -> str:
     return f"{mean:.3f} ± {half:.3f}"
 
 
+def refuse(message: str) -> NoReturn:
+    """One line and exit status 2, as every gaitbench command refuses bad input."""
+    print(f"robust_transfer: error: {message}", file=sys.stderr)
+    raise SystemExit(2)
+
+
 def table(paths: list[Path]) -> None:
     """The paired Markdown table of one or more ``results.json`` of the same protocol."""
     from scipy import stats
@@ -101,14 +111,18 @@ def table(paths: list[Path]) -> None:
     saved = files[0]
     keys = ("sim", "other", "samples", "held_out", "held_out_seed", "other_worlds", "override")
     if any({k: f["args"][k] for k in keys} != {k: saved["args"][k] for k in keys} for f in files):
-        raise SystemExit(f"robust_transfer: {paths} differ in protocol ({', '.join(keys)})")
-    runs = [r for f in files for r in f["runs"]]
-    seeds = [r["seed"] for r in runs if r["world"] == "nominal"]
-    if len(set(seeds)) != len(seeds):
-        raise SystemExit(f"robust_transfer: a seed appears twice in {paths}")
+        refuse(f"{paths} differ in protocol ({', '.join(keys)})")
+    arms: dict[str, dict[int, dict]] = {"nominal": {}, "perturbed": {}}
+    for r in (r for f in files for r in f["runs"]):
+        if r["seed"] in arms[r["world"]]:
+            refuse(f"seed {r['seed']} ({r['world']}) appears twice in {paths}")
+        arms[r["world"]][r["seed"]] = r
+    if arms["nominal"].keys() != arms["perturbed"].keys():
+        refuse(f"the arms' seeds differ: {sorted(arms['nominal'])} and {sorted(arms['perturbed'])}")
+    seeds = sorted(arms["nominal"])
+    nominal = [arms["nominal"][seed] for seed in seeds]  # paired by seed
+    robust = [arms["perturbed"][seed] for seed in seeds]
     own, other = saved["args"]["sim"], saved["args"]["other"]
-    nominal = [r for r in runs if r["world"] == "nominal"]
-    robust = [r for r in runs if r["world"] == "perturbed"]
     measures = {
         f"{own}, nominal world: fitness": lambda r: r["nominal"]["fitness"],
         f"{own}, {saved['args']['held_out']} held-out worlds: survival": lambda r: r[
@@ -137,24 +151,30 @@ def table(paths: list[Path]) -> None:
         wins = f"{int(np.sum(d > 0))}/{d.size}" + (
             f" ({int(np.sum(d == 0))} tie)" if np.any(d == 0) else ""
         )
-        rows.append([name, summary(a), summary(b), summary(d), wins, p, cohen_dz(b, a)])
+        effects = (rank_biserial(b, a), cohen_dz(b, a))
+        rows.append([name, summary(a), summary(b), summary(d), wins, p, *effects])
         pvalues.append(p)
     print(
         "| per best gait | nominal optimisation | robust optimisation | robust − nominal "
-        "| robust better | Wilcoxon p | p Holm | d_z | seeds for 80 % power |"
+        "| robust better | Wilcoxon p | p Holm | rank-biserial r | d_z | seeds for 80 % power "
+        "(α, α/m) |"
     )
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    # The smallest p of the family is held to alpha / m by Holm: power at that level too.
+    strict = ALPHA / len(rows)
     for row, p_holm in zip(rows, holm(pvalues), strict=True):
-        name, a, b, d, wins, p, dz = row
-        needed = seeds_needed(dz, ALPHA)
+        name, a, b, d, wins, p, r, dz = row
+        needed = f"{seeds_needed(dz, ALPHA):.0f}, {seeds_needed(dz, strict):.0f}"
         print(
-            f"| {name} | {a} | {b} | {d} | {wins} | {p:.3g} | {p_holm:.3g} | {dz:+.2f} "
-            f"| {needed:.0f} |"
+            f"| {name} | {a} | {b} | {d} | {wins} | {p:.3g} | {p_holm:.3g} | {r:+.2f} "
+            f"| {dz:+.2f} | {needed} |"
         )
     n = len(nominal)
     print(
-        f"\nwith {n} paired seeds the Wilcoxon test detects d_z >= "
-        f"{detectable_effect(n, ALPHA):.2f} with 80 % power at alpha = {ALPHA}"
+        f"\nwith {n} paired seeds the Wilcoxon test detects, with 80 % power, d_z >= "
+        f"{detectable_effect(n, ALPHA):.2f} at alpha = {ALPHA} and d_z >= "
+        f"{detectable_effect(n, strict):.2f} at alpha / {len(rows)} = {strict:.4f} (Holm's "
+        "level for the smallest p)"
     )
     for label, picked in (("nominal", nominal), ("robust", robust)):
         up = sum(r["other_nominal"]["termination"] in SURVIVED for r in picked)

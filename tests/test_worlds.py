@@ -367,8 +367,16 @@ def test_a_bad_robustness_grid_is_refused_in_one_line(cli, tmp_path, override, n
     assert not (tmp_path / "mlflow.db").exists()
 
 
-def test_the_robustness_command_refuses_a_bad_grid_in_one_line(cli, tmp_path):
-    result = cli(["robustness", "0123abcd", "--friction", "0,1"], cwd=tmp_path)
+@pytest.mark.parametrize(
+    ("flags", "named"),
+    [
+        (["--friction", "0,1"], "--friction=[0.0, 1.0] is refused"),
+        (["--slope", "0,90"], "--slope=[0.0, 90.0] is refused; allowed: a non-empty list, each in"),
+        (["--push-start=-1"], "--push-start=-1 is refused; allowed: >= 0"),
+    ],
+)
+def test_the_robustness_command_refuses_a_bad_grid_in_one_line(cli, tmp_path, flags, named):
+    result = cli(["robustness", "0123abcd", *flags], cwd=tmp_path)
     assert result.returncode == 2
     lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1 and "--friction=[0.0, 1.0] is refused" in lines[0], result.stderr
+    assert len(lines) == 1 and named in lines[0], result.stderr

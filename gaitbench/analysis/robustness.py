@@ -21,7 +21,7 @@ import numpy as np
 from gaitbench.checks import ranged
 from gaitbench.records import SURVIVED
 from gaitbench.results import schema
-from gaitbench.world import GRAVITY, NOMINAL, World
+from gaitbench.world import GRAVITY, MAX_SLOPE_DEG, NOMINAL, World
 
 MAP = "robustness_map.png"
 SWEEPS = "robustness_sweeps.png"
@@ -114,15 +114,20 @@ def check_grid(grid: Grid, max_seconds: float, names: dict[str, str] | None = No
         ("friction", grid.friction, 0.0, True),
         ("push", grid.push, 0.0, False),
         ("payload", grid.payload, 0.0, False),
-        ("slope_deg", grid.slope_deg, -math.inf, False),
+        ("slope_deg", grid.slope_deg, -MAX_SLOPE_DEG, False),
     ):
         bad = not values or not all(math.isfinite(v) for v in values)
         bad = bad or any(v <= low if strict else v < low for v in values)
+        allowed = f"{'>' if strict else '>='} {low:g}"
+        if key == "slope_deg":
+            bad = bad or any(v > MAX_SLOPE_DEG for v in values)
+            allowed = f"in [{-MAX_SLOPE_DEG:g}, {MAX_SLOPE_DEG:g}]"
         if bad:
-            allowed = f"{'>' if strict else '>='} {low:g}" if math.isfinite(low) else "finite"
             raise ValueError(
                 f"{name(key)}={list(values)} is refused; allowed: a non-empty list, each {allowed}"
             )
+    if not (math.isfinite(grid.push_start) and grid.push_start >= 0):
+        raise ValueError(f"{name('push_start')}={grid.push_start:g} is refused; allowed: >= 0")
     push_end = grid.push_start + grid.push_seconds
     if push_end > max_seconds:
         raise ValueError(

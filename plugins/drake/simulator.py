@@ -330,9 +330,10 @@ class DrakeSimulator(Engine):
         """A copy of ``properties`` with the configured point-contact stiffness and dissipation.
 
         Drake combines a pair's stiffnesses in series (k1 k2 / (k1 + k2)) and its dissipations
-        weighted by the other's stiffness, so writing twice the stiffness and the dissipation
-        into both the feet and the ground gives the pair exactly the configured values. A null
-        key writes nothing: SceneGraph's default (1e6 N/m per geometry, 50 s/m) stays.
+        weighted by the other's stiffness, so writing twice the stiffness, and the dissipation
+        as it is, into both the feet and the ground gives the pair exactly the configured
+        values. A null key writes nothing: SceneGraph's default (1e6 N/m per geometry, 50 s/m)
+        stays.
         """
         changed = ProximityProperties(properties)
         for key, factor in (("point_contact_stiffness", 2.0), ("hunt_crossley_dissipation", 1.0)):
