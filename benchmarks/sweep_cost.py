@@ -14,8 +14,9 @@ run-loop time. From the one-worker run it prints:
   MLflow's run times: the span from the first job's start to the last one's end, minus the
   loops, per job), and the sweep's once-only cost (imports, the store, the parent run: the
   wall time outside that span); on
-  ``N`` cores the sweep runs ``J = max(1, N // pop_size)`` jobs at once (joblib launcher, or
-  ``hydra.launcher.n_jobs`` with the ``ray`` evaluator on a cluster), each with ``N // J``
+  ``N`` cores the sweep runs ``J = max(1, N // pop_size)`` jobs at once, at most its number of
+  jobs (joblib launcher, or ``hydra.launcher.n_jobs`` with the ``ray`` evaluator on a
+  cluster), each with ``N // J``, at most ``pop_size``
   workers, jobs taken in order by the first free slot;
 - the model's time for 1 and 2 workers on this machine beside the measured one (the jobs'
   span, first start to last end, and the whole command's wall time), and its prediction for
@@ -134,9 +135,10 @@ def predicted_wall(
     are the seconds once per sweep, per job outside its loop, and per generation in the loop
     outside the episodes."""
     once, fixed, per_generation = costs
-    if at_once is None:
-        at_once = max(1, cores // max(job.pop_size for job in jobs))
-    workers = max(1, cores // at_once)
+    pop_size = max(job.pop_size for job in jobs)
+    if at_once is None:  # never more slots than jobs, nor workers than a generation's tasks
+        at_once = min(len(jobs), max(1, cores // pop_size))
+    workers = min(pop_size, max(1, cores // at_once))
     durations = [
         fixed + sum(per_generation + makespan(g, workers) for g in job.generations) for job in jobs
     ]
