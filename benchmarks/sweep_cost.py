@@ -32,14 +32,13 @@ episodes); give the real sweep's overrides to cost it (it is run twice).
 import argparse
 import csv
 import heapq
-import os
-import subprocess
 import sys
 import tempfile
-import time
 from collections import defaultdict
 from dataclasses import dataclass
 from pathlib import Path
+
+from _multirun import timed_multirun
 
 from gaitbench.results import schema
 
@@ -69,30 +68,13 @@ class Job:
 def run_sweep(overrides: list[str], workers: int, folder: Path) -> tuple[float, float, list[Job]]:
     """Run the sweep with ``workers`` process workers; (wall seconds, seconds from the first
     job's start to the last job's end, its jobs as measured)."""
-    from mlflow.tracking import MlflowClient
-
-    store = f"sqlite:///{folder}/mlflow.db"
-    args = [
-        sys.executable,
-        "-m",
-        "gaitbench",
-        "--multirun",
+    overrides = [
         *overrides,
         "evaluator=process",
         f"evaluator.workers={workers}",
         "tracker.log_replay=false",
-        f"tracker.tracking_uri={store}",
-        f"hydra.sweep.dir={folder}/sweep",
     ]
-    env = {**os.environ, "GAITBENCH_CONFIG_DIR": str(folder / "config")}
-    env.pop("MLFLOW_TRACKING_URI", None)
-    started = time.perf_counter()
-    done = subprocess.run(args, cwd=folder, env=env, capture_output=True, text=True)
-    wall = time.perf_counter() - started
-    if done.returncode != 0:
-        sys.exit(f"{' '.join(args)} failed:\n{done.stderr[-2000:]}")
-    client = MlflowClient(store)
-    runs = client.search_runs([client.get_experiment_by_name("gaitbench").experiment_id])
+    wall, _, runs = timed_multirun(sys.executable, overrides, folder)
     jobs = []
     children = [run for run in runs if "mlflow.parentRunId" in run.data.tags]
     span = (max(r.info.end_time for r in children) - min(r.info.start_time for r in children)) / 1e3

@@ -15,12 +15,11 @@ episodes, no figures) into a fresh sqlite store, and prints:
 """
 
 import argparse
-import os
-import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
+
+from _multirun import timed_multirun
 
 from gaitbench.results import schema
 
@@ -34,30 +33,9 @@ JOB = [
 
 def sweep(python: str, evaluator: str, jobs: int, folder: Path) -> tuple[float, float]:
     """(wall seconds of the multirun command, sum of its jobs' run-loop seconds)."""
-    from mlflow.tracking import MlflowClient
-
-    store = f"sqlite:///{folder}/mlflow.db"
     seeds = ",".join(str(seed) for seed in range(jobs))
-    args = [
-        python,
-        "-m",
-        "gaitbench",
-        "--multirun",
-        f"seed={seeds}",
-        *JOB,
-        f"evaluator={evaluator}",
-        f"tracker.tracking_uri={store}",
-        f"hydra.sweep.dir={folder}/sweep",
-    ]
-    env = {**os.environ, "GAITBENCH_CONFIG_DIR": str(folder / "config")}
-    env.pop("MLFLOW_TRACKING_URI", None)
-    started = time.perf_counter()
-    done = subprocess.run(args, cwd=folder, env=env, capture_output=True, text=True)
-    wall = time.perf_counter() - started
-    if done.returncode != 0:
-        sys.exit(f"{' '.join(args)} failed:\n{done.stderr[-2000:]}")
-    client = MlflowClient(store)
-    runs = client.search_runs([client.get_experiment_by_name("gaitbench").experiment_id])
+    overrides = [f"seed={seeds}", *JOB, f"evaluator={evaluator}"]
+    wall, _, runs = timed_multirun(python, overrides, folder)
     loops = sum(schema.canonical(r.data.metrics).get(schema.RUN_SECONDS, 0.0) for r in runs)
     return wall, loops
 
