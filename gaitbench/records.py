@@ -172,6 +172,9 @@ class RunInfo:
     files: dict[Path, str] = field(default_factory=dict)
     #: What the tracker calls this run, as label -> value lines of the terminal summary.
     tracked_as: dict[str, str] = field(default_factory=dict)
+    #: What its numbers depend on: Python, gaitbench's commit, engines, libraries
+    #: (gaitbench.versions.of_run); trackers record them with the run.
+    versions: dict[str, str] = field(default_factory=dict)
 
 
 @dataclass

@@ -22,7 +22,7 @@ from omegaconf import DictConfig, OmegaConf
 from pymoo.core.problem import Problem
 
 from gaitbench import checkpoint as checkpoints
-from gaitbench import lineage, plugins
+from gaitbench import lineage, plugins, versions
 from gaitbench.analysis import robustness
 from gaitbench.checks import check_section
 from gaitbench.evaluation import combine
@@ -252,10 +252,18 @@ def run(cfg: DictConfig, extra_plugins: list[object] = ()) -> RunResult:
     except (ValueError, OSError) as error:  # e.g. a reference chromosome file that is wrong
         raise ConfigError(f"gait: {error}") from None
     layout = gait.layout
-    info = RunInfo(cfg, layout, seed, output_dir, gait, resumed=bool(resumed))
+    factory = plugins.get("optimizer", cfg.optimizer.plugin)
+    info = RunInfo(
+        cfg,
+        layout,
+        seed,
+        output_dir,
+        gait,
+        resumed=bool(resumed),
+        versions=versions.of_run(factory),
+    )
     if progress is None:
         initial = gait.initial_population(int(cfg.optimizer.pop_size), np.random.default_rng(seed))
-        factory = plugins.get("optimizer", cfg.optimizer.plugin)
         # A factory that asks for ``sample`` draws from the problem's initial distribution; one
         # that asks for ``budget`` (a library that plans its search, e.g. Nevergrad) gets it.
         parameters = inspect.signature(factory).parameters

@@ -1,10 +1,15 @@
 """The real CLI end to end: composition, user errors, and what lands in MLflow."""
 
+import importlib.metadata
 import json
+import platform
+import subprocess
+from pathlib import Path
 
 import pytest
 from mlflow.tracking import MlflowClient
 
+from gaitbench import versions
 from gaitbench.analysis.stats import confidence_interval
 from gaitbench.results import schema
 
@@ -66,6 +71,16 @@ class TestRunLogsToMlflow:
         assert run.data.params["sim.plugin"] == "drake"
         assert run.data.tags["optimizer"] == "ga4"
         assert run.data.tags["seed"] == "0"
+        recorded = versions.from_tags(run.data.tags)
+        assert recorded["python"] == platform.python_version()
+        for name in ("numpy", "scipy", "pymoo", "drake", "mujoco"):
+            assert recorded[name] == importlib.metadata.version(name)
+        checkout = Path(versions.__file__).parent
+        commit = subprocess.run(
+            ["git", "rev-parse", "HEAD"], cwd=checkout, capture_output=True, text=True, check=True
+        ).stdout.strip()
+        assert recorded["gaitbench.commit"] == run.data.tags["git.commit"] == commit
+        assert recorded["gaitbench.dirty"] in ("true", "false")
         history = client.get_metric_history(run.info.run_id, schema.BEST)
         assert [m.step for m in history] == [1, 2]
         assert (

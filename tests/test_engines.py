@@ -1,14 +1,21 @@
 """Both engines on the shared base (gaitbench.simulation.Engine) and their plugins' hooks.
 
-Both reproduce, bit for bit, the episodes they simulated before the shared base:
+Both reproduce the episodes they simulated before the shared base:
 ``fixtures/engine_episodes.json`` holds the records of the reference gait and perturbed copies
-(walking, falling, reaching the goal) as the engines produced them at the commit before issue
-15's refactor (6ae64d6). Regenerate it only for an intended change of the physics:
-``python tests/test_engines.py``.
+(walking, falling, reaching the goal) and the engine versions that made them: the lock's
+(``constraints.txt``: drake 1.51.1 on Python 3.11, mujoco 4.0.1) and drake 1.58.0, the lock's on
+Python 3.12+. Under a recorded version every field is equal bit for bit; under another (a newer
+release) the endings must be equal and every number within :data:`TOLERANCE`, and the test
+warns which versions differ. Regenerate the fixture only for an
+intended change of the physics or of the locked engines: ``python tests/test_engines.py``; add
+the episodes of another installed engine version (Python 3.12's drake) with
+``python tests/test_engines.py --add-installed-versions``.
 """
 
 import json
 import math
+import platform
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +27,7 @@ from gaitbench_plugins.mujoco.simulator import MujocoSimulator
 from gaitbench_plugins.poly_tfs import default_gait_config, make_gait_model
 from omegaconf import OmegaConf
 
+from gaitbench import versions
 from gaitbench.config import compose
 from gaitbench.plugins import make_plugin_manager
 from gaitbench.robot import LEG_JOINTS, WALK_READY
@@ -38,6 +46,26 @@ CASES = {
     "mujoco": (MujocoSimulator, mujoco_config, {}),
     "mujoco_walk_ready": (MujocoSimulator, mujoco_config, SHORT),
 }
+#: Under an engine version the fixture has no record of: the same ending (termination, episode
+#: length and sample times, which fall on control steps) and each number within these absolute
+#: tolerances (s, m, rad, deg; the goal time is interpolated between steps). What a robot does
+#: while it falls is chaotic, so of a fall only its ending and its time are compared. Measured
+#: on the walks: MuJoCo 4.1 and 4.2 against 4.0.1 differ by at most 1.4e-6 m and 3.4e-4 deg;
+#: Drake 1.58 against 1.51.1 by 3.2e-4 m forward, 5.5e-3 m sideways (a 6-s walk), 7e-5 rad of
+#: tracking and 1e-5 deg, and its one late fall ends at the same step 8 cm further on. A change
+#: beyond 1 cm or 1 deg is another gait, not another release's rounding.
+TOLERANCE = {
+    "fall_time": 1e-3,
+    "goal_time": 1e-3,
+    "distance": 1e-2,
+    "lateral_drift": 1e-2,
+    "interval_xy": 1e-2,
+    "tracking_rms": 1e-3,
+    "min_torso_height": 1e-2,
+    "max_torso_tilt_deg": 1.0,
+}
+EXACT = ("termination", "sim_seconds", "interval_times")
+OF_A_FALL = ("fall_time",)
 
 
 def record(episode) -> dict:
@@ -72,12 +100,90 @@ def recorded() -> dict:
     return json.loads(FIXTURE.read_text())
 
 
+def engine_of(case: str) -> str:
+    return case.split("_")[0]
+
+
+def recorded_for(case: str, recorded: dict) -> tuple[list[dict], str | None]:
+    """The episodes recorded under the installed engine version, and None; or, when the fixture
+    has none, those of the fixture's main versions and the installed version's name."""
+    engine = engine_of(case)
+    installed = versions.installed(engine)
+    if installed == recorded["versions"][engine]:
+        return recorded["episodes"][case], None
+    other = recorded["other_versions"].get(f"{engine} {installed}")
+    if other is not None:
+        return other[case], None
+    return recorded["episodes"][case], f"{engine} {installed}"
+
+
+def differences(got: dict, expected: dict) -> list[str]:
+    """The fields of one episode that differ beyond :data:`EXACT` and :data:`TOLERANCE`."""
+    out = [
+        f"{key}: {got[key]!r} != {expected[key]!r}" for key in EXACT if got[key] != expected[key]
+    ]
+    flat_got = {**got, **got["extra"]}
+    flat_expected = {**expected, **expected["extra"]}
+    compared = OF_A_FALL if expected["termination"] == "fell" else TOLERANCE
+    for key in compared:
+        tolerance = TOLERANCE[key]
+        if flat_got[key] is None or flat_expected[key] is None:
+            if flat_got[key] != flat_expected[key]:
+                out.append(f"{key}: {flat_got[key]!r} != {flat_expected[key]!r}")
+            continue
+        a, b = np.asarray(flat_got[key], float), np.asarray(flat_expected[key], float)
+        gap = float(np.max(np.abs(a - b))) if a.shape == b.shape else math.inf
+        if not gap <= tolerance:
+            out.append(f"{key} differs by {gap:.3g} (tolerance {tolerance:g})")
+    return out
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("case", list(CASES))
-def test_episodes_equal_the_recorded_ones_bit_for_bit(case, recorded):
-    """Every recorded field, floats compared exactly (JSON keeps a float's repr)."""
-    expected = recorded["episodes"][case]
-    assert simulate(case, recorded["chromosomes"]) == expected
+def test_episodes_equal_the_recorded_ones(case, recorded):
+    """Bit for bit under an engine version the fixture recorded (floats compared exactly: JSON
+    keeps a float's repr); under another, the same endings within :data:`TOLERANCE`, with a
+    warning that names the versions."""
+    expected, unrecorded = recorded_for(case, recorded)
+    got = simulate(case, recorded["chromosomes"])
+    if unrecorded is None:
+        assert got == expected
+        return
+    named = (
+        f"{unrecorded} installed, the fixture has {engine_of(case)} "
+        + (recorded["versions"][engine_of(case)])
+    )
+    warnings.warn(f"{case}: compared within tolerance, not bit for bit: {named}", stacklevel=1)
+    found = {i: differences(g, e) for i, (g, e) in enumerate(zip(got, expected, strict=True))}
+    found = {i: lines for i, lines in found.items() if lines}
+    assert not found, f"{case} under {named}: " + "; ".join(
+        f"chromosome {i}: {', '.join(lines)}" for i, lines in found.items()
+    )
+
+
+def test_a_changed_episode_is_named_with_its_field():
+    """The tolerant comparison finds a changed ending and a distance beyond its tolerance."""
+    recorded_episodes = json.loads(FIXTURE.read_text())["episodes"]["mujoco"]
+    episode = recorded_episodes[0]
+    assert differences(episode, episode) == []
+    moved = {**episode, "distance": episode["distance"] + 0.02, "termination": "timeout"}
+    found = differences(moved, episode)
+    assert found[0].startswith("termination: 'timeout'")
+    assert found[1].startswith("distance differs by 0.02")
+    nudged = {**episode, "distance": episode["distance"] + 1e-3}
+    assert differences(nudged, episode) == []
+
+
+def test_the_fixture_names_the_versions_it_was_recorded_with(recorded):
+    """The fixture names the engine versions of each recording, and every recording holds every
+    case of its engine, with the same endings as the main one."""
+    assert {"drake", "mujoco", "numpy", "python"} <= set(recorded["versions"])
+    for name, cases in recorded["other_versions"].items():
+        engine = name.split()[0]
+        assert set(cases) == {case for case in CASES if engine_of(case) == engine}
+        for case, episodes in cases.items():
+            main = recorded["episodes"][case]
+            assert [e["termination"] for e in episodes] == [e["termination"] for e in main]
 
 
 def test_the_recorded_episodes_cover_every_ending(recorded):
@@ -199,15 +305,36 @@ class TestPluginHooks:
 
 
 def capture() -> None:
-    """Write the fixture: the reference and four copies with noise of 5 % of each bound width."""
+    """Write the fixture: the reference and four copies with noise of 5 % of each bound width,
+    under the installed (locked) versions, which become the fixture's main ones."""
     gait = make_gait_model(default_gait_config())
     reference, lower, upper = gait.reference(), gait.layout.lower, gait.layout.upper
     rng = np.random.default_rng(0)
     noisy = [reference + rng.normal(size=reference.size) * 0.05 * (upper - lower) for _ in range(4)]
     chromosomes = [reference.tolist()] + [np.clip(x, lower, upper).tolist() for x in noisy]
     episodes = {case: simulate(case, chromosomes) for case in CASES}
-    FIXTURE.write_text(json.dumps({"chromosomes": chromosomes, "episodes": episodes}, indent=1))
+    recorded_with = {name: versions.installed(name) for name in ("numpy", "drake", "mujoco")}
+    recorded_with["python"] = platform.python_version()
+    fixture = {"versions": recorded_with, "chromosomes": chromosomes, "episodes": episodes}
+    FIXTURE.write_text(json.dumps({**fixture, "other_versions": {}}, indent=1))
+
+
+def add_installed_versions() -> None:
+    """Add the episodes of each installed engine whose version is not the fixture's main one
+    (e.g. drake 1.58 on Python 3.12) as a recording of its own."""
+    fixture = json.loads(FIXTURE.read_text())
+    for engine in ("drake", "mujoco"):
+        installed = versions.installed(engine)
+        if installed != fixture["versions"][engine]:
+            fixture["other_versions"][f"{engine} {installed}"] = {
+                case: simulate(case, fixture["chromosomes"])
+                for case in CASES
+                if engine_of(case) == engine
+            }
+    FIXTURE.write_text(json.dumps(fixture, indent=1))
 
 
 if __name__ == "__main__":
-    capture()
+    import sys
+
+    add_installed_versions() if "--add-installed-versions" in sys.argv else capture()

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from gaitbench import versions
 from gaitbench.analysis.report import collect, write_report
 from gaitbench.analysis.stats import (
     confidence_interval,
@@ -365,6 +366,23 @@ def test_speed_preset_adds_best_speeds(sweep, tmp_path):
     fastest = max(r.metric(schema.SPEED) for r in data.groups()["ga4"])
     assert speeds["ga4"][1] == f"{fastest:.3f}"
     assert "not comparable" in markdown
+
+
+def test_versions_are_printed_and_a_mixed_pairing_is_named(sweep, tmp_path):
+    """The report lists the versions its runs recorded; one run under another MuJoCo gets one
+    warning line that names it, and a sweep of another commit alone gets none."""
+    _, store, parent, _ = sweep
+    data = collect(store, parent)
+    made = {"python": "3.11.7", "numpy": "2.4.6", "drake": "1.51.1", "mujoco": "4.0.1"}
+    for i, record in enumerate(data.runs):
+        record.tags.update(versions.as_tags({**made, "gaitbench.commit": f"c{i}"}))
+    markdown = write_report(data, tmp_path / "same")["markdown"].read_text()
+    assert "Versions: drake 1.51.1, " in markdown and "mujoco 4.0.1" in markdown
+    assert "different versions" not in markdown
+    data.runs[0].tags[versions.TAG_PREFIX + "mujoco"] = "4.2.0"
+    markdown = write_report(data, tmp_path / "mixed")["markdown"].read_text()
+    (line,) = [line for line in markdown.splitlines() if "different versions" in line]
+    assert "mujoco 4.0.1 / 4.2.0" in line and "numpy" not in line
 
 
 def test_crosscheck_gap_per_optimiser(sweep, tmp_path):

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from gaitbench import versions
 from gaitbench.analysis.document import (
     DASH,
     Block,
@@ -574,6 +575,31 @@ def protocol_difference(data: ReportData) -> str | None:
     )
 
 
+def versions_line(data: ReportData) -> str:
+    """The versions the runs recorded (gaitbench.versions), each name with its distinct
+    values, as a sentence."""
+    recorded = [r.versions for r in data.runs if r.versions]
+    if not recorded:
+        return "Versions: not recorded (runs logged before gaitbench recorded them)."
+    names = sorted({name for v in recorded for name in v} - {versions.COMMIT})
+    listed = ", ".join(
+        f"{name} {' / '.join(sorted({v.get(name, 'unrecorded') for v in recorded}))}"
+        for name in names
+    )
+    return f"Versions: {listed}."
+
+
+def version_difference(data: ReportData) -> str | None:
+    """One line naming the versions that differ between the runs this report pairs, or None."""
+    differences = versions.differing(r.versions for r in data.runs)
+    if not differences:
+        return None
+    return (
+        f"These runs were made under different versions ({versions.describe(differences)}): "
+        "a difference between them may be the engine's or the library's, not the optimiser's."
+    )
+
+
 def _same(ours: str, paper: str) -> bool:
     try:
         return float(ours) == float(paper)
@@ -602,6 +628,9 @@ def _blocks(
     difference = protocol_difference(data)
     if difference:
         blocks.append(("warning", difference[0].upper() + difference[1:]))
+    mixed = version_difference(data)
+    if mixed:
+        blocks.append(("warning", mixed))
     blocks += [
         (
             "p",
@@ -614,7 +643,7 @@ def _blocks(
             + f". Fitness `{', '.join(fitnesses)}`, simulator "
             f"`{_distinct([r.sim for r in data.runs])}`, commit "
             f"`{_distinct([r.commit[:12] for r in data.runs])}`. "
-            f"Wall time of the sweep: {_seconds(data.sweep_seconds)}.",
+            f"Wall time of the sweep: {_seconds(data.sweep_seconds)}. {versions_line(data)}",
         ),
     ]
     if data.skipped:

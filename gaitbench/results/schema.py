@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from gaitbench import versions
 from gaitbench.records import Evaluation
 
 # --- artifacts: file names in a run's output folder and among its tracked artifacts ----------
@@ -312,6 +313,11 @@ class RunRecord:
     def metric(self, key: str) -> float:
         """A final metric by its name (an old name is read as its current one)."""
         return float(self.final.get(metric_name(key), math.nan))
+
+    @property
+    def versions(self) -> dict[str, str]:
+        """What the run recorded of its versions (gaitbench.versions); empty before they were."""
+        return versions.from_tags(self.tags)
 
 
 @dataclass

@@ -22,7 +22,7 @@ from gaitbench_plugins.mlflow.tracker import (
     runs_table_link,
 )
 
-from gaitbench import __version__
+from gaitbench import __version__, versions
 from gaitbench.hookspecs import hookimpl
 
 NOTE_TAG = "mlflow.note.content"
@@ -97,6 +97,7 @@ def gaitbench_sweep_start(config: Any) -> None:
         tags={
             "gaitbench.sweep_dir": str(sweep_dir.resolve()),
             "gaitbench.version": __version__,
+            **versions.as_tags(versions.of_run()),
         },
     )
     from mlflow.entities import Param

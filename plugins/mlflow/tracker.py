@@ -21,7 +21,7 @@ from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
 
-from gaitbench import __version__
+from gaitbench import __version__, versions
 from gaitbench.checks import ranged
 from gaitbench.hookspecs import TrackerUnavailable, hookimpl
 from gaitbench.results import schema
@@ -149,22 +149,6 @@ def flatten(cfg: dict, prefix: str = "") -> dict[str, str]:
     return flat
 
 
-def _git_commit() -> str:
-    import subprocess
-
-    try:
-        out = subprocess.run(
-            ["git", "rev-parse", "HEAD"],
-            cwd=Path(__file__).parent,
-            capture_output=True,
-            text=True,
-            timeout=5,
-        )
-        return out.stdout.strip() or "unknown"
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
-
-
 def _sweep_parent_id() -> str | None:
     """The parent run id the multirun callback left in the sweep directory, if any."""
     try:
@@ -223,7 +207,8 @@ class MlflowTracker:
             "problem": cfg.problem.name,
             "seed": str(run.seed),
             "gaitbench.version": __version__,
-            "git.commit": _git_commit(),
+            "git.commit": run.versions.get(versions.COMMIT, "unknown"),
+            **versions.as_tags(run.versions),
             CHECKPOINT_TAG: str(run.output_dir / schema.CHECKPOINT),
             OUTPUT_DIR_TAG: str(run.output_dir),
         }
