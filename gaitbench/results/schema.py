@@ -155,6 +155,19 @@ FAITHFUL_TOP_FITNESS = "final/top_fitness"
 FAITHFUL_GAP = "final/fitness_gap"
 
 
+#: The true value of a run's result, what the verdict ranks by: the final recommendation (the
+#: run's best gait as optimised) scored again as the mean fitness and the survival share over
+#: held-out worlds with small perturbations, at a step where that mean has converged; its
+#: worlds, their count, the step and the episodes it took. ``fitness/final_best`` stays beside
+#: it as the value "as optimised".
+TRUE_FITNESS = "true/fitness"
+TRUE_SURVIVAL = "true/survival"
+TRUE_TIME_STEP = "true/time_step"
+TRUE_WORLDS = "true/worlds"
+TRUE_EPISODES = "true/episodes"
+TRUE_WALL_SECONDS = "true/wall_seconds"
+
+
 def final_metrics(check: Any) -> dict[str, float]:
     """The metrics of a :class:`gaitbench.final.FinalCheck` (step 0)."""
     best = check.faithful[0]
