@@ -65,6 +65,22 @@ def _raise_interrupt(signum, frame) -> None:
     raise KeyboardInterrupt(f"signal {signum}")
 
 
+def _plugins_arguments(argv: list[str]) -> bool:
+    """Parse ``plugins [--check]``; True for ``--check``. Anything else is refused in one line."""
+    from gaitbench.commands import ArgumentParser
+
+    parser = ArgumentParser(
+        prog="python -m gaitbench plugins",
+        description="List every discovered plugin and what it provides.",
+    )
+    parser.add_argument(
+        "--check",
+        action="store_true",
+        help="also find clashes and forgotten @hookimpl, and run each option's contract tests",
+    )
+    return parser.parse_args(argv).check
+
+
 def plugins_command() -> None:
     """List every discovered plugin and what it provides."""
     from rich.console import Console
@@ -88,11 +104,11 @@ def main() -> None:
         from gaitbench.scaffold import main as new_plugin
 
         sys.exit(new_plugin(sys.argv[2:]))
-    if sys.argv[1:3] == ["plugins", "--check"]:
+    if sys.argv[1:2] == ["plugins"] and _plugins_arguments(sys.argv[2:]):
         from gaitbench.plugin_check import main as check_plugins
 
-        sys.exit(check_plugins(sys.argv[3:]))
-    if len(sys.argv) > 1 and sys.argv[1] == "plugins":
+        sys.exit(check_plugins())
+    if sys.argv[1:2] == ["plugins"]:
         plugins_command()
         problems = _plugin_problems()
         if problems:
@@ -112,4 +128,7 @@ def main() -> None:
     signal.signal(signal.SIGTERM, _raise_interrupt)
     os.environ[LAUNCH_ID_ENV] = secrets.token_hex(3)
     register_schemas()
-    _hydra_main()
+    from gaitbench.sweep import ending_stopped_sweeps
+
+    with ending_stopped_sweeps():
+        _hydra_main()

@@ -27,8 +27,9 @@ class BudgetConfig:
 
     #: Evaluations asked for, cached duplicates included, whatever the population size; the
     #: last generation is cut short if it does not fit. ``optimizer.generations``, if set,
-    #: replaces it with ``pop_size x generations``.
-    evaluations: int | None = None
+    #: replaces it with ``pop_size x generations`` (the run's summary says so); it is checked
+    #: even then, so that a value the user typed is never silently ignored.
+    evaluations: int | None = ranged(None, ge=1)
     #: A fixed-target run: stop after the generation whose best-so-far reaches this fitness.
     target: float | None = None
 

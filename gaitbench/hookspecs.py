@@ -179,8 +179,10 @@ def gaitbench_sweep_start(config: Any) -> None:
 
 
 @hookspec
-def gaitbench_sweep_end(config: Any) -> None:
-    """A Hydra multirun ended: every job has returned."""
+def gaitbench_sweep_end(config: Any, stopped: str | None) -> None:
+    """A Hydra multirun ended. ``stopped`` is None when every job returned, else why the sweep
+    stopped short: ``"FAILED"`` (a job's error, a config error included) or ``"KILLED"`` (an
+    interrupt); a tracker ends the sweep's parent run with that status."""
 
 
 class TrackerUnavailable(RuntimeError):

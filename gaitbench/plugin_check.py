@@ -98,7 +98,7 @@ def run_contracts(registry: plugins.Registry) -> tuple[list[str], list[str], set
     return lines, failures, covered
 
 
-def main(argv: list[str]) -> int:
+def main() -> int:
     """Print the report; return the exit status."""
     from gaitbench.config import CONFIG_MODULE
 

@@ -69,6 +69,7 @@ class ProgressReporter:
                 "evaluations (episodes simulated)",
                 f"{result.evaluations_requested} ({result.episodes_simulated})",
             ),
+            budget_row(run.cfg),
             ("wall time", f"{result.wall_seconds:.1f} s"),
             *final_rows(result.final_check),
             *robustness_rows(result.robustness),
@@ -79,6 +80,20 @@ class ProgressReporter:
         self.console.print(table)
         # Below the table, unwrapped: a path cut or folded by the table cannot be copied.
         self.console.print(f"artifacts: {run.output_dir}", soft_wrap=True, highlight=False)
+
+
+def budget_row(cfg) -> tuple[str, str]:
+    """The summary's line on the budget and where it came from: ``optimizer.generations``,
+    when set, replaces ``budget.evaluations`` (docs/config-checks.md), and the line says so."""
+    from gaitbench.run import evaluation_budget
+
+    budget, generations = evaluation_budget(cfg), cfg.optimizer.get("generations")
+    if generations is None:
+        return ("budget", f"{budget} evaluations (budget.evaluations)")
+    source = f"optimizer.generations={generations} x pop_size {cfg.optimizer.pop_size}"
+    if cfg.budget.evaluations is not None:
+        source += f", in place of budget.evaluations={cfg.budget.evaluations}"
+    return ("budget", f"{budget} evaluations ({source})")
 
 
 def robustness_rows(metrics: dict[str, float]) -> list[tuple[str, str]]:

@@ -9,11 +9,12 @@ real plugin, so that ``pip install`` + ``pytest`` pass before the author changes
 
 from __future__ import annotations
 
-import argparse
 import keyword
 import re
 import string
 from pathlib import Path
+
+from gaitbench.commands import ArgumentParser
 
 PYPROJECT = """\
 [build-system]
@@ -341,7 +342,7 @@ def write_plugin(name: str, kind: str, folder: Path) -> Path:
 
 
 def main(argv: list[str]) -> int:
-    parser = argparse.ArgumentParser(
+    parser = ArgumentParser(
         prog="python -m gaitbench new-plugin", description=__doc__.split("\n\n")[0]
     )
     parser.add_argument("name", help="the plugin's name: option, registered name, entry point")

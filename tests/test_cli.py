@@ -41,6 +41,25 @@ class TestComposition:
         assert "ga9" in out.stderr and "ga4" in out.stderr
         assert "Traceback" not in out.stderr
 
+    @pytest.mark.parametrize(
+        "args",
+        [
+            ["plugins", "--nonsense"],
+            ["plugins", "--check", "--nonsense"],
+            ["report", "sweep-id", "--nonsense"],
+        ],
+        ids=" ".join,
+    )
+    def test_unknown_flag_of_a_subcommand_is_one_line(self, cli, tmp_path, args):
+        """Exit 2 with one line naming the flag and where the usage is; nothing runs."""
+        out = cli(args, tmp_path)
+        assert out.returncode == 2
+        assert out.stdout == ""
+        command = f"python -m gaitbench {args[0]}"
+        assert out.stderr.splitlines() == [
+            f"{command}: error: unrecognized arguments: --nonsense (see {command} --help)"
+        ]
+
     def test_wrong_type_names_the_key(self, cli, tmp_path):
         """`optimizer.pop_size=abc` fails Hydra's type check, naming the key."""
         out = cli(["optimizer.pop_size=abc"], tmp_path)

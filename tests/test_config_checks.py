@@ -229,6 +229,18 @@ def test_unknown_key_is_refused_with_the_allowed_ones(override, allowed):
     assert message.startswith(f"{key} is not a setting") and allowed in message
 
 
+@pytest.mark.parametrize("value", ["0", "-10"])
+def test_a_budget_that_generations_replace_is_still_checked(value):
+    """``optimizer.generations`` decides the budget, yet a bad ``budget.evaluations`` beside it
+    is refused rather than silently ignored."""
+    from gaitbench.run import ConfigError, check_config, evaluation_budget
+
+    cfg = compose(["optimizer.generations=2", f"budget.evaluations={value}"])
+    assert evaluation_budget(cfg) == 2 * cfg.optimizer.pop_size
+    with pytest.raises(ConfigError, match=f"^budget.evaluations={value} is out of range"):
+        check_config(cfg)
+
+
 def test_free_form_options_accept_any_key():
     """A baseline's pymoo options are a plain mapping: extra keys are the user's business."""
     from gaitbench.run import check_config
@@ -260,6 +272,9 @@ class TestRefusedByTheCli:
             (["gait.step_seconds=0"], ["gait.step_seconds=0", "> 0"]),
             (["gait.step_seconds=-1"], ["gait.step_seconds=-1", "> 0"]),
             (["max_failed_share=1.5"], ["max_failed_share=1.5", "<= 1"]),
+            # TINY sets optimizer.generations, which replaces the budget: checked all the same.
+            (["budget.evaluations=0"], ["budget.evaluations=0", "null or >= 1"]),
+            (["budget.evaluations=-10"], ["budget.evaluations=-10", "null or >= 1"]),
             (
                 ["sim.point_contact_stiffness=-1e5"],
                 ["sim.point_contact_stiffness=-100000.0", "null or > 0"],
@@ -367,6 +382,33 @@ def test_run_whose_every_episode_fails_ends_failed(cli, tmp_path, store):
     client = MlflowClient(store)
     (run,) = client.search_runs([client.get_experiment_by_name("gaitbench").experiment_id])
     assert run.info.status == "FAILED"
+
+
+@pytest.mark.slow
+def test_multirun_stopped_by_a_config_error_ends_its_parent_failed(cli, tmp_path, store):
+    """The sweep's first job finishes, its second is refused: exit 2 with the one error line,
+    the first job FINISHED, and the parent run FAILED (not left RUNNING, nor FINISHED as if
+    the sweep were whole)."""
+    from mlflow.tracking import MlflowClient
+
+    out = cli(
+        [
+            "--multirun",
+            "gait.step_seconds=0.48,0",
+            *TINY,
+            "evaluator=serial",
+            f"tracker.tracking_uri={store}",
+            f"hydra.sweep.dir={tmp_path}/sweep",
+        ],
+        tmp_path,
+    )
+    assert "gait.step_seconds=0.0 is out of range" in one_error_line(out)
+    client = MlflowClient(store)
+    runs = client.search_runs([client.get_experiment_by_name("gaitbench").experiment_id])
+    (parent,) = [r for r in runs if "mlflow.parentRunId" not in r.data.tags]
+    (job,) = [r for r in runs if "mlflow.parentRunId" in r.data.tags]
+    assert job.info.status == "FINISHED"
+    assert parent.info.status == "FAILED"
 
 
 # --- third-party plugins: real packages, pip-installed into their own site directory --------

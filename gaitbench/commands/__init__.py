@@ -13,6 +13,15 @@ if TYPE_CHECKING:
     from gaitbench.results.store import RunStore
 
 
+class ArgumentParser(argparse.ArgumentParser):
+    """argparse, with a user error as one line (argparse's own prints the usage first, which
+    buries the error under the command's whole synopsis); ``--help`` still shows the usage."""
+
+    def error(self, message: str) -> NoReturn:
+        print(f"{self.prog}: error: {message} (see {self.prog} --help)", file=sys.stderr)
+        raise SystemExit(2)
+
+
 def store_arguments(parser: argparse.ArgumentParser) -> None:
     """``--tracker`` and ``--tracking-uri``: which run store a command reads, and where it is."""
     parser.add_argument(

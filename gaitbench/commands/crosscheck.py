@@ -13,7 +13,6 @@ See docs/mujoco.md.
 
 from __future__ import annotations
 
-import argparse
 import json
 import tempfile
 from dataclasses import asdict
@@ -23,7 +22,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
 
-from gaitbench.commands import fail, store_arguments
+from gaitbench.commands import ArgumentParser, fail, store_arguments
 
 if TYPE_CHECKING:
     from gaitbench.results.store import RunStore
@@ -38,8 +37,8 @@ class CrosscheckError(Exception):
     """A user error (missing gene, bad override): one line, exit status 2."""
 
 
-def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+def _parser() -> ArgumentParser:
+    parser = ArgumentParser(
         prog="python -m gaitbench crosscheck",
         description="Re-evaluate a run's best chromosome in another simulator; log the gap.",
     )

@@ -8,21 +8,20 @@ See docs/report.md, "Export for IOHanalyzer".
 
 from __future__ import annotations
 
-import argparse
 import json
 import re
 import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from gaitbench.commands import collect_sweep, store_arguments, target_arguments
+from gaitbench.commands import ArgumentParser, collect_sweep, store_arguments, target_arguments
 
 if TYPE_CHECKING:
     from gaitbench.results.store import RunStore
 
 
-def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+def _parser() -> ArgumentParser:
+    parser = ArgumentParser(
         prog="python -m gaitbench export",
         description="Write a sweep's runs in the IOHprofiler format (one folder per optimiser), "
         "read from the tracker's store, for IOHanalyzer or iohinspector.",

@@ -9,7 +9,6 @@ logged one. A simulator without a recorder is one line and exit status 2.
 
 from __future__ import annotations
 
-import argparse
 import sys
 import tempfile
 from pathlib import Path
@@ -17,14 +16,14 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from gaitbench.commands import fail, store_arguments
+from gaitbench.commands import ArgumentParser, fail, store_arguments
 
 if TYPE_CHECKING:
     from gaitbench.results.store import RunStore
 
 
-def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+def _parser() -> ArgumentParser:
+    parser = ArgumentParser(
         prog="python -m gaitbench replay",
         description="Re-simulate a run's best chromosome; write an HTML animation and pictures.",
     )

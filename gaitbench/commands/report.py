@@ -4,19 +4,24 @@ sweep, read back through the tracker's run store and logged back to its parent r
 
 from __future__ import annotations
 
-import argparse
 import re
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from gaitbench.commands import collect_sweep, fail, store_arguments, target_arguments
+from gaitbench.commands import (
+    ArgumentParser,
+    collect_sweep,
+    fail,
+    store_arguments,
+    target_arguments,
+)
 
 if TYPE_CHECKING:
     from gaitbench.results.store import RunStore
 
 
-def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+def _parser() -> ArgumentParser:
+    parser = ArgumentParser(
         prog="python -m gaitbench report",
         description="Compare the optimisers of a sweep: Table 3, Fig. 5, Fig. 6 and more, "
         "read from the tracker's store; writes report.md and report.html.",

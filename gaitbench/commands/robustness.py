@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from omegaconf import OmegaConf
 
-from gaitbench.commands import fail, store_arguments
+from gaitbench.commands import ArgumentParser, fail, store_arguments
 from gaitbench.results import schema
 
 if TYPE_CHECKING:
@@ -52,11 +52,11 @@ def _floats(text: str) -> tuple[float, ...]:
     return values
 
 
-def _parser() -> argparse.ArgumentParser:
+def _parser() -> ArgumentParser:
     from gaitbench.analysis.robustness import Grid
 
     grid = Grid()
-    parser = argparse.ArgumentParser(
+    parser = ArgumentParser(
         prog="python -m gaitbench robustness",
         description="Simulate a run's best gait and the reference over a grid of worlds; log "
         "the map (friction x lateral push), the payload and slope sweeps, and a CSV to the run.",

@@ -109,8 +109,9 @@ def gaitbench_sweep_start(config: Any) -> None:
 
 
 @hookimpl
-def gaitbench_sweep_end(config: Any) -> None:
-    """End the parent run: FAILED if any job did not finish (or there was none)."""
+def gaitbench_sweep_end(config: Any, stopped: str | None) -> None:
+    """End the parent run: ``stopped`` if a job stopped the sweep short, else FAILED if any job
+    did not finish (or there was none)."""
     marker = Path(config.hydra.sweep.dir) / PARENT_ID_FILE
     if config.tracker.plugin != "mlflow" or not marker.is_file():
         return
@@ -122,8 +123,11 @@ def gaitbench_sweep_end(config: Any) -> None:
         [parent.info.experiment_id], f"tags.mlflow.parentRunId = '{parent_id}'"
     )
     failed = any(child.info.status != "FINISHED" for child in children)
-    sentence = publish(client, uri, parent_id, final=True)
-    if sentence:
-        print(sentence.replace("**", ""))
-    client.set_terminated(parent_id, status="FAILED" if failed or not children else "FINISHED")
+    status = stopped or ("FAILED" if failed or not children else "FINISHED")
+    try:
+        sentence = publish(client, uri, parent_id, final=True)
+        if sentence:
+            print(sentence.replace("**", ""))
+    finally:  # the parent never stays RUNNING, even if its summary cannot be written
+        client.set_terminated(parent_id, status=status)
     print(runs_table_link(uri, parent.info.experiment_id))
