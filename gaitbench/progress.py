@@ -6,8 +6,15 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
+from gaitbench.commands import plural
 from gaitbench.hookspecs import hookimpl
 from gaitbench.results.schema import ROBUSTNESS_PREFIX
+
+#: A best gait whose fitness at the final, faithful step differs from its run-step fitness by
+#: more than this is flagged in the summary. Fitness is distance over the 1.70-m course, and a
+#: step counts as faithful when walkers' distances agree within 5 % (docs/simulator.md): 5 % of
+#: the course is 0.085 m, 0.05 of fitness. A larger gap means the run's step misjudged the gait.
+FINAL_GAP_FLAG = 0.05
 
 
 class ProgressReporter:
@@ -57,9 +64,9 @@ class ProgressReporter:
             self.console.print(f"[red]run {status}[/red]; output in {run.output_dir}")
             return
         best = result.best_evaluation
-        table = Table(title=f"gaitbench run {status}")
-        table.add_column("")
-        table.add_column("")
+        table = Table(title=f"gaitbench run {status}", show_header=False)
+        table.add_column()
+        table.add_column()
         for label, value in (
             ("best fitness", f"{result.best_fitness:.4f}"),
             ("distance / speed", f"{best.distance:.3f} m / {best.speed:.3f} m/s"),
@@ -71,7 +78,7 @@ class ProgressReporter:
             ),
             budget_row(run.cfg),
             ("wall time", f"{result.wall_seconds:.1f} s"),
-            *final_rows(result.final_check),
+            *final_rows(result.final_check, float(run.cfg.sim.get("time_step", 0.001))),
             *robustness_rows(result.robustness),
         ):
             table.add_row(label, value)
@@ -89,11 +96,12 @@ def budget_row(cfg) -> tuple[str, str]:
 
     budget, generations = evaluation_budget(cfg), cfg.optimizer.get("generations")
     if generations is None:
-        return ("budget", f"{budget} evaluations (budget.evaluations)")
-    source = f"optimizer.generations={generations} x pop_size {cfg.optimizer.pop_size}"
+        return ("budget", f"{plural(budget, 'evaluation')} (budget.evaluations)")
+    source = f"{plural(budget, 'evaluation')}: optimizer.generations={generations} x pop_size "
+    source += str(cfg.optimizer.pop_size)
     if cfg.budget.evaluations is not None:
-        source += f", in place of budget.evaluations={cfg.budget.evaluations}"
-    return ("budget", f"{budget} evaluations ({source})")
+        source += f" (budget.evaluations={cfg.budget.evaluations} not used)"
+    return ("budget", source)
 
 
 def robustness_rows(metrics: dict[str, float]) -> list[tuple[str, str]]:
@@ -106,20 +114,34 @@ def robustness_rows(metrics: dict[str, float]) -> list[tuple[str, str]]:
     return [("robustness map survived", shares)]
 
 
-def final_rows(check) -> list[tuple[str, str]]:
-    """The summary's lines on the final re-evaluation (gaitbench.final), none when it is off."""
+def final_rows(check, run_step: float) -> list[tuple[str, str]]:
+    """The summary's lines on the final re-evaluation (gaitbench.final), none when it is off:
+    the best gait's fitness at the final step, and in words how far it is from its fitness at
+    the run's step, flagged beyond :data:`FINAL_GAP_FLAG`."""
     if check is None:
         return []
     best, fast = check.faithful[0], check.fast[0]
+    final_ms, run_ms = f"{check.time_step * 1e3:g} ms", f"{run_step * 1e3:g} ms"
+    gap = best.fitness - fast.fitness
+    if gap == 0:
+        versus = f"as at the run's {run_ms}"
+    else:
+        versus = (
+            f"{abs(gap):.4f} {'above' if gap > 0 else 'below'} its {fast.fitness:.4f} at {run_ms}"
+        )
+    if abs(gap) > FINAL_GAP_FLAG:
+        versus = (
+            f"[bold yellow]{versus}: more than {FINAL_GAP_FLAG:g} apart, so {run_ms} misjudged "
+            f"this gait; trust {final_ms}[/bold yellow]"
+        )
     rows = [
         (
-            f"best fitness at {check.time_step * 1e3:g} ms",
-            f"{best.fitness:.4f} (gap {best.fitness - fast.fitness:+.4f}), "
-            f"{best.distance:.3f} m, {best.termination}",
+            f"best fitness at {final_ms}",
+            f"{best.fitness:.4f}, {versus}; {best.distance:.3f} m, {best.termination}",
         ),
         (
             "final re-evaluation",
-            f"{check.episodes} episodes, {check.wall_seconds:.1f} s",
+            f"{plural(check.episodes, 'episode')}, {check.wall_seconds:.1f} s",
         ),
     ]
     if len(check.faithful) > 1:

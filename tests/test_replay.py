@@ -80,9 +80,9 @@ def test_replay_renders_the_page_on_demand_and_reproduces_the_logged_best(cli, s
     assert replayed.returncode == 0, replayed.stderr[-2000:]
     assert "Outcome identical to the logged evaluation" in replayed.stdout
     metrics = MlflowClient(tracking_uri=store).get_run(run_id).data.metrics
-    printed = re.search(r"distance (\S+) m, fitness (\S+)", replayed.stdout)
-    assert float(printed[1]) == metrics[schema.DISTANCE]
-    assert float(printed[2]) == metrics[schema.FINAL_BEST]
+    printed = re.search(r"distance (\S+) m, fitness (\S+)\n", replayed.stdout)
+    assert printed[1] == f"{metrics[schema.DISTANCE]:.3f}"  # to the millimetre, as reported
+    assert printed[2] == f"{metrics[schema.FINAL_BEST]:.4f}"
     for name in ("filmstrip.png", "torso_path.png", "joints.png"):
         _assert_picture(out / name)
     assert (out / "replay.html").stat().st_size > 100_000

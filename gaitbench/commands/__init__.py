@@ -22,6 +22,11 @@ class ArgumentParser(argparse.ArgumentParser):
         raise SystemExit(2)
 
 
+def plural(count: int, noun: str) -> str:
+    """``1 episode``, ``2 episodes``: the count with its noun, as a sentence says it."""
+    return f"{count} {noun}" + ("" if count == 1 else "s")
+
+
 def store_arguments(parser: argparse.ArgumentParser) -> None:
     """``--tracker`` and ``--tracking-uri``: which run store a command reads, and where it is."""
     parser.add_argument(

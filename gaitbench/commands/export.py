@@ -14,7 +14,13 @@ import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from gaitbench.commands import ArgumentParser, collect_sweep, store_arguments, target_arguments
+from gaitbench.commands import (
+    ArgumentParser,
+    collect_sweep,
+    plural,
+    store_arguments,
+    target_arguments,
+)
 
 if TYPE_CHECKING:
     from gaitbench.results.store import RunStore
@@ -60,8 +66,9 @@ def main(argv: list[str] | None = None, store: RunStore | None = None) -> None:
     written = ioh_export.write(runs, out_dir, best_chromosomes(store, [r.run_id for r in runs]))
     exported = sum(1 for r in runs if r.fitness.size)
     print(
-        f"IOHprofiler data: {out_dir} ({exported} runs, {len(written)} optimiser x problem "
-        "files); load it in IOHanalyzer or with iohinspector.DataManager().add_folder(...)"
+        f"IOHprofiler data: {out_dir} ({plural(exported, 'run')}, "
+        f"{plural(len(written), 'optimiser x problem file')}); load it in IOHanalyzer or with "
+        "iohinspector.DataManager().add_folder(...)"
     )
     missing = [r.run_id for r in runs if not r.fitness.size]
     if missing:

@@ -52,8 +52,8 @@ def main(argv: list[str] | None = None, store: RunStore | None = None) -> None:
         fail("replay", error)
     evaluation = replay.evaluation
     print(
-        f"Replayed run {args.run_id}: {evaluation.termination}, distance {evaluation.distance!r} m,"
-        f" fitness {evaluation.fitness!r}"
+        f"Replayed run {args.run_id}: {evaluation.termination}, distance "
+        f"{evaluation.distance:.3f} m, fitness {evaluation.fitness:.4f}"
     )
     for path in replay.files:
         print(f"  {path}")

@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from omegaconf import OmegaConf
 
-from gaitbench.commands import ArgumentParser, fail, store_arguments
+from gaitbench.commands import ArgumentParser, fail, plural, store_arguments
 from gaitbench.results import schema
 
 if TYPE_CHECKING:
@@ -141,7 +141,7 @@ def main(argv: list[str] | None = None, store: RunStore | None = None) -> None:
                     (args.output / path.name).write_bytes(path.read_bytes())
     except (RobustnessError, CrosscheckError, StoreError) as error:
         fail("robustness", error)
-    print(f"run {args.run_id}: {len(table)} episodes in {run_cfg.sim.plugin}")
+    print(f"run {args.run_id}: {plural(len(table), 'episode')} in {run_cfg.sim.plugin}")
     for gait in dict.fromkeys(r["gait"] for r in table):
         picked = [r for r in table if r["gait"] == gait and r["sweep"] == "map"]
         print(

@@ -87,7 +87,8 @@ def gaitbench_sweep_start(config: Any) -> None:
         return
     uri = resolve_tracking_uri(config.tracker.tracking_uri)
     check_reachable(uri)
-    client, experiment = open_store(uri, config.tracker.experiment)
+    verbose = bool(config.sim.get("verbose", False))
+    client, experiment = open_store(uri, config.tracker.experiment, verbose)
     sweep_dir = Path(config.hydra.sweep.dir)
     sweep_dir.mkdir(parents=True, exist_ok=True)
     name = f"sweep-{sweep_dir.name}"

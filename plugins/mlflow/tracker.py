@@ -92,11 +92,19 @@ def check_reachable(uri: str) -> None:
             raise ValueError(f"tracker.tracking_uri={uri!r}: folder {folder} is not writable")
 
 
-def _client(uri: str):
-    from mlflow.tracking import MlflowClient
+def _client(uri: str, verbose: bool | None = None):
+    """A client of the store at ``uri``. ``verbose`` (the ``sim.verbose`` of a run or a sweep,
+    whose client is its process's first) says whether MLflow's INFO lines reach the terminal
+    ("Creating initial MLflow database tables...", as a fresh store opens): they are MLflow's
+    business, not the user's; its warnings always do. ``$MLFLOW_LOGGING_LEVEL`` wins."""
+    import logging
 
     for name, value in HTTP_LIMITS.items():
         os.environ.setdefault(name, value)
+    from mlflow.tracking import MlflowClient
+
+    if verbose is not None and not os.environ.get("MLFLOW_LOGGING_LEVEL"):
+        logging.getLogger("mlflow").setLevel(logging.INFO if verbose else logging.WARNING)
     return MlflowClient(tracking_uri=uri)
 
 
@@ -104,7 +112,7 @@ def _sqlite_path(uri: str) -> Path | None:
     return Path(uri[len("sqlite:///") :]) if uri.startswith("sqlite:///") else None
 
 
-def open_store(uri: str, experiment: str):
+def open_store(uri: str, experiment: str, verbose: bool | None = None):
     """A client of the store and the experiment's id, creating both if they do not exist.
 
     MLflow creates a sqlite store by running its schema migrations, which race when several
@@ -116,10 +124,10 @@ def open_store(uri: str, experiment: str):
 
     database = _sqlite_path(uri)
     if database is None:
-        client = _client(uri)
+        client = _client(uri, verbose)
         return client, experiment_id(client, experiment, uri)
     with FileLock(f"{database}.lock", timeout=300):
-        client = _client(uri)
+        client = _client(uri, verbose)
         return client, experiment_id(client, experiment, uri)
 
 
@@ -183,8 +191,9 @@ class MlflowTracker:
         from mlflow.utils.mlflow_tags import MLFLOW_PARENT_RUN_ID, MLFLOW_RUN_NAME
 
         check_reachable(self.uri)
+        verbose = bool(run.cfg.sim.get("verbose", False))
         if STATE_RUN_ID in run.state:
-            self.client = _client(self.uri)
+            self.client = _client(self.uri, verbose)
             self.run_id = run.state[STATE_RUN_ID]
             resumed = self.client.get_run(self.run_id)
             if resumed.info.status == "FINISHED":
@@ -218,7 +227,7 @@ class MlflowTracker:
         if parent:
             tags[MLFLOW_PARENT_RUN_ID] = parent
             self.parent_id = parent
-        client, experiment = open_store(self.uri, self.cfg.experiment)
+        client, experiment = open_store(self.uri, self.cfg.experiment, verbose)
         self.client = client
         self.run_id = client.create_run(experiment, tags=tags, run_name=name).info.run_id
         run.state[STATE_RUN_ID] = self.run_id

@@ -1,0 +1,94 @@
+"""What a user reads in the terminal: the run's summary table, and no third-party INFO lines
+unless asked for (``sim.verbose=true``)."""
+
+import numpy as np
+import pytest
+
+from gaitbench.progress import FINAL_GAP_FLAG, final_rows
+from gaitbench.records import Evaluation, FinalCheck
+
+MLFLOW_INFO = "Creating initial MLflow database tables"
+
+
+def _table(stderr: str) -> list[str]:
+    """The summary table's lines, from its top border to its bottom one."""
+    lines = stderr.splitlines()
+    top = next(i for i, line in enumerate(lines) if line.startswith("┌"))
+    bottom = next(i for i, line in enumerate(lines) if line.startswith("└"))
+    return lines[top : bottom + 1]
+
+
+@pytest.mark.slow
+def test_the_summary_of_a_run(cli, quick, tmp_path, store):
+    """On a fresh store: no MLflow INFO lines; the table opens on its first row (no empty
+    header), counts in words ("1 episode"), says where the budget came from and how the best
+    gait fares at the final step."""
+    out = cli([*quick, f"tracker.tracking_uri={store}", f"output_dir={tmp_path}/out"], tmp_path)
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert MLFLOW_INFO not in out.stderr and " INFO " not in out.stderr
+    table = _table(out.stderr)
+    assert table[1].startswith("│ best fitness ")
+    text = " ".join(" ".join(line.split("│")) for line in table)
+    text = " ".join(text.split())  # the cells' words, in reading order, wrapping undone
+    assert "final re-evaluation 1 episode, " in text
+    assert (
+        "budget 8 evaluations: optimizer.generations=2 x pop_size 4 "
+        "(budget.evaluations=400 not used)" in text
+    )
+    assert "best fitness at 2 ms" in text and " at 8 ms" in text
+
+
+@pytest.mark.parametrize("verbose", [False, True])
+def test_mlflow_info_lines_only_with_sim_verbose(cli, tmp_path, store, verbose):
+    """A sweep opens a fresh store (its first job is then refused, which keeps this short):
+    MLflow's INFO lines about creating it show with ``sim.verbose=true`` only."""
+    out = cli(
+        [
+            "--multirun",
+            f"sim.verbose={str(verbose).lower()}",
+            "gait.step_seconds=0",
+            f"tracker.tracking_uri={store}",
+            f"hydra.sweep.dir={tmp_path}/sweep",
+        ],
+        tmp_path,
+    )
+    assert out.returncode == 2, out.stderr[-3000:]
+    assert (MLFLOW_INFO in out.stderr) == verbose
+
+
+def _evaluation(fitness: float, termination: str = "timeout") -> Evaluation:
+    return Evaluation(
+        fitness=fitness,
+        termination=termination,
+        distance=fitness * 1.7,
+        lateral_drift=0.0,
+        sim_seconds=12.5,
+        wall_seconds=1.0,
+    )
+
+
+@pytest.mark.parametrize(
+    "fast,faithful,words,flagged",
+    [
+        (0.17, 0.0, "0.1700 below its 0.1700 at 8 ms", True),
+        (0.30, 0.30 + FINAL_GAP_FLAG + 0.001, "0.0510 above its 0.3000 at 8 ms", True),
+        (0.30, 0.28, "0.0200 below its 0.3000 at 8 ms", False),
+        (0.30, 0.30, "as at the run's 8 ms", False),
+    ],
+)
+def test_the_final_step_row_says_the_gap_in_words(fast, faithful, words, flagged):
+    """The best gait's fitness at 2 ms beside its fitness at the run's 8 ms, in words, and
+    flagged (trust 2 ms) when they differ by more than FINAL_GAP_FLAG."""
+    check = FinalCheck(
+        time_step=0.002,
+        chromosomes=[np.zeros(3)],
+        fast=[_evaluation(fast)],
+        faithful=[_evaluation(faithful, "fall" if faithful == 0 else "timeout")],
+        wall_seconds=2.0,
+        episodes=1,
+    )
+    (label, value), episodes = final_rows(check, run_step=0.008)
+    assert label == "best fitness at 2 ms"
+    assert value.startswith(f"{faithful:.4f}, ") and words in value
+    assert ("8 ms misjudged this gait; trust 2 ms" in value) == flagged
+    assert episodes == ("final re-evaluation", "1 episode, 2.0 s")
