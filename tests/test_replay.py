@@ -198,6 +198,57 @@ def test_the_html_renders_offline_in_headless_chromium(rendered, tmp_path):
     assert np.mean(luminance < 0.25) > 0.002, "no dark robot pixels on the light scene"
 
 
+def _screenshot(url: str, folder: Path) -> Path:
+    """Headless Chromium's picture of ``url``, with every network path closed."""
+    screenshot = folder / "screenshot.png"
+    done = subprocess.run(
+        [
+            str(CHROMIUM),
+            *CHROMIUM_FLAGS,
+            f"--user-data-dir={folder / 'profile'}",
+            f"--screenshot={screenshot}",
+            url,
+        ],
+        capture_output=True,
+        text=True,
+        timeout=180,
+    )
+    assert done.returncode == 0, done.stderr[-2000:]
+    return screenshot
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(
+    not CHROMIUM.is_file(), reason="/usr/bin/chromium is absent (Debian package chromium)"
+)
+def test_the_camera_follows_the_robot_to_the_end_of_a_long_walk(tmp_path):
+    """The reference gait's 12.5-s walk to the goal, opened at 12 s (``#t=12``): the robot (the
+    near-black pixels, below the caption) is in the middle third of the picture, not cut off
+    at its right edge, and so is the red goal line it has reached (at the start, its post is
+    at the right edge): the picture is of the walk's end."""
+    import matplotlib.image
+
+    from gaitbench import replay
+    from gaitbench.config import compose
+    from gaitbench.evaluation import EvaluationPipeline
+
+    cfg = compose([])
+    chromosome = EvaluationPipeline(cfg).gait.reference()
+    result = replay.render(cfg, chromosome, tmp_path, joints=False)
+    assert result.evaluation.termination == "goal" and result.evaluation.sim_seconds > 12
+    pixels = matplotlib.image.imread(_screenshot(f"{result.html.as_uri()}#t=12", tmp_path))
+    below_caption = pixels[60:, :, :3]
+    rows, columns = np.nonzero(below_caption.max(axis=2) < 0.3)
+    red, green, blue = (below_caption[..., i] for i in range(3))
+    red_rows, red_columns = np.nonzero((red > 0.5) & (green < 0.3) & (blue < 0.3))
+    # The soles are red too: the goal's posts are the red well above the lowest dark pixels.
+    posts = red_columns[red_rows < rows.max() - 60]
+    for name, found in (("robot", columns), ("goal", posts)):
+        assert len(found) > 200, f"no {name} on the picture"
+        left, right = np.percentile(found, [5, 95]) / below_caption.shape[1]
+        assert 1 / 3 < left and right < 2 / 3, f"the {name} spans {left:.2f}-{right:.2f} of it"
+
+
 @pytest.mark.slow
 def test_a_run_logged_before_the_servo_armature_replays_as_it_ran(cli, store, tmp_path):
     """An older run's config.yaml lacks ``armature`` and ``servo_discretization``; replay fills

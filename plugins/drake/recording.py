@@ -14,6 +14,46 @@ import numpy as np
 from gaitbench.replay import LEG_CHAIN, LEG_COLORS, Frames, Recording
 from gaitbench.trajectory import JointTrajectory
 
+#: An empty node of the scene, keyframed along the torso's path; the camera follows it.
+FOLLOW = "/gaitbench/follow"
+#: The follow node takes the torso's mean position over this window (s), about one gait cycle
+#: (two 0.48-s steps), so the view glides instead of swaying with every step.
+FOLLOW_SECONDS = 1.0
+#: Meshcat's orbit controls aim the camera at a point (``viewer.controls.target``) that no
+#: keyframe can move: moving the camera alone keeps it looking back at the start. This script
+#: moves that point and the camera together with the follow node before every render, from
+#: the moment the page has set the camera's start pose (its last command); so the robot stays
+#: where the first frame shows it, and dragging the view orbits around the robot. A page
+#: opened as ``replay.html#t=<seconds>`` starts paused at that time.
+FOLLOW_SCRIPT = """<script>
+(function () {
+  const at = parseFloat(new URLSearchParams(location.hash.slice(1)).get("t"));
+  const follow = () => viewer.scene_tree.find(["gaitbench", "follow"]).object;
+  let last = null;
+  const setTarget = viewer.set_camera_target.bind(viewer);
+  viewer.set_camera_target = function (value) {
+    setTarget(value);
+    last = viewer.controls.target.clone().set(0, 0, 0);
+    if (!isNaN(at)) {
+      viewer.animator.pause();
+      viewer.animator.seek(at);
+    }
+    viewer.set_dirty();
+  };
+  const render = viewer.render.bind(viewer);
+  viewer.render = function () {
+    if (last !== null) {
+      const now = follow().getWorldPosition(last.clone());
+      const moved = now.clone().sub(last);
+      viewer.camera.position.add(moved);
+      viewer.controls.target.add(moved);
+      last = now;
+    }
+    render();
+  };
+})();
+</script>"""
+
 
 class DrakeRecorder:
     """A Drake simulator that logs the robot's states and, with ``page``, records Meshcat."""
@@ -43,8 +83,9 @@ class DrakeRecorder:
         html = None
         if self.meshcat is not None:
             _decorate_scene(self.meshcat, goal_distance)
-            _follow(self.simulator.visualizer, frames)
-            html = self.meshcat.StaticHtml()
+            _follow(self.meshcat, self.simulator.visualizer, frames)
+            page = self.meshcat.StaticHtml()
+            html = page.replace("</body>", FOLLOW_SCRIPT + "</body>", 1)
         return Recording(frames, html)
 
 
@@ -67,19 +108,24 @@ def _decorate_scene(meshcat: Any, goal_distance: float) -> None:
     )
 
 
-def _follow(visualizer: Any, frames: Frames) -> None:
-    """Keyframes that move the camera (Meshcat's ``/Cameras/default``) along x with the torso,
-    so the robot stays in view at the size the start frame has."""
+def _follow(meshcat: Any, visualizer: Any, frames: Frames) -> None:
+    """Keyframes that move the follow node (:data:`FOLLOW`) along the torso's smoothed path
+    across the floor, from where it starts; the page's :data:`FOLLOW_SCRIPT` moves the camera
+    and the point it looks at with it. Heights are left out: the view does not bob."""
     from pydrake.math import RigidTransform
 
+    meshcat.SetTransform(FOLLOW, RigidTransform())
+    path = _smoothed(frames.torso[:, :2], frames.times, FOLLOW_SECONDS)
     animation = visualizer.get_mutable_recording()
-    for time, x in zip(frames.times, frames.torso[:, 0], strict=True):
-        animation.SetTransform(
-            animation.frame(time),
-            "/Cameras/default",
-            RigidTransform([x - frames.torso[0, 0], 0, 0]),
-        )
+    for time, (x, y) in zip(frames.times, path - path[0], strict=True):
+        animation.SetTransform(animation.frame(time), FOLLOW, RigidTransform([x, y, 0.0]))
     visualizer.PublishRecording()
+
+
+def _smoothed(values: np.ndarray, times: np.ndarray, seconds: float) -> np.ndarray:
+    """Each row's mean over the rows within ``seconds / 2`` of its time."""
+    half = seconds / 2
+    return np.array([values[(times >= t - half) & (times <= t + half)].mean(axis=0) for t in times])
 
 
 def stick_frames(simulator: Any) -> Frames:
