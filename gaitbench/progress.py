@@ -11,9 +11,10 @@ from gaitbench.hookspecs import hookimpl
 from gaitbench.results.schema import ROBUSTNESS_PREFIX
 
 #: A best gait whose fitness at the final, faithful step differs from its run-step fitness by
-#: more than this is flagged in the summary. Fitness is distance over the 1.70-m course, and a
-#: step counts as faithful when walkers' distances agree within 5 % (docs/simulator.md): 5 % of
-#: the course is 0.085 m, 0.05 of fitness. A larger gap means the run's step misjudged the gait.
+#: more than this is flagged in the summary. The default fitness (Eq. 3) is distance over the
+#: 1.70-m course, and a step counts as faithful when walkers' distances agree within 5 %
+#: (docs/simulator.md): 5 % of the course is 0.085 m, 0.05 of fitness. A larger gap means the
+#: run's step misjudged the gait.
 FINAL_GAP_FLAG = 0.05
 
 
