@@ -30,7 +30,7 @@ def main(argv: list[str]) -> None:
     from gaitbench.evaluation import EvaluationPipeline
 
     seconds = float(argv[0]) if argv else 11.0
-    cfg = compose([])
+    cfg = compose(["optimizer.name=reference"])  # the caption names the gait: no optimiser made it
     chromosome = EvaluationPipeline(cfg).gait.reference()
     with tempfile.TemporaryDirectory() as folder:
         rendered = replay.render(cfg, chromosome, Path(folder), joints=False)
