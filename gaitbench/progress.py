@@ -6,8 +6,16 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
+from gaitbench.commands import plural
 from gaitbench.hookspecs import hookimpl
 from gaitbench.results.schema import ROBUSTNESS_PREFIX
+
+#: A best gait whose fitness at the final, faithful step differs from its run-step fitness by
+#: more than this is flagged in the summary. The default fitness (Eq. 3) is distance over the
+#: 1.70-m course, and a step counts as faithful when walkers' distances agree within 5 %
+#: (docs/simulator.md): 5 % of the course is 0.085 m, 0.05 of fitness. A larger gap means the
+#: run's step misjudged the gait.
+FINAL_GAP_FLAG = 0.05
 
 
 class ProgressReporter:
@@ -57,9 +65,9 @@ class ProgressReporter:
             self.console.print(f"[red]run {status}[/red]; output in {run.output_dir}")
             return
         best = result.best_evaluation
-        table = Table(title=f"gaitbench run {status}")
-        table.add_column("")
-        table.add_column("")
+        table = Table(title=f"gaitbench run {status}", show_header=False)
+        table.add_column()
+        table.add_column()
         for label, value in (
             ("best fitness", f"{result.best_fitness:.4f}"),
             ("distance / speed", f"{best.distance:.3f} m / {best.speed:.3f} m/s"),
@@ -69,8 +77,9 @@ class ProgressReporter:
                 "evaluations (episodes simulated)",
                 f"{result.evaluations_requested} ({result.episodes_simulated})",
             ),
+            budget_row(run.cfg),
             ("wall time", f"{result.wall_seconds:.1f} s"),
-            *final_rows(result.final_check),
+            *final_rows(result.final_check, float(run.cfg.sim.get("time_step", 0.001))),
             *robustness_rows(result.robustness),
         ):
             table.add_row(label, value)
@@ -79,6 +88,21 @@ class ProgressReporter:
         self.console.print(table)
         # Below the table, unwrapped: a path cut or folded by the table cannot be copied.
         self.console.print(f"artifacts: {run.output_dir}", soft_wrap=True, highlight=False)
+
+
+def budget_row(cfg) -> tuple[str, str]:
+    """The summary's line on the budget and where it came from: ``optimizer.generations``,
+    when set, replaces ``budget.evaluations`` (docs/config-checks.md), and the line says so."""
+    from gaitbench.run import evaluation_budget
+
+    budget, generations = evaluation_budget(cfg), cfg.optimizer.get("generations")
+    if generations is None:
+        return ("budget", f"{plural(budget, 'evaluation')} (budget.evaluations)")
+    source = f"{plural(budget, 'evaluation')}: optimizer.generations={generations} x pop_size "
+    source += str(cfg.optimizer.pop_size)
+    if cfg.budget.evaluations is not None:
+        source += f" (budget.evaluations={cfg.budget.evaluations} not used)"
+    return ("budget", source)
 
 
 def robustness_rows(metrics: dict[str, float]) -> list[tuple[str, str]]:
@@ -91,20 +115,34 @@ def robustness_rows(metrics: dict[str, float]) -> list[tuple[str, str]]:
     return [("robustness map survived", shares)]
 
 
-def final_rows(check) -> list[tuple[str, str]]:
-    """The summary's lines on the final re-evaluation (gaitbench.final), none when it is off."""
+def final_rows(check, run_step: float) -> list[tuple[str, str]]:
+    """The summary's lines on the final re-evaluation (gaitbench.final), none when it is off:
+    the best gait's fitness at the final step, and in words how far it is from its fitness at
+    the run's step, flagged beyond :data:`FINAL_GAP_FLAG`."""
     if check is None:
         return []
     best, fast = check.faithful[0], check.fast[0]
+    final_ms, run_ms = f"{check.time_step * 1e3:g} ms", f"{run_step * 1e3:g} ms"
+    gap = best.fitness - fast.fitness
+    if gap == 0:
+        versus = f"as at the run's {run_ms}"
+    else:
+        versus = (
+            f"{abs(gap):.4f} {'above' if gap > 0 else 'below'} its {fast.fitness:.4f} at {run_ms}"
+        )
+    if abs(gap) > FINAL_GAP_FLAG:
+        versus = (
+            f"[bold yellow]{versus}: more than {FINAL_GAP_FLAG:g} apart, so {run_ms} misjudged "
+            f"this gait; trust {final_ms}[/bold yellow]"
+        )
     rows = [
         (
-            f"best fitness at {check.time_step * 1e3:g} ms",
-            f"{best.fitness:.4f} (gap {best.fitness - fast.fitness:+.4f}), "
-            f"{best.distance:.3f} m, {best.termination}",
+            f"best fitness at {final_ms}",
+            f"{best.fitness:.4f}, {versus}; {best.distance:.3f} m, {best.termination}",
         ),
         (
             "final re-evaluation",
-            f"{check.episodes} episodes, {check.wall_seconds:.1f} s",
+            f"{plural(check.episodes, 'episode')}, {check.wall_seconds:.1f} s",
         ),
     ]
     if len(check.faithful) > 1:

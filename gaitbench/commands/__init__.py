@@ -13,6 +13,20 @@ if TYPE_CHECKING:
     from gaitbench.results.store import RunStore
 
 
+class ArgumentParser(argparse.ArgumentParser):
+    """argparse, with a user error as one line (argparse's own prints the usage first, which
+    buries the error under the command's whole synopsis); ``--help`` still shows the usage."""
+
+    def error(self, message: str) -> NoReturn:
+        print(f"{self.prog}: error: {message} (see {self.prog} --help)", file=sys.stderr)
+        raise SystemExit(2)
+
+
+def plural(count: int, noun: str) -> str:
+    """``1 episode``, ``2 episodes``: the count with its noun, as a sentence says it."""
+    return f"{count} {noun}" + ("" if count == 1 else "s")
+
+
 def store_arguments(parser: argparse.ArgumentParser) -> None:
     """``--tracker`` and ``--tracking-uri``: which run store a command reads, and where it is."""
     parser.add_argument(
