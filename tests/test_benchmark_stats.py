@@ -149,22 +149,23 @@ def test_paired_tests_equal_scipy(bench):
 
     for problem in TARGETS:
         pairs = [c for c in bench.comparisons if c.problem == problem]
-        assert [(c.a, c.b) for c in pairs] == [("ga1", "ga4"), ("ga1", "cmaes"), ("ga4", "cmaes")]
-        raw = []
+        # rows in the order of the ranked mean over the report: cmaes, ga4, ga1
+        assert [(c.a, c.b) for c in pairs] == [("cmaes", "ga4"), ("cmaes", "ga1"), ("ga4", "ga1")]
         for c in pairs:
             a, b = _finals(c.a, problem), _finals(c.b, problem)
             tie = any(np.subtract(a, b) == 0)
             method = stats.PermutationMethod() if tie else "exact"
             expected = stats.wilcoxon(a, b, zero_method="zsplit", method=method)
             assert (c.statistic, c.p) == pytest.approx((expected.statistic, expected.pvalue))
-            raw.append(expected.pvalue)
             assert c.n == 3
-        np.testing.assert_allclose([c.p_holm for c in pairs], report_stats.holm(raw))
-    paper = [c for c in bench.comparisons if c.problem == "paper"]
-    ga1_ga4 = paper[0]
-    assert ga1_ga4.rank_biserial == -1.0  # ga4 beats ga1 on every seed
-    assert ga1_ga4.a12 == report_stats.vargha_delaney_a(
-        _finals("ga1", "paper"), _finals("ga4", "paper")
+    # one family: Holm over every test of the report, Wilcoxon, fixed-target and post-hoc
+    family = [*bench.comparisons, *bench.target_comparisons, *bench.posthoc_pairs]
+    np.testing.assert_allclose([t.p_holm for t in family], report_stats.holm([t.p for t in family]))
+    assert bench.family_sizes == {"all": int(np.isfinite([t.p for t in family]).sum())}
+    ga4_ga1 = [c for c in bench.comparisons if c.problem == "paper"][2]
+    assert ga4_ga1.rank_biserial == 1.0  # ga4 beats ga1 on every seed
+    assert ga4_ga1.a12 == report_stats.vargha_delaney_a(
+        _finals("ga4", "paper"), _finals("ga1", "paper")
     )
 
 
@@ -172,7 +173,7 @@ def test_friedman_equals_scipy_and_hand_ranks(bench):
     from scipy import stats
 
     result = bench.friedman
-    names = ["ga1", "ga4", "cmaes"]
+    names = ["cmaes", "ga4", "ga1"]
     assert result.names == names and result.blocks == 6
     columns = [_finals(n, "paper") + _finals(n, "wide") for n in names]
     expected = stats.friedmanchisquare(*columns)
@@ -183,19 +184,19 @@ def test_friedman_equals_scipy_and_hand_ranks(bench):
     assert result.posthoc.shape == (3, 3)
 
 
-def test_verdict_names_winners_and_power(bench):
+def test_verdict_claims_only_what_its_family_supports(bench):
+    """3 seeds: no test of the 44 in the family can reject, and the verdict says so, naming
+    its family; it names no lowest-ERT winner, which no test backs."""
     text = bench.verdict
+    assert text.startswith("**Family:** every pairwise comparison this report makes")
+    assert "(6 Wilcoxon tests on the ranked value, 21 exact McNemar tests on success, " in text
+    assert "44 tests, Holm-corrected together at α = 0.05" in text
     assert (
-        "On **paper**, lowest ERT: **ga4** at target 0.2; **cmaes** at targets 0.4 and 0.6; "
-        "**ga4** at target 0.8; **cmaes** at target 0.95." in text
+        "a difference is not detected for cmaes–ga4, cmaes–ga1 and ga4–ga1, and none can be: "
+        "with 3 seeds the smallest attainable p is 0.25, not below α/m = 0.00114" in text
     )
-    # wide: cmaes (1 + 5 + 1) / 3 and (6 + 5 + 1) / 2 against ga4's 8 / 3 and 15 / 2
-    assert "On **wide**, lowest ERT: **cmaes** at targets 0.1 and 0.3." in text
-    # 3 seeds: the smallest attainable p is 0.25, far above α/m = 0.05/3
-    assert "no pair differs significantly at α = 0.05, and none can" in text
-    assert "smallest attainable p is 0.25, not below α/m = 0.0167" in text
-    assert "The largest observed effect (|d_z| = 2.77, ga4 over ga1) would need ≈ 7 seeds" in text
-    assert text.index("On **paper**") < text.index("On **wide**")
+    assert "lowest ERT" not in text and " > " not in text
+    assert text.index("**paper**") < text.index("**wide**")
     assert text.count("Friedman over all 6 (problem, seed) blocks") == 1
 
 

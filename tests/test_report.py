@@ -295,9 +295,11 @@ class TestFullReport:
         assert rows["ga4"][10] == "2" and rows["ga1"][10] == "–"
         assert rows["ga4"][11:] == ["0.832135", "8"]
         assert rows["ga1"][11:] == ["0.353547", "–"]
-        # The best mean (ga4's) is the bold row, and the verdict comes first.
+        # ga4 has the best mean but 2 seeds cannot separate it: no row is bold; the verdict
+        # comes first.
         text = (out / "report.md").read_text()
-        assert "| **ga4** |" in text and "| **ga1** |" not in text
+        assert "| **ga4** |" not in text and "| **ga1** |" not in text
+        assert "No row is bold: the paired tests separate no optimiser" in text
         assert text.split("\n")[2].startswith("**Verdict:**")
 
     def test_figures_and_html_exist(self, made):
@@ -330,8 +332,10 @@ class TestFullReport:
         goals = _table_rows(markdown, "## Reaching 170 cm")
         assert goals["ga4"][1:] == ["2/2", "7.5", "7"]
         assert goals["ga1"][1:] == ["0/2", "–", "–"]
-        tests = _table_rows(markdown, "## Pairwise tests")
-        assert tests["ga1"] == ["ga1", "ga4", "0.0", "0.3333", "0.3333", "no", "0.000"]
+        # one paired test per pair, in the family; no second, unpaired table of the same pairs
+        tests = _table_rows(markdown, "## Paired tests per problem")
+        assert tests["salehi2018_forward"][1:4] == ["ga4", "ga1", "2"]
+        assert "Mann–Whitney" not in markdown
         assert "Left out because they did not finish" in markdown and "KILLED" in markdown
         assert "## Wall time" in markdown
 
@@ -339,7 +343,7 @@ class TestFullReport:
 def test_collect_groups_and_skips(sweep):
     folder, store, parent, killed = sweep
     data = collect(store, parent)
-    assert list(data.groups()) == ["ga1", "ga4"]
+    assert list(data.groups()) == ["ga4", "ga1"]  # by the ranked mean, best first
     assert [r.seed for r in data.groups()["ga4"]] == ["0", "1"]
     assert data.skipped == [(killed, "KILLED")]
     assert data.parent_id == parent
@@ -365,7 +369,7 @@ def test_speed_preset_adds_best_speeds(sweep, tmp_path):
     speeds = _table_rows(markdown, "## Best walking speed")
     fastest = max(r.metric(schema.SPEED) for r in data.groups()["ga4"])
     assert speeds["ga4"][1] == f"{fastest:.3f}"
-    assert "not comparable" in markdown
+    assert "not the paper's protocol" in markdown and "(Webots)" not in markdown
 
 
 def test_versions_are_printed_and_a_mixed_pairing_is_named(sweep, tmp_path):
@@ -480,7 +484,7 @@ def test_sweeps_pair_across_reports_by_problem_and_seed(tmp_path, capsys):
     markdown = (tmp_path / "both" / "report.md").read_text()
     assert set(_table_rows(markdown, "## Table 3")) == {"ga1", "ga2", "ga4"}
     # ga2 (the later sweep) against ga1 (the first), paired on both seeds.
-    assert re.search(r"\| ga1 \| ga2 \| 2 \|", markdown)
+    assert re.search(r"\| (ga1 \| ga2|ga2 \| ga1) \| 2 \|", markdown)
     for run_id in (parent, later):
         assert any(name.startswith("report/") for name in store.runs[run_id].artifacts)
     with pytest.raises(SystemExit) as exit_info:

@@ -87,12 +87,18 @@ def ert_interval(runtimes: Sequence[float], spent: Sequence[float], seed: int = 
     return (1 / high if high > 0 else math.inf), (1 / low if low > 0 else math.inf)
 
 
-def success_interval(runtimes: Sequence[float], seed: int = 0) -> tuple[float, float]:
-    """Percentile bootstrap CI of the success rate, resampling runs."""
-    solved = np.isfinite(np.asarray(runtimes, dtype=float)).astype(float)
-    if solved.size < 2:
+def success_interval(runtimes: Sequence[float]) -> tuple[float, float]:
+    """Clopper–Pearson (exact) 95 % interval of the success rate (scipy's ``binomtest``): a
+    bootstrap of 15 successes in 15 would give the impossible [1, 1]."""
+    from scipy import stats
+
+    solved = np.isfinite(np.asarray(runtimes, dtype=float))
+    if solved.size == 0:
         return math.nan, math.nan
-    return _bootstrap((solved,), lambda x, axis=-1: x.mean(axis=axis), seed)
+    interval = stats.binomtest(int(solved.sum()), solved.size).proportion_ci(
+        confidence_level=CONFIDENCE, method="exact"
+    )
+    return float(interval.low), float(interval.high)
 
 
 @dataclass
@@ -285,13 +291,15 @@ class FriedmanResult:
     p: float
     #: Mean rank per optimiser over blocks, 1 = best (highest fitness).
     mean_ranks: dict[str, float]
-    #: Holm-adjusted Conover p-values, optimisers x optimisers (a pandas DataFrame).
+    #: Conover p-values, optimisers x optimisers (a pandas DataFrame): raw from
+    #: :func:`friedman`, Holm-adjusted in the report's family once :func:`apply_family` ran.
     posthoc: Any = field(repr=False)
 
 
 def friedman(names: Sequence[str], blocks: np.ndarray) -> FriedmanResult | None:
-    """Friedman's test (scipy) on a blocks x optimisers table of final best fitness, mean ranks,
-    and the Conover–Friedman post-hoc test, Holm-adjusted (scikit-posthocs). None for fewer than
+    """Friedman's test (scipy) on a blocks x optimisers table of ranked values, mean ranks, and
+    the Conover–Friedman post-hoc test's raw p-values (scikit-posthocs), to be corrected in the
+    report's family. None for fewer than
     three optimisers (Friedman needs three; the Wilcoxon tests cover two) or two blocks."""
     import pandas as pd
     import scikit_posthocs as sp
@@ -302,7 +310,7 @@ def friedman(names: Sequence[str], blocks: np.ndarray) -> FriedmanResult | None:
         return None
     result = stats.friedmanchisquare(*table.T)
     ranks = stats.rankdata(-table, axis=1).mean(axis=0)
-    posthoc = sp.posthoc_conover_friedman(pd.DataFrame(table, columns=list(names)), p_adjust="holm")
+    posthoc = sp.posthoc_conover_friedman(pd.DataFrame(table, columns=list(names)), p_adjust=None)
     return FriedmanResult(
         names=list(names),
         blocks=table.shape[0],
@@ -374,47 +382,250 @@ def seeds_needed(d_z: float, alpha: float, power: float = POWER, limit: int = 10
     return float(max(math.ceil(n_t / ARE_WILCOXON), floor))
 
 
+# --- power of the test that runs: resampled observed differences ----------------------------
+
+#: Above this many seeds the power simulation uses the signed-rank test's normal approximation
+#: (scipy's own switch from its exact table).
+EXACT_LIMIT = 50
+
+
+def signed_rank_p(differences: Sequence[float]) -> float:
+    """Two-sided exact p of the Wilcoxon signed-rank test with midranks for tied |d| and zeros
+    split half and half (:data:`ZERO_METHOD`): the distribution of T+ over all 2ⁿ sign flips of
+    the non-zero differences, counted by convolution on doubled ranks.
+
+    The same p as ``scipy.stats.wilcoxon(d, zero_method="zsplit",
+    method=PermutationMethod())`` enumerating every pattern, which is too slow to repeat for
+    thousands of simulated designs; scipy's exact table assumes no ties, which resampled
+    differences always have."""
+    from scipy import stats
+
+    d = np.asarray(differences, dtype=float)
+    doubled = np.rint(2 * stats.rankdata(np.abs(d))).astype(int)[d != 0]
+    if doubled.size == 0:
+        return 1.0
+    counts = np.zeros(int(doubled.sum()) + 1)
+    counts[0] = 1.0
+    for rank in doubled:
+        counts[rank:] = counts[rank:] + counts[:-rank].copy()
+    counts /= counts.sum()
+    observed = int(doubled[d[d != 0] > 0].sum())
+    upper, lower = counts[observed:].sum(), counts[: observed + 1].sum()
+    return float(min(1.0, 2 * min(upper, lower)))
+
+
+def _resampled_p(samples: np.ndarray) -> np.ndarray:
+    """The two-sided signed-rank p of each row: exact up to :data:`EXACT_LIMIT` seeds."""
+    from scipy import stats
+
+    if samples.shape[1] > EXACT_LIMIT:
+        return stats.wilcoxon(samples, zero_method=ZERO_METHOD, method="approx", axis=1).pvalue
+    return np.array([signed_rank_p(row) for row in samples])
+
+
+def resampled_power(
+    differences: Sequence[float], n: int, alpha: float, simulations: int = 1000, seed: int = 0
+) -> float:
+    """Power of the Wilcoxon signed-rank test against differences like the observed ones: the
+    share of ``simulations`` designs of n seeds, each drawn from the observed paired differences
+    with replacement, in which the two-sided test has p < α. Unlike a normal shift with d_z
+    it keeps their skew and their bounds."""
+    d = np.asarray(differences, dtype=float)
+    d = d[np.isfinite(d)]
+    if d.size == 0 or n < 1 or not np.any(d):
+        return 0.0
+    samples = np.random.default_rng(seed).choice(d, size=(simulations, n), replace=True)
+    return float((_resampled_p(samples) < alpha).mean())
+
+
+def seeds_for_power(
+    differences: Sequence[float],
+    alpha: float,
+    power: float = POWER,
+    limit: int = 400,
+    simulations: int = 400,
+) -> float:
+    """The fewest seeds at which :func:`resampled_power` reaches ``power`` (doubling, then
+    bisection); ∞ if not within ``limit`` seeds."""
+    start = max(2, math.ceil(math.log2(2 / alpha) + 1e-12))
+    if resampled_power(differences, limit, alpha, simulations) < power:
+        return math.inf
+    high = start
+    while resampled_power(differences, high, alpha, simulations) < power:
+        high = min(2 * high, limit)
+    low = max(start, high // 2)
+    while low < high:
+        middle = (low + high) // 2
+        if resampled_power(differences, middle, alpha, simulations) >= power:
+            high = middle
+        else:
+            low = middle + 1
+    return float(high)
+
+
 @dataclass
-class PowerResult:
-    """What the design of one problem could detect."""
+class PairPower:
+    """What the design could detect for one pair: the power of its test against differences
+    like the observed ones, at the family's planning level α/m."""
 
     problem: str
+    a: str
+    b: str
     n: int
-    pairs: int
-    alpha: float
-    min_p: float
-    detectable: float
-    #: The pair with the largest |d_z| observed, and the seeds 80 % power would need for it.
-    largest: PairedComparison | None
-    seeds_for_largest: float
+    level: float
+    power: float
+    #: Seeds for :data:`POWER` at the observed differences; NaN when not computed (a detected
+    #: pair needs none).
+    seeds: float = math.nan
+
+
+# --- fixed-target tests: success and runtime, paired by seed --------------------------------
+
+
+def censored(runtimes: Sequence[float], budget: int) -> np.ndarray:
+    """Runtimes with every unsolved run at budget + 1: tied with each other, above every solved
+    run, so a rank test orders them last without inventing a runtime."""
+    rt = np.asarray(runtimes, dtype=float)
+    return np.where(np.isfinite(rt), rt, budget + 1.0)
+
+
+@dataclass
+class TargetComparison:
+    """Two optimisers at one target of one problem, paired by seed: ``success`` (exact
+    McNemar) or ``runtime`` (Wilcoxon signed-rank on censored runtimes)."""
+
+    problem: str
+    target: float
+    test: str
+    a: str
+    b: str
+    n: int
+    #: Seeds on which A did better than B (success: solved and B did not; runtime: sooner).
+    a_better: int
+    b_better: int
+    p: float
+    p_holm: float = math.nan
+
+    def significant(self, alpha: float = ALPHA) -> bool:
+        return bool(np.isfinite(self.p_holm) and self.p_holm < alpha)
 
     @property
-    def alpha_per_pair(self) -> float:
-        """Holm's first (strictest) step compares the smallest p with α/m: planning level."""
-        return self.alpha / max(self.pairs, 1)
+    def better(self) -> tuple[str, str]:
+        return (self.a, self.b) if self.a_better >= self.b_better else (self.b, self.a)
 
 
-def power_analysis(
-    problem: str, n: int, comparisons: Sequence[PairedComparison], alpha: float = ALPHA
-) -> PowerResult:
-    """Detectable d_z with n seeds at α/m, and seeds needed for the largest observed effect."""
-    pairs = len(comparisons)
-    level = alpha / max(pairs, 1)
-    observed = [c for c in comparisons if not math.isnan(c.d_z)]
-    largest = max(observed, key=lambda c: abs(c.d_z), default=None)
-    return PowerResult(
-        problem=problem,
-        n=n,
-        pairs=pairs,
-        alpha=alpha,
-        min_p=min_attainable_p(n),
-        detectable=detectable_effect(n, level),
-        largest=largest,
-        seeds_for_largest=seeds_needed(largest.d_z, level) if largest else math.nan,
-    )
+def mcnemar(solved_a: Sequence[bool], solved_b: Sequence[bool]) -> tuple[int, int, float]:
+    """Exact McNemar on success per seed pair: the binomial test (scipy) of the discordant
+    seeds, A only against B only; NaN p without a discordant seed (nothing to test)."""
+    from scipy import stats
+
+    a, b = np.asarray(solved_a, bool), np.asarray(solved_b, bool)
+    a_only, b_only = int((a & ~b).sum()), int((b & ~a).sum())
+    if a_only + b_only == 0:
+        return a_only, b_only, math.nan
+    return a_only, b_only, float(stats.binomtest(a_only, a_only + b_only).pvalue)
 
 
-# --- the verdict ---------------------------------------------------------------------------------
+def runtime_test(rt_a: Sequence[float], rt_b: Sequence[float], budget: int):
+    """Two-sided Wilcoxon signed-rank (scipy, as :func:`paired_tests`) on the paired runtimes
+    censored at the budget (:func:`censored`); (A sooner, B sooner, p), NaN p when they agree
+    on every seed."""
+    from scipy import stats
+
+    a, b = censored(rt_a, budget), censored(rt_b, budget)
+    d = b - a
+    if not np.any(d):
+        return int((d > 0).sum()), int((d < 0).sum()), math.nan
+    result = stats.wilcoxon(b, a, zero_method=ZERO_METHOD, method=wilcoxon_method(d))
+    return int((d > 0).sum()), int((d < 0).sum()), float(result.pvalue)
+
+
+@dataclass
+class TargetStatus:
+    """Whether a target of a problem can tell the optimisers apart."""
+
+    problem: str
+    target: float
+    seeds: int
+    #: Seeds on which every optimiser reached the target inside the shared generation 1.
+    first_generation_seeds: int
+
+    @property
+    def discriminating(self) -> bool:
+        return self.first_generation_seeds < self.seeds
+
+
+def target_tests(
+    problem: str,
+    targets: Sequence[float],
+    runtimes_by_optimizer: dict[str, np.ndarray],
+    first_generation: dict[str, np.ndarray],
+    budget: int,
+) -> tuple[list[TargetStatus], list[TargetComparison]]:
+    """Per target: how many seeds every optimiser solved inside generation 1, and, at targets
+    that discriminate, the success and runtime tests of every pair (``runtimes_by_optimizer``:
+    seeds x targets, seeds aligned; ``first_generation``: each run's generation-1 size)."""
+    names = list(runtimes_by_optimizer)
+    statuses, tests = [], []
+    for column, target in enumerate(targets):
+        rt = {name: runtimes_by_optimizer[name][:, column] for name in names}
+        inside = np.all([rt[n] <= first_generation[n] for n in names], axis=0)
+        status = TargetStatus(problem, float(target), int(inside.size), int(inside.sum()))
+        statuses.append(status)
+        if not status.discriminating:
+            continue
+        for i, a in enumerate(names):
+            for b in names[i + 1 :]:
+                n = rt[a].size
+                a_only, b_only, p = mcnemar(np.isfinite(rt[a]), np.isfinite(rt[b]))
+                tests.append(
+                    TargetComparison(problem, float(target), "success", a, b, n, a_only, b_only, p)
+                )
+                sooner_a, sooner_b, p = runtime_test(rt[a], rt[b], budget)
+                tests.append(
+                    TargetComparison(
+                        problem, float(target), "runtime", a, b, n, sooner_a, sooner_b, p
+                    )
+                )
+    return statuses, tests
+
+
+# --- the family ----------------------------------------------------------------------------------
+
+#: ``all``: every pairwise test of the report over all its problems, Holm together (the
+#: default); ``per-problem``: Holm within each problem's tests, and the report says so.
+FAMILIES = ("all", "per-problem")
+#: The family name of the Friedman post-hoc pairs, which span every problem.
+ACROSS_PROBLEMS = "all problems (Friedman post-hoc)"
+
+
+@dataclass
+class PosthocPair:
+    """One pair of the Conover–Friedman post-hoc test, over every (problem, seed) block."""
+
+    a: str
+    b: str
+    p: float
+    p_holm: float = math.nan
+    problem: str = ACROSS_PROBLEMS
+
+
+def apply_family(tests: Sequence[Any], family: str = "all") -> dict[str, int]:
+    """Holm over the family of each test (its ``p``, into its ``p_holm``); returns the testable
+    tests per family (NaN p: nothing to test, left out)."""
+    groups: dict[str, list[Any]] = {}
+    for test in tests:
+        groups.setdefault("all" if family == "all" else test.problem, []).append(test)
+    sizes = {}
+    for name, members in groups.items():
+        adjusted = holm([t.p for t in members])
+        for test, value in zip(members, adjusted, strict=True):
+            test.p_holm = float(value)
+        sizes[name] = int(np.isfinite([t.p for t in members]).sum())
+    return sizes
+
+
+# --- the verdict: sentences generated from the tests, never beyond them ---------------------
 
 
 def _number(value: float, digits: int = 3) -> str:
@@ -428,36 +639,100 @@ def _names(items: Sequence[str]) -> str:
     return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
 
 
-def _winners(results: Sequence[TargetResult]) -> dict[float, tuple[str, ...]]:
-    """Per target, the optimisers with the lowest finite ERT (several when tied)."""
-    by_target: dict[float, list[TargetResult]] = {}
-    for result in results:
-        by_target.setdefault(result.target, []).append(result)
-    winners = {}
-    for target, rows in sorted(by_target.items()):
-        best = min(r.ert for r in rows)
-        winners[target] = tuple(
-            r.optimizer for r in rows if math.isfinite(best) and math.isclose(r.ert, best)
+def family_sentence(family: str, sizes: dict[str, int], tests: Sequence[Any], alpha: float) -> str:
+    """The family the verdict's claims are corrected in, with its size."""
+    kinds = {
+        "Wilcoxon tests on the ranked value": sum(isinstance(t, PairedComparison) for t in tests),
+        "exact McNemar tests on success": sum(
+            isinstance(t, TargetComparison) and t.test == "success" for t in tests
+        ),
+        "Wilcoxon tests on censored runtimes": sum(
+            isinstance(t, TargetComparison) and t.test == "runtime" for t in tests
+        ),
+        "Conover–Friedman post-hoc pairs": sum(isinstance(t, PosthocPair) for t in tests),
+    }
+    listed = ", ".join(f"{count} {kind}" for kind, count in kinds.items() if count)
+    untested = sum(not np.isfinite(t.p) for t in tests)
+    left_out = (
+        f"; {untested} comparisons with nothing to test (equal on every seed) are left out"
+        if untested
+        else ""
+    )
+    if family == "all":
+        return (
+            f"**Family:** every pairwise comparison this report makes, over all its problems "
+            f"({listed}): {sizes.get('all', 0)} tests, Holm-corrected together at α = {alpha}"
+            f"{left_out}. Adding an optimiser or a problem adds tests to the family, so a claim "
+            "can weaken; it is never corrected over fewer tests than the report holds."
         )
-    return winners
+    per = ", ".join(f"{name}: {size}" for name, size in sizes.items())
+    return (
+        f"**Family: per problem** (as asked): Holm within each problem's tests ({per}; "
+        f"{listed}) at α = {alpha}{left_out}. A claim here is not corrected for the other "
+        "problems of the report."
+    )
 
 
-def _ert_sentence(problem: str, results: Sequence[TargetResult]) -> str:
-    groups: list[tuple[tuple[str, ...], list[float]]] = []
-    for target, names in _winners(results).items():
-        if groups and groups[-1][0] == names:
-            groups[-1][1].append(target)
+def _target_list(values: Sequence[float]) -> str:
+    plural = "s" if len(values) > 1 else ""
+    return f"target{plural} {_names([_number(v) for v in values])}"
+
+
+def _target_sentences(
+    problem: str,
+    statuses: Sequence[TargetStatus],
+    tests: Sequence[TargetComparison],
+    alpha: float,
+    level: float,
+) -> list[str]:
+    sentences = []
+    flat = [s.target for s in statuses if not s.discriminating]
+    if flat:
+        sentences.append(
+            f"On **{problem}**, {_target_list(flat)} discriminate nothing: every run reached "
+            "them inside the shared generation 1, so they name no winner."
+        )
+    partial = [s for s in statuses if s.discriminating and s.first_generation_seeds]
+    for status in partial:
+        sentences.append(
+            f"At target {_number(status.target)} every optimiser reached it inside generation 1 "
+            f"on {status.first_generation_seeds} of {status.seeds} seeds (ties in its tests)."
+        )
+    claims = []
+    for test in tests:
+        if not test.significant(alpha):
+            continue
+        better, worse = test.better
+        counts = f"{max(test.a_better, test.b_better)} seeds to {min(test.a_better, test.b_better)}"
+        if test.test == "success":
+            claims.append(
+                f"{better} reaches {_number(test.target)} on more seeds than {worse} ({counts}, "
+                f"exact McNemar p_Holm = {test.p_holm:.3g})"
+            )
         else:
-            groups.append((names, [target]))
-    parts = []
-    for names, targets in groups:
-        listed = _names([_number(t) for t in targets])
-        plural = "s" if len(targets) > 1 else ""
-        if names:
-            parts.append(f"**{_names(names)}** at target{plural} {listed}")
-        else:
-            parts.append(f"no optimiser reached target{plural} {listed}")
-    return f"On **{problem}**, lowest ERT: " + "; ".join(parts) + "."
+            claims.append(
+                f"{better} reaches {_number(test.target)} sooner than {worse} ({counts}, "
+                f"Wilcoxon on runtimes censored at the budget, p_Holm = {test.p_holm:.3g})"
+            )
+    discriminating = [s.target for s in statuses if s.discriminating]
+    if claims:
+        sentences.append(f"Fixed target on **{problem}**: " + "; ".join(claims) + ".")
+    elif discriminating:
+        tested = [t for t in tests if np.isfinite(t.p_holm)]
+        smallest = min((t.p_holm for t in tested), default=math.nan)
+        tail = f" (smallest p_Holm {smallest:.3g})" if np.isfinite(smallest) else ""
+        n = statuses[0].seeds
+        if min_attainable_p(n) >= level:
+            tail += (
+                f", and none can be: with {n} seeds neither test's p can fall below "
+                f"{min_attainable_p(n):.3g}, above α/m = {level:.3g}"
+            )
+        sentences.append(
+            f"Fixed target on **{problem}**, {_target_list(discriminating)}: no optimiser is "
+            f"detected to reach a target more often (exact McNemar) or sooner (Wilcoxon on "
+            f"runtimes censored at the budget) than another{tail}; ERTs are descriptive only."
+        )
+    return sentences
 
 
 def _pair_text(c: PairedComparison) -> str:
@@ -468,37 +743,59 @@ def _pair_text(c: PairedComparison) -> str:
     )
 
 
+def _power_text(powers: Sequence[PairPower]) -> str:
+    if not powers:
+        return ""
+    level = powers[0].level
+    n = powers[0].n
+    shown = sorted(powers, key=lambda p: -p.power)
+    listed = ", ".join(f"{p.a} vs {p.b} {p.power:.2f}" for p in shown[:3])
+    if len(shown) > 3:
+        listed += f", the other {len(shown) - 3} ≤ {shown[3].power:.2f}"
+    best = shown[0]
+    needed = (
+        f"; at the most powerful pair's differences 80 % power needs ≈ {int(best.seeds)} seeds"
+        if np.isfinite(best.seeds)
+        else "; 80 % power is out of reach within 400 seeds at their differences"
+        if not np.isnan(best.seeds)
+        else ""
+    )
+    return (
+        f" (power of the Wilcoxon test against differences like the observed ones, resampled "
+        f"at {n} seeds and α/m = {level:.3g}: {listed}{needed})"
+    )
+
+
 def _test_sentence(
-    problem: str, comparisons: Sequence[PairedComparison], power: PowerResult | None, alpha: float
+    problem: str,
+    comparisons: Sequence[PairedComparison],
+    powers: Sequence[PairPower],
+    alpha: float,
 ) -> str:
     significant = [c for c in comparisons if c.significant(alpha)]
+    others = [c for c in comparisons if not c.significant(alpha)]
     n = comparisons[0].n if comparisons else 0
-    pairs = f"{len(comparisons)} pair" + ("s" if len(comparisons) > 1 else "")
-    head = f"Paired Wilcoxon on **{problem}** ({n} seeds, Holm over {pairs}): "
-    if significant:
-        return head + "; ".join(map(_pair_text, significant)) + "; no other pair differs."
-    text = head + f"no pair differs significantly at α = {alpha}"
-    if power is None:
-        return text + "."
-    if math.isinf(power.detectable):
-        text += (
-            f", and none can: with {power.n} seeds the smallest attainable p is "
-            f"{power.min_p:.3g}, not below α/m = {power.alpha_per_pair:.3g}"
+    head = f"Paired Wilcoxon on the ranked value on **{problem}** ({n} seeds): "
+    parts = [_pair_text(c) for c in significant]
+    of = {(p.a, p.b): p for p in powers}
+    undetected = [of[(c.a, c.b)] for c in others if (c.a, c.b) in of]
+    if others:
+        pairs = (
+            _names([f"{c.a}–{c.b}" for c in others])
+            if len(others) <= 3
+            else (f"the other {len(others)} pairs" if significant else f"all {len(others)} pairs")
         )
-    else:
-        text += (
-            f"; the design detects d_z ≥ {power.detectable:.2f} with {PERCENT_POWER} power "
-            f"at α/m = {power.alpha_per_pair:.3g}"
-        )
-    if power.largest is not None and math.isfinite(power.seeds_for_largest):
-        largest = power.largest
-        better, worse = (largest.a, largest.b) if largest.d_z > 0 else (largest.b, largest.a)
-        text += (
-            f". The largest observed effect (|d_z| = {_number(abs(largest.d_z))}, "
-            f"{better} over {worse}) would need ≈ "
-            f"{int(power.seeds_for_largest)} seeds for {PERCENT_POWER} power"
-        )
-    return text + "."
+        text = f"a difference is not detected for {pairs}"
+        level = undetected[0].level if undetected else alpha
+        if min_attainable_p(n) >= level:
+            text += (
+                f", and none can be: with {n} seeds the smallest attainable p is "
+                f"{min_attainable_p(n):.3g}, not below α/m = {level:.3g}"
+            )
+        else:
+            text += _power_text(undetected)
+        parts.append(text)
+    return head + "; ".join(parts) + "."
 
 
 def _friedman_sentence(result: FriedmanResult, alpha: float) -> str:
@@ -516,33 +813,46 @@ def _friedman_sentence(result: FriedmanResult, alpha: float) -> str:
         if float(result.posthoc.loc[a, b]) < alpha
     ]
     if result.p >= alpha:
-        return text + ": no difference in ranks is detectable."
+        return text + ": a difference in ranks is not detected."
     if differing:
-        return text + f"; Conover post-hoc (Holm) separates {_names(differing)}."
-    return text + "; no pair is separated by the Conover post-hoc test (Holm)."
+        return (
+            text
+            + f"; the Conover post-hoc test (Holm, in the family) separates {_names(differing)}."
+        )
+    return text + "; no pair is separated by the Conover post-hoc test (Holm, in the family)."
 
 
 def verdict(
-    targets: Sequence[TargetResult],
+    statuses: Sequence[TargetStatus],
+    target_comparisons: Sequence[TargetComparison],
     comparisons: Sequence[PairedComparison],
+    powers: Sequence[PairPower],
     friedman_result: FriedmanResult | None,
-    powers: Sequence[PowerResult],
+    family: str,
+    levels: dict[str, float],
     alpha: float = ALPHA,
 ) -> str:
-    """The benchmark's conclusions as Markdown paragraphs: per problem who has the lowest ERT at
-    which targets and which pairs differ (or what the design could not detect), then Friedman."""
-    problems = list(dict.fromkeys([t.problem for t in targets] + [c.problem for c in comparisons]))
-    power_of = {p.problem: p for p in powers}
-    paragraphs = []
+    """The benchmark's conclusions as Markdown paragraphs, each claim a test of the family
+    that rejected (``family`` is its sentence, ``levels`` each problem's α/m): per problem
+    the fixed-target claims, the pairs the tests separate on the ranked value and, for the
+    others, "not detected" with the power the design had; then Friedman. Nothing else."""
+    problems = list(dict.fromkeys([s.problem for s in statuses] + [c.problem for c in comparisons]))
+    paragraphs = [family]
     for problem in problems:
-        sentences = []
-        results = [t for t in targets if t.problem == problem]
-        if results:
-            sentences.append(_ert_sentence(problem, results))
+        sentences = _target_sentences(
+            problem,
+            [s for s in statuses if s.problem == problem],
+            [t for t in target_comparisons if t.problem == problem],
+            alpha,
+            levels.get(problem, alpha),
+        )
         pairs = [c for c in comparisons if c.problem == problem]
         if pairs:
-            sentences.append(_test_sentence(problem, pairs, power_of.get(problem), alpha))
-        paragraphs.append(" ".join(sentences))
+            sentences.append(
+                _test_sentence(problem, pairs, [p for p in powers if p.problem == problem], alpha)
+            )
+        if sentences:
+            paragraphs.append(" ".join(sentences))
     if friedman_result is not None:
         paragraphs.append(_friedman_sentence(friedman_result, alpha))
     return "\n\n".join(paragraphs)

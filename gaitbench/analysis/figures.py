@@ -67,17 +67,19 @@ def _band(
     half: np.ndarray,
     seeds: int,
     steps: bool = False,
+    bounds: tuple[float, float] = (-math.inf, math.inf),
     **style: Any,
 ) -> None:
-    """A mean curve with its CI band (from :data:`MIN_BAND_SEEDS` seeds); ``steps`` holds each
-    value until the next x (best so far)."""
+    """A mean curve with its CI band (from :data:`MIN_BAND_SEEDS` seeds), the band cut to
+    ``bounds`` for a bounded quantity (a share, a distance in bound widths); ``steps`` holds
+    each value until the next x (best so far)."""
     ax.plot(x, mean, drawstyle="steps-post" if steps else "default", **style)
     ok = np.isfinite(half) & (seeds >= MIN_BAND_SEEDS)
     if ok.any():
         ax.fill_between(
             x,
-            mean - np.where(ok, half, 0),
-            mean + np.where(ok, half, 0),
+            np.clip(mean - np.where(ok, half, 0), *bounds),
+            np.clip(mean + np.where(ok, half, 0), *bounds),
             where=ok,
             color=style.get("color"),
             alpha=0.15,
@@ -120,31 +122,45 @@ def plot_fig5(data: ReportData, path: Path) -> Path:
     return _save(fig, path)
 
 
-def plot_fig6(data: ReportData, path: Path) -> Path:
-    """Fig. 6: final best fitness per optimiser, mean (a bar's top, y zoomed to the data, so that
-    0.328 and 0.331 stay apart) with Eq. 4 error bars from 3 seeds, every seed as a dot."""
+def plot_fig6(data: ReportData, path: Path, paper: bool = True) -> Path:
+    """Fig. 6: the ranked value per optimiser, mean (a bar's top, y zoomed to the data, so that
+    0.328 and 0.331 stay apart) with Eq. 4 error bars from 3 seeds, every seed as a dot and,
+    when the ranking is not by it, as optimised as an open circle; the paper's crosses only on
+    its protocol (``paper``)."""
     groups = data.groups()
+    key = data.key
     fig, axes = _new_figure(width=max(5.0, 1.1 * len(groups) + 2))
     ax = axes[0, 0]
     paper_shown = False
     for i, (name, records) in enumerate(groups.items()):
-        finals = [r.metric(schema.FINAL_BEST) for r in records]
+        finals = [r.metric(key) for r in records]
         mean, half = confidence_interval(finals)
+        spread = np.full(len(finals), i) + np.linspace(-0.15, 0.15, len(finals))
+        if key != schema.FINAL_BEST:
+            ax.plot(
+                spread,
+                [r.metric(schema.FINAL_BEST) for r in records],
+                "o",
+                markerfacecolor="none",
+                color="0.6",
+                markersize=5,
+                label=None if i else "as optimised",
+            )
         ax.hlines(mean, i - 0.3, i + 0.3, color=f"C{i % 10}", linewidth=3)
         if np.isfinite(half) and len(records) >= MIN_BAND_SEEDS:
             ax.errorbar(i, mean, yerr=half, color="black", capsize=6)
         ax.plot(
-            np.full(len(finals), i) + np.linspace(-0.15, 0.15, len(finals)),
+            spread,
             finals,
             "o",
             color="black",
             markersize=3,
         )
-        key = paper_key(name)
-        if key:
+        webots = paper_key(name) if paper else None
+        if webots:
             ax.plot(
                 i,
-                PAPER_TABLE3[key][0],
+                PAPER_TABLE3[webots][0],
                 "x",
                 color="tab:red",
                 markersize=10,
@@ -154,9 +170,9 @@ def plot_fig6(data: ReportData, path: Path) -> Path:
             paper_shown = True
     ax.set_xticks(range(len(groups)), list(groups))
     ax.set_xlim(-0.6, len(groups) - 0.4)
-    ax.set_ylabel("final best fitness (line: mean)")
+    ax.set_ylabel(f"{key} (line: mean)")
     ax.grid(axis="y", alpha=0.3)
-    if paper_shown:
+    if paper_shown or key != schema.FINAL_BEST:
         ax.legend(fontsize="small")
     return _save(fig, path)
 

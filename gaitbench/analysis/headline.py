@@ -16,6 +16,7 @@ import numpy as np
 
 from gaitbench.analysis import benchmark as bm
 from gaitbench.analysis.benchmark import _names
+from gaitbench.analysis.ranking import AS_OPTIMISED, RANKING_NOUNS
 from gaitbench.analysis.stats import confidence_interval, median_iqr
 from gaitbench.results import schema
 
@@ -31,15 +32,17 @@ class Headline:
     #: One sentence (Markdown): who wins, by how much, with what confidence, or that no
     #: difference is detectable.
     sentence: str
-    #: The optimiser with the highest mean final best fitness on the headline's problem.
+    #: The optimiser with the highest mean ranked value on the headline's problem.
     leader: str | None
-    #: The leader, if the paired tests separate it from every other optimiser; else None.
+    #: The leader, if the family's paired tests separate it from every other optimiser.
     winner: str | None
     problem: str
     #: ``summary/<optimiser>/<statistic>`` -> value, finite values only.
     metrics: dict[str, float] = field(default_factory=dict)
     #: The benchmark section's full verdict (Markdown paragraphs).
     verdict: str = ""
+    #: The value every ranking reads (gaitbench.analysis.ranking.ranking_key).
+    key: str = schema.FINAL_BEST
 
 
 def goal_evaluation(record) -> float:
@@ -49,8 +52,11 @@ def goal_evaluation(record) -> float:
     return logged if math.isfinite(logged) else schema.first_goal_evaluation(record.evaluations)
 
 
-def _summary(optimizer: str, records: list) -> dict[str, float]:
-    finals = [r.metric(schema.FINAL_BEST) for r in records]
+def _summary(optimizer: str, records: list, key: str) -> dict[str, float]:
+    """The parent run's metrics of one optimiser: the ranked value's statistics (under the
+    metric names trackers have shown since before the true value), and the value as optimised
+    beside them."""
+    finals = [r.metric(key) for r in records]
     mean, half = confidence_interval(finals)
     median, _, _ = median_iqr(finals)
     hits = np.array([goal_evaluation(r) for r in records], dtype=float)
@@ -61,70 +67,113 @@ def _summary(optimizer: str, records: list) -> dict[str, float]:
         "final_best_fitness_median": median,
         "final_best_fitness_ci_low": mean - half,
         "final_best_fitness_ci_high": mean + half,
+        "as_optimised_mean": confidence_interval([r.metric(AS_OPTIMISED) for r in records])[0],
         "success_rate": float(reached.mean()) if hits.size else math.nan,
         "evaluations_to_goal_median": float(np.median(hits[reached]))
         if reached.any()
         else math.nan,
     }
     return {
-        schema.summary_metric(optimizer, key): float(value)
-        for key, value in values.items()
+        schema.summary_metric(optimizer, statistic): float(value)
+        for statistic, value in values.items()
         if math.isfinite(value)
     }
 
 
-def _paired(data: ReportData, problem: str) -> list[bm.PairedComparison]:
-    """The benchmark section's paired tests on one problem, from final metrics alone."""
-    from gaitbench.analysis.runs import by_problem, paired_table, problem_run
+def _paired(data: ReportData, key: str, problem: str) -> list[bm.PairedComparison]:
+    """The paired Wilcoxon tests of every problem from final metrics alone, Holm over all of
+    them (the default family without the fixed-target tests); those of ``problem``."""
+    from gaitbench.analysis.runs import by_problem, paired_table
+    from gaitbench.analysis.section import problem_runs
 
-    grouped = by_problem([problem_run(r) for rs in data.groups().values() for r in rs])
-    optimizers = grouped.get(problem, {})
-    if len(optimizers) < 2:
-        return []
-    return bm.paired_tests(problem, paired_table(optimizers)[1])
+    comparisons = []
+    for name, optimizers in by_problem(problem_runs(data, key)).items():
+        if len(optimizers) >= 2:
+            comparisons += bm.paired_tests(name, paired_table(optimizers)[1])
+    bm.apply_family(comparisons)
+    return [c for c in comparisons if c.problem == problem]
+
+
+def _against(
+    comparisons: list[bm.PairedComparison], problem: str, leader: str
+) -> dict[str, bm.PairedComparison]:
+    pairs = [c for c in comparisons if c.problem == problem and leader in (c.a, c.b)]
+    return {c.b if c.a == leader else c.a: c for c in pairs}
+
+
+def _beaten(against: dict[str, bm.PairedComparison], alpha: float) -> list[str]:
+    """The optimisers the leader's paired tests separate it from, in its favour."""
+    return [
+        other
+        for other, c in against.items()
+        if c.significant(alpha) and (c.rank_biserial > 0) == (c.b == other)
+    ]
+
+
+def supported_winner(bench: Benchmark, problem: str, data: ReportData) -> str | None:
+    """The optimiser with the highest mean ranked value on one protocol (``problem``, its
+    report name) if its paired tests in the family separate it from every other; else None.
+    The only row a table may bold."""
+    groups = data.groups()
+    if len(groups) < 2:
+        return None
+    leader = next(iter(groups))
+    beaten = _beaten(_against(bench.comparisons, problem, leader), bench.alpha)
+    return leader if len(beaten) == len(groups) - 1 else None
 
 
 def _seeds(n: int) -> str:
     return f"{n} seed" + ("s" if n != 1 else "")
 
 
-def headline(data: ReportData, bench: Benchmark | None = None) -> Headline:
-    """The verdict of ``data`` on its paper problem (else its first problem), from the paired
-    Wilcoxon tests of the benchmark section ``bench``; without ``bench``, the same tests from
-    the runs' final metrics alone (no runtimes, no full verdict: cheap enough for every job)."""
-    from gaitbench.analysis.report import _paper_problem
-    from gaitbench.analysis.runs import problem_name
+def headline_protocol(data: ReportData) -> tuple[str, ReportData]:
+    """The protocol the headline is about, by its report name, and its runs: the paper's,
+    else the first."""
+    from dataclasses import replace
 
-    paper = _paper_problem(data)
+    from gaitbench.analysis.ranking import labels, split
+    from gaitbench.analysis.runs import PAPER_PROBLEM
+
+    parts = split(data.runs)
+    if not parts:
+        return "?", data
+    names = labels(list(parts))
+    chosen = next((p for p in parts if p.problem == PAPER_PROBLEM), next(iter(parts)))
+    return names[chosen], replace(data, runs=parts[chosen])
+
+
+def headline(data: ReportData, bench: Benchmark | None = None) -> Headline:
+    """The verdict of ``data`` on its paper protocol (else its first), ranked by the report's
+    one value, from the paired Wilcoxon tests of the benchmark section ``bench`` (in its
+    family); without ``bench``, the same tests from the runs' final metrics alone, Holm over
+    every problem's pairs (no runtimes, no full verdict: cheap enough for every job)."""
+    from gaitbench.analysis.ranking import ranking_key
+
+    key = bench.key if bench is not None else ranking_key(data.runs)
+    problem, paper = headline_protocol(data)
     groups = paper.groups()
-    problem = problem_name(paper.runs[0]) if paper.runs else "?"
     metrics: dict[str, float] = {}
     means: dict[str, float] = {}
     for name, records in groups.items():
-        metrics.update(_summary(name, records))
-        means[name] = confidence_interval([r.metric(schema.FINAL_BEST) for r in records])[0]
+        metrics.update(_summary(name, records, key))
+        means[name] = confidence_interval([r.metric(key) for r in records])[0]
     ranked = sorted((m, n) for n, m in means.items() if math.isfinite(m))[::-1]
+    verdict = bench.verdict if bench is not None else ""
     if not ranked:
-        return Headline("No run has a final best fitness.", None, None, problem, metrics)
+        return Headline(f"No run has a value `{key}`.", None, None, problem, metrics, verdict, key)
     best_mean, leader = ranked[0]
     seeds = len(groups[leader])
+    value = f"mean {RANKING_NOUNS[key]}"
     if len(ranked) == 1:
         sentence = (
-            f"Only **{leader}** ran on **{problem}** ({_seeds(seeds)}): mean final best fitness "
-            f"{best_mean:.3g}."
+            f"Only **{leader}** ran on **{problem}** ({_seeds(seeds)}): {value} {best_mean:.3g}."
         )
-        return Headline(sentence, leader, None, problem, metrics, bench.verdict if bench else "")
+        return Headline(sentence, leader, None, problem, metrics, verdict, key)
     runner_mean, runner = ranked[1]
-    comparisons = bench.comparisons if bench is not None else _paired(data, problem)
+    comparisons = bench.comparisons if bench is not None else _paired(data, key, problem)
     alpha = bench.alpha if bench is not None else bm.ALPHA
-    verdict = bench.verdict if bench is not None else ""
-    pairs = [c for c in comparisons if c.problem == problem and leader in (c.a, c.b)]
-    against = {c.b if c.a == leader else c.a: c for c in pairs}
-    beaten = [
-        other
-        for other, c in against.items()
-        if c.significant(alpha) and (c.rank_biserial > 0) == (c.a == leader)
-    ]
+    against = _against(comparisons, problem, leader)
+    beaten = _beaten(against, alpha)
     closest = against.get(runner)
     n = closest.n if closest else seeds
     p = f"p_Holm = {closest.p_holm:.2g}" if closest and math.isfinite(closest.p_holm) else "no test"
@@ -132,23 +181,23 @@ def headline(data: ReportData, bench: Benchmark | None = None) -> Headline:
     if math.isclose(best_mean, runner_mean, rel_tol=1e-9, abs_tol=1e-12):
         tied = _names([o for m, o in ranked if math.isclose(m, best_mean, abs_tol=1e-12)])
         sentence = (
-            f"**No winner is detectable** on **{problem}**: {tied} tie at a mean final best "
-            f"fitness of {best_mean:.3g} ({_seeds(n)})."
+            f"**No winner is detectable** on **{problem}**: {tied} tie at a {value} of "
+            f"{best_mean:.3g} ({_seeds(n)})."
         )
-        return Headline(sentence, leader, None, problem, metrics, verdict)
+        return Headline(sentence, leader, None, problem, metrics, verdict, key)
     if len(beaten) == len(ranked) - 1:
         sentence = (
-            f"**{leader} wins** on **{problem}**: mean final best fitness {gap} "
-            f"(paired Wilcoxon, {p}, {_seeds(n)}; better than every other optimiser at "
-            f"α = {alpha})."
+            f"**{leader} wins** on **{problem}**: {value} {gap} (paired Wilcoxon, {p} in the "
+            f"report's family, {_seeds(n)}; better than every other optimiser at α = {alpha})."
         )
         winner: str | None = leader
     else:
         sentence = (
-            f"**No winner is detectable** on **{problem}**: {leader} has the highest mean final "
-            f"best fitness ({gap}), but the paired Wilcoxon test does not separate it from "
-            f"{_names([o for _, o in ranked[1:] if o not in beaten])} ({p} against {runner}, "
-            f"{_seeds(n)}, α = {alpha})."
+            f"**No winner is detectable** on **{problem}**: {leader} has the highest {value} "
+            f"({gap}), but a difference from "
+            f"{_names([o for _, o in ranked[1:] if o not in beaten])} is not detected by the "
+            f"paired Wilcoxon test ({p} against {runner} in the report's family, {_seeds(n)}, "
+            f"α = {alpha})."
         )
         winner = None
-    return Headline(sentence, leader, winner, problem, metrics, verdict)
+    return Headline(sentence, leader, winner, problem, metrics, verdict, key)

@@ -27,7 +27,7 @@ import numpy as np
 
 from gaitbench.analysis.document import Block, Figure, Table, _pm
 from gaitbench.analysis.figures import _band, _new_figure, _save, optimizer_style
-from gaitbench.analysis.stats import confidence_interval, curve_interval
+from gaitbench.analysis.stats import confidence_interval, curve_interval, share_interval
 from gaitbench.lineage import CLONE, CROSSOVER, MUTATED, LineageTable
 
 if TYPE_CHECKING:
@@ -100,16 +100,17 @@ def operator_credit(table: LineageTable) -> dict[str, Credit]:
 
 @dataclass
 class CreditRow:
-    """One optimiser and operator class over seeds: per-seed shares, summarised by Eq. 4."""
+    """One optimiser and operator class over seeds: per-seed shares, their mean and bootstrap
+    interval (:func:`gaitbench.analysis.stats.share_interval`)."""
 
     optimizer: str
     operator: str
     children: int
     #: Mean share of the optimiser's children that are of this class.
-    children_share: tuple[float, float]
-    better_than_parents: tuple[float, float]
+    children_share: tuple[float, float, float]
+    better_than_parents: tuple[float, float, float]
     #: Share of the run's best-so-far improvements made by this class.
-    improvement_share: tuple[float, float]
+    improvement_share: tuple[float, float, float]
     improvements: int
 
 
@@ -136,9 +137,9 @@ def credit_rows(tables: dict[str, list[LineageTable]]) -> list[CreditRow]:
                     optimizer=optimizer,
                     operator=operator,
                     children=int(sum(children)),
-                    children_share=confidence_interval(shares),
-                    better_than_parents=confidence_interval(better),
-                    improvement_share=confidence_interval(improved),
+                    children_share=share_interval(shares),
+                    better_than_parents=share_interval(better),
+                    improvement_share=share_interval(improved),
                     improvements=int(
                         sum(c.get(operator, Credit(0, 0, 0)).improvements for c in credits)
                     ),
@@ -248,7 +249,7 @@ def bound_rows(data: ReportData) -> dict[tuple[str, str], tuple[list[float], lis
 
 def bounds_table(rows: dict[tuple[str, str], tuple[list[float], list[float]]]) -> Table:
     def share(values: list[float]) -> str:
-        return _share(confidence_interval(values))
+        return _share(share_interval(values))
 
     body = [
         [problem, name, str(len(best)), share(best), f"{100 * max(best):.1f} %", share(first)]
@@ -258,7 +259,7 @@ def bounds_table(rows: dict[tuple[str, str], tuple[list[float], list[float]]]) -
         "Problem",
         "Optimiser",
         "Runs",
-        "Best gait's genes at a bound (mean ± CI)",
+        "Best gait's genes at a bound (mean [95 % bootstrap CI])",
         "Most in one run",
         "Generation 1 (chance)",
     ]
@@ -330,25 +331,39 @@ def plot_diversity(section: LineageSection, path: Path) -> Path:
     from matplotlib.ticker import MaxNLocator
 
     fig, axes = _new_figure(2, 1, width=5.2, height=3.6)
-    labels = ("mean pairwise distance (bound widths)", "distinct share of the population")
-    for column, label in enumerate(labels):
+    axis_labels = ("mean pairwise distance (bound widths)", "distinct share of the population")
+    for column, axis_label in enumerate(axis_labels):
         ax = axes[0, column]
         for i, (name, matrices) in enumerate(section.diversity.items()):
             mean, half = curve_interval(matrices[column])
             x = np.arange(1, mean.size + 1)
-            label = f"{name} (n = {len(matrices[0])})"
-            _band(ax, x, mean, half, len(matrices[0]), label=label, lw=2, **optimizer_style(i))
+            legend = f"{name} (n = {len(matrices[0])})"
+            _band(
+                ax,
+                x,
+                mean,
+                half,
+                len(matrices[0]),
+                bounds=(0.0, 1.0),
+                label=legend,
+                lw=2,
+                **optimizer_style(i),
+            )
         ax.set_xlabel("generation")
-        ax.set_ylabel(label)
+        ax.set_ylabel(axis_label)
         ax.xaxis.set_major_locator(MaxNLocator(integer=True))
         ax.grid(alpha=0.3)
     axes[0, 0].legend(fontsize="small")
     return _save(fig, path)
 
 
-def _share(pair: tuple[float, float]) -> str:
-    mean, half = pair
-    return _pm(100 * mean, 100 * half, digits=1) + " %" if np.isfinite(mean) else "–"
+def _share(interval: tuple[float, float, float]) -> str:
+    mean, low, high = interval
+    if not np.isfinite(mean):
+        return "–"
+    if not np.isfinite(low):
+        return f"{100 * mean:.1f} %"
+    return f"{100 * mean:.1f} % [{100 * low:.1f}–{100 * high:.1f}]"
 
 
 def credit_table(section: LineageSection) -> Table:
@@ -368,10 +383,10 @@ def credit_table(section: LineageSection) -> Table:
         "Optimiser",
         "Operator",
         "Children",
-        "Share of children (mean ± CI)",
-        "Better than every parent (mean ± CI)",
+        "Share of children (mean [95 % bootstrap CI])",
+        "Better than every parent (mean [95 % bootstrap CI])",
         "Improvements of the best so far",
-        "Share of improvements (mean ± CI)",
+        "Share of improvements (mean [95 % bootstrap CI])",
     ]
     return Table(header, rows)
 
@@ -403,7 +418,7 @@ def blocks(section: LineageSection, figures: dict[str, Path]) -> list[Block]:
                 "The optimiser's population after each generation (the rows of lineage.parquet "
                 "asked by then and still alive): mean pairwise Euclidean distance of the genes "
                 "as shares of their bound widths, divided by √genes, and the share of distinct "
-                "genomes; mean over seeds with Eq. 4 bands.",
+                "genomes; mean over seeds with Eq. 4 bands, cut to [0, 1].",
             ),
         ),
         ("h2", "Operator credit"),
@@ -416,7 +431,8 @@ def blocks(section: LineageSection, figures: dict[str, Path]) -> list[Block]:
             "a distribution, no parents) or `unknown`. *Better than every parent*: share of "
             "the class's children whose fitness beats all their parents'. *Share of "
             "improvements*: of the times a run's best so far rose, the share this class made; "
-            "compare it with its share of children. Means and Eq. 4 95 % intervals over seeds.",
+            "compare it with its share of children. Means over seeds with 95 % percentile "
+            "bootstrap intervals, which stay inside 0–100 %.",
         ),
         ("table", credit_table(section)),
         ("h2", "Gene drift of the best gaits"),

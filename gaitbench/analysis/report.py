@@ -46,15 +46,23 @@ from gaitbench.analysis.paper import (
     paper_key,
     uses_eq3,
 )
+from gaitbench.analysis.ranking import (
+    AS_OPTIMISED,
+    Protocol,
+    labels,
+    order,
+    ranking_change,
+    ranking_key,
+    ranking_line,
+    split,
+)
 from gaitbench.analysis.stats import (
-    ALPHA,
     _generation_fitness,
     _matrix,
     confidence_interval,
     curve_interval,
     first_generation_reaching,
     median_iqr,
-    pairwise_tests,
 )
 from gaitbench.results import schema
 from gaitbench.results.schema import RunRecord, Sweep
@@ -62,24 +70,63 @@ from gaitbench.results.store import RunStore
 
 #: Where the report goes inside the reported run's artifacts.
 ARTIFACT_PATH = schema.REPORT_DIR
+#: The paper's gait model (its Eq. 1 polynomials and TFS), the one its Webots numbers used.
+PAPER_GAIT = "poly_tfs"
 
 
 @dataclass
 class ReportData(Sweep):
     """Everything the report shows: the sweep, read once from the run store."""
 
+    #: The value every ranking reads, fixed for the whole report (its protocol sections
+    #: included); None: chosen from the runs (gaitbench.analysis.ranking.ranking_key).
+    ranked_by: str | None = None
+
     @classmethod
     def of(cls, sweep: Sweep) -> ReportData:
         return cls(**{f.name: getattr(sweep, f.name) for f in fields(Sweep)})
 
+    @property
+    def key(self) -> str:
+        return self.ranked_by or ranking_key(self.runs)
+
     def groups(self) -> dict[str, list[RunRecord]]:
-        """Runs by optimiser: the paper's GA-1..GA-4 first, then the rest alphabetically."""
+        """Runs by optimiser, best mean ranked value first (ties: the paper's GA-1..GA-4, then
+        the rest alphabetically)."""
         groups: dict[str, list[RunRecord]] = {}
         for record in self.runs:
             groups.setdefault(record.optimizer, []).append(record)
         for records in groups.values():
             records.sort(key=lambda r: (not r.seed.lstrip("-").isdigit(), _int_or(r.seed), r.seed))
-        return dict(sorted(groups.items(), key=lambda item: (paper_key(item[0]) is None, item[0])))
+        named = dict(sorted(groups.items(), key=lambda item: (paper_key(item[0]) is None, item[0])))
+        means = {name: _mean(records, self.key) for name, records in named.items()}
+        return {name: named[name] for name in order(means)}
+
+    def sections(self) -> dict[str, ReportData]:
+        """The report's runs split by protocol (gaitbench.analysis.ranking.Protocol), each
+        section by its name, the paper's protocol first; one section for a single protocol."""
+        from dataclasses import replace
+
+        parts = split(self.runs)
+        names = labels(list(parts))
+        chosen = sorted(parts, key=lambda p: (not is_paper_protocol(p), names[p]))
+        return {names[p]: replace(self, runs=parts[p], ranked_by=self.key) for p in chosen}
+
+
+def _mean(records: Sequence[RunRecord], key: str) -> float:
+    values = np.array([r.metric(key) for r in records], dtype=float)
+    values = values[np.isfinite(values)]
+    return float(values.mean()) if values.size else math.nan
+
+
+def is_paper_protocol(protocol: Protocol) -> bool:
+    """The paper's protocol, the only one its Webots columns belong beside: the ``paper``
+    problem (or a run logged before problems, on Eq. 3), the paper's gait model (or none
+    recorded) and Eq. 3 fitness."""
+    from gaitbench.analysis.runs import PAPER_PROBLEM
+
+    problem = protocol.problem in (PAPER_PROBLEM, protocol.fitness)
+    return problem and protocol.gait in ("", PAPER_GAIT) and uses_eq3([protocol.fitness])
 
 
 def collect(store: RunStore, target: str) -> ReportData:
@@ -146,19 +193,22 @@ class Table3Row:
     q3: float
     reaching: int | None
     paper: tuple[float, int | None] | None
+    #: The mean value as optimised (``fitness/final_best``), beside the ranked mean.
+    as_optimised: float = math.nan
     #: The other reading of "converging to 0.6": the first generation whose mean best-so-far
     #: reaches 0.6 x the best mean final fitness over the compared optimisers.
     reaching_share: int | None = None
 
 
-def table3(data: ReportData, threshold: float = THRESHOLD) -> list[Table3Row]:
-    """Table 3 from the runs: final best fitness over repetitions, and when the mean curve
+def table3(data: ReportData, threshold: float = THRESHOLD, paper: bool = True) -> list[Table3Row]:
+    """Table 3 from the runs: the ranked value over repetitions (the paper's Webots numbers
+    beside it only on the paper's protocol, ``paper``), and when the mean curve
     (best-so-far, averaged over repetitions) first reaches ``threshold``, and
     ``threshold`` x the best mean final fitness (the reading that reproduces the paper's column).
     """
     rows, mean_curves = [], []
     for name, records in data.groups().items():
-        finals = [r.metric(schema.FINAL_BEST) for r in records]
+        finals = [r.metric(data.key) for r in records]
         mean, half = confidence_interval(finals)
         median, q1, q3 = median_iqr(finals)
         mean_curve, _ = curve_interval(_matrix(records, schema.BEST))
@@ -176,7 +226,8 @@ def table3(data: ReportData, threshold: float = THRESHOLD) -> list[Table3Row]:
                 q1=q1,
                 q3=q3,
                 reaching=first_generation_reaching(mean_curve, threshold),
-                paper=PAPER_TABLE3[key] if key else None,
+                paper=PAPER_TABLE3[key] if key and paper else None,
+                as_optimised=confidence_interval([r.metric(AS_OPTIMISED) for r in records])[0],
             )
         )
     level = relative_threshold(rows, threshold)
@@ -191,24 +242,28 @@ def relative_threshold(rows: Sequence[Table3Row], share: float = THRESHOLD) -> f
     return share * max(means) if means else math.nan
 
 
-def _table3_block(data: ReportData) -> Table:
-    """Table 3, the row with the best mean in bold."""
-    rows = table3(data)
+def _table3_block(data: ReportData, winner: str | None, paper: bool) -> Table:
+    """Table 3, rows by the ranked mean; bold only the ``winner`` the tests support; the
+    paper's Webots columns only on its protocol (``paper``)."""
+    rows = table3(data, paper=paper)
+    ranked = "Best fitness (mean)" if data.key == AS_OPTIMISED else f"`{data.key}` (mean)"
     header = [
         "Optimiser",
         "Chromosomes",
         "Generations",
         "Repetitions",
-        "Best fitness (mean)",
+        ranked,
         "± (Eq. 4)",
         "95 % CI",
         "Median",
         "IQR (Q1–Q3)",
         f"First gen. ≥ {THRESHOLD}",
         f"First gen. ≥ {THRESHOLD} × best mean (= {_fmt(relative_threshold(rows), 3)})",
-        "Paper best fitness (Webots)",
-        f"Paper first gen. ≥ {THRESHOLD} (Webots)",
     ]
+    if data.key != AS_OPTIMISED:
+        header.append(f"As optimised, `{AS_OPTIMISED}` (mean)")
+    if paper:
+        header += ["Paper best fitness (Webots)", f"Paper first gen. ≥ {THRESHOLD} (Webots)"]
     cells = []
     for row in rows:
         interval = (
@@ -230,13 +285,17 @@ def _table3_block(data: ReportData) -> Table:
                 f"{_fmt(row.q1, 3)}–{_fmt(row.q3, 3)}",
                 str(row.reaching) if row.reaching else DASH,
                 str(row.reaching_share) if row.reaching_share else DASH,
+            ]
+        )
+        if data.key != AS_OPTIMISED:
+            cells[-1].append(_fmt(row.as_optimised, 4))
+        if paper:
+            cells[-1] += [
                 _fmt(paper_fitness) if row.paper else "n/a",
                 (str(paper_generation) if paper_generation else DASH) if row.paper else "n/a",
             ]
-        )
-    means = [row.mean if np.isfinite(row.mean) else -math.inf for row in rows]
-    best = int(np.argmax(means)) if rows and max(means) > -math.inf else None
-    return Table(header, cells, bold=best)
+    names = [row.optimizer for row in rows]
+    return Table(header, cells, bold=names.index(winner) if winner in names else None)
 
 
 def _goal_table(data: ReportData) -> Table:
@@ -257,35 +316,6 @@ def _goal_table(data: ReportData) -> Table:
         "Repetitions reaching 170 cm",
         "Median evaluations to first goal",
         "Fewest evaluations",
-    ]
-    return Table(header, rows)
-
-
-def _tests_table(data: ReportData) -> Table:
-    samples = {
-        name: [r.metric(schema.FINAL_BEST) for r in records]
-        for name, records in data.groups().items()
-    }
-    rows = [
-        [
-            c.a,
-            c.b,
-            _fmt(c.u, 1),
-            _fmt(c.p, 4),
-            _fmt(c.p_holm, 4),
-            "yes" if np.isfinite(c.p_holm) and c.p_holm < ALPHA else "no",
-            _fmt(c.effect, 3),
-        ]
-        for c in pairwise_tests(samples)
-    ]
-    header = [
-        "A",
-        "B",
-        "U",
-        "p (two-sided)",
-        "p (Holm)",
-        f"significant at {ALPHA}",
-        "Vargha–Delaney A (A beats B)",
     ]
     return Table(header, rows)
 
@@ -326,14 +356,14 @@ def _distribution_table(data: ReportData) -> Table:
 def _best_gait_table(data: ReportData) -> Table:
     rows = []
     for name, records in data.groups().items():
-        best = max(records, key=lambda r: r.metric(schema.FINAL_BEST))
+        best = max(records, key=lambda r: r.metric(data.key))
         distance = confidence_interval([r.metric(schema.DISTANCE) for r in records])
         speed = confidence_interval([r.metric(schema.SPEED) for r in records])
         rows.append(
             [
                 name,
                 best.seed,
-                _fmt(best.metric(schema.FINAL_BEST)),
+                _fmt(best.metric(data.key)),
                 _fmt(best.metric(schema.DISTANCE), 3),
                 _fmt(best.metric(schema.SPEED), 3),
                 _fmt(best.metric(schema.LATERAL_DRIFT), 3),
@@ -474,15 +504,16 @@ def _final_table(data: ReportData) -> Table:
 
 
 def _final_verdict(data: ReportData) -> str:
-    """Which ranking the report stands by: the final (faithful) step's, when the two differ."""
+    """The two steps' orders, and what the report ranks by (the one ranking line's value)."""
     rows = _final_rows(data)
     faithful = [row[0] for row in rows]
     fast = [row[0] for row in sorted(rows, key=lambda r: -r[2])]
+    ranks = f"Every ranking of this report is by `{data.key}`."
     if faithful == fast:
-        return f"Both steps rank the optimisers alike: {' > '.join(faithful)}."
+        return f"Both steps rank the optimisers alike: {' > '.join(faithful)}. {ranks}"
     return (
         f"The rankings disagree: at the run's step {' > '.join(fast)}, at the final step "
-        f"{' > '.join(faithful)}. The final step is the faithful one, so this report ranks by it."
+        f"{' > '.join(faithful)}. {ranks}"
     )
 
 
@@ -518,14 +549,31 @@ def _wall_table(data: ReportData) -> Table:
 
 
 def _paper_problem(data: ReportData) -> ReportData:
-    """The runs of the ``paper`` problem, when the sweep has one: Table 3, Fig. 5 and Fig. 6
-    compare optimisers on the paper's protocol, not pooled over problems."""
-    from dataclasses import replace
+    """The runs of the first protocol section (the paper's, when the sweep has it): the
+    headline's and the lineage's runs, never pooled over protocols."""
+    return next(iter(data.sections().values()), data)
 
-    from gaitbench.analysis.runs import PAPER_PROBLEM, problem_name
 
-    runs = [r for r in data.runs if problem_name(r) == PAPER_PROBLEM]
-    return replace(data, runs=runs) if runs else data
+def first_generation_line(data: ReportData) -> str | None:
+    """A sentence when runs ended with the best gait of generation 1 (which every optimiser of
+    a seed shares): all of them means the protocol compared nothing beyond it."""
+    kept = 0
+    for record in data.runs:
+        first = [row["fitness"] for row in record.evaluations if row["generation"] == 1]
+        best = record.metric(AS_OPTIMISED)
+        kept += bool(first) and math.isfinite(best) and max(first) >= best
+    if not kept:
+        return None
+    if kept == len(data.runs):
+        return (
+            "Every optimiser's best gait is the shared generation-1 best, on every seed: no "
+            "optimiser improved on the initial population, so these runs compare nothing "
+            "beyond generation 1 (not a fault of the report)."
+        )
+    return (
+        f"{kept} of {len(data.runs)} runs ended with the best gait of the shared generation 1 "
+        "(no improvement on the initial population)."
+    )
 
 
 def title(data: ReportData) -> str:
@@ -607,13 +655,10 @@ def _same(ours: str, paper: str) -> bool:
         return False
 
 
-def _blocks(
-    data: ReportData,
-    figures: dict[str, Path],
-    benchmark: Sequence[Block] = (),
-    after_fig5: Sequence[Block] = (),
-    verdict: str = "",
+def _header_blocks(
+    data: ReportData, bench_key: str, verdict: str, sections: dict[str, ReportData]
 ) -> list[Block]:
+    """Title, verdict, warnings, what the runs are, the one ranking and its protocols."""
     groups = data.groups()
     fitnesses = sorted({r.fitness for r in data.runs})
     if data.parent_id:
@@ -646,59 +691,104 @@ def _blocks(
             f"Wall time of the sweep: {_seconds(data.sweep_seconds)}. {versions_line(data)}",
         ),
     ]
+    change = ranking_change(
+        [section.groups() for section in sections.values()], bench_key
+    ).sentence(bench_key)
+    blocks.append(("p", f"**Ranking:** {ranking_line(data.runs, bench_key)} {change}".strip()))
+    listed = "; ".join(
+        f"**{name}**: {split(section.runs).popitem()[0].describe()}"
+        for name, section in sections.items()
+    )
+    count = len(sections)
+    blocks.append(
+        (
+            "p",
+            f"**Protocols:** {listed}."
+            + (
+                f" The {count} protocols are never pooled: each table below is one protocol's."
+                if count > 1
+                else ""
+            ),
+        )
+    )
     if data.skipped:
         listed = ", ".join(f"`{run_id}` ({status})" for run_id, status in data.skipped)
         blocks.append(("p", f"Left out because they did not finish: {listed}."))
-    if len(fitnesses) > 1:
-        blocks.append(
-            (
-                "p",
-                "**Warning:** these runs used different fitness functions; "
-                "their numbers are not comparable.",
-            )
-        )
-    blocks += benchmark
+    return blocks
+
+
+def _section_blocks(
+    name: str,
+    data: ReportData,
+    figures: dict[str, Path],
+    winner: str | None,
+    after_fig5: Sequence[Block] = (),
+    heading: bool = False,
+) -> list[Block]:
+    """One protocol's tables and figures (``figures`` by their plain names)."""
+    fitnesses = sorted({r.fitness for r in data.runs})
+    protocol = split(data.runs).popitem()[0]
+    paper = is_paper_protocol(protocol)
+    of = f" ({name})" if heading else ""
+    blocks: list[Block] = []
+    if heading:
+        blocks += [("h2", f"Protocol {name}"), ("p", protocol.describe() + ".")]
+    kept = first_generation_line(data)
+    if kept:
+        blocks.append(("warning" if kept.startswith("Every") else "p", kept))
     paper_note = (
         "The paper's columns are its own Webots results (Darwin-OP, 20 chromosomes × 10 "
         "generations, 5 repetitions), shown for comparison, not recomputed."
+        if paper
+        else "The paper's Webots columns are not shown: these runs are not the paper's protocol."
     )
-    if not uses_eq3(fitnesses):
-        paper_note += " These runs do not use Eq. 3, so the paper's numbers are not comparable."
+    bold = (
+        f"The bold row is {winner}, whom the paired tests separate from every other optimiser."
+        if winner
+        else "No row is bold: the paired tests separate no optimiser from every other."
+    )
     blocks += [
-        ("h2", "Table 3: best fitness per optimiser"),
+        ("h2", f"Table 3: best fitness per optimiser{of}"),
         (
             "p",
-            "Best fitness = each run's `final_best_fitness`, averaged over repetitions (seeds); "
+            f"Value = each run's `{data.key}` (the report's ranking), averaged over repetitions "
+            "(seeds), rows in the order of that mean; "
             "the 95 % confidence interval is the paper's Eq. 4 (t for n < 30, z otherwise, "
             "σ = sample standard deviation, ddof = 1). Median and IQR are beside the mean "
             f"because a few seeds can dominate it. The minimum generation is the first at which "
             f"the mean (over repetitions) best-so-far fitness reaches {THRESHOLD}; beside it, "
             f"the first at which it reaches {THRESHOLD} × the best mean final fitness over "
-            "the optimisers compared (the reading that reproduces the paper's own column). "
+            f"the optimisers compared (the reading that reproduces the paper's own column). {bold} "
             + paper_note,
         ),
-        ("table", _table3_block(_paper_problem(data))),
-        ("h2", "Fig. 5: convergence per optimiser"),
+        ("table", _table3_block(data, winner, paper)),
+        ("h2", f"Fig. 5: convergence per optimiser{of}"),
         (
             "figure",
             Figure(
                 figures["fig5"],
                 "Max, min and average fitness of the population and "
-                "the best fitness so far per generation, averaged over repetitions; "
-                "bands are Eq. 4 95 % intervals.",
+                "the best fitness so far per generation (as optimised), averaged over "
+                "repetitions; bands are Eq. 4 95 % intervals.",
             ),
         ),
         *after_fig5,
-        ("h2", "Fig. 6: best fitness per optimiser"),
+        ("h2", f"Fig. 6: best fitness per optimiser{of}"),
         (
             "figure",
             Figure(
                 figures["fig6"],
-                "Mean final best fitness with Eq. 4 95 % error bars; "
-                "dots are the seeds, crosses the paper's Table 3.",
+                f"Mean `{data.key}` (the report's ranking) with Eq. 4 95 % error bars; dots are "
+                "the seeds"
+                + (
+                    ", open grey circles the same runs as optimised"
+                    if data.key != AS_OPTIMISED
+                    else ""
+                )
+                + (", crosses the paper's Table 3." if paper else "."),
             ),
         ),
-        ("h2", "Anytime performance"),
+        ("h2", f"Anytime performance{of}"),
         (
             "figure",
             Figure(
@@ -708,29 +798,25 @@ def _blocks(
                 "different population sizes on equal budgets.",
             ),
         ),
-        ("h2", "Reaching 170 cm"),
-        (
-            "figure",
-            Figure(
-                figures["ecdf"],
-                "ECDF over repetitions: share of seeds in which some "
-                "evaluation had ended at the goal (termination `goal`) within the "
-                "budget on the x axis (COCO / IOHprofiler style).",
-            ),
-        )
-        if figures.get("ecdf")
-        else ("p", "No run reached 170 cm within its budget, so there is no ECDF to draw."),
-        ("table", _goal_table(data)),
-        ("h2", "Pairwise tests on final best fitness"),
-        (
-            "p",
-            "Two-sided Mann–Whitney U per pair of optimisers, p-values Holm-corrected over all "
-            "pairs; Vargha–Delaney A is the probability that a seed of A beats a seed of B "
-            "(0.5: no difference; 0.71 or more / 0.29 or less is conventionally large). "
-            "With few seeds the smallest attainable p is large: read A first.",
-        ),
-        ("table", _tests_table(data)),
-        ("h2", "Initial and last generation"),
+    ]
+    if uses_eq3(fitnesses):
+        blocks += [
+            ("h2", f"Reaching 170 cm{of}"),
+            (
+                "figure",
+                Figure(
+                    figures["ecdf"],
+                    "ECDF over repetitions: share of seeds in which some "
+                    "evaluation had ended at the goal (termination `goal`) within the "
+                    "budget on the x axis (COCO / IOHprofiler style).",
+                ),
+            )
+            if figures.get("ecdf")
+            else ("p", "No run reached 170 cm within its budget, so there is no ECDF to draw."),
+            ("table", _goal_table(data)),
+        ]
+    blocks += [
+        ("h2", f"Initial and last generation{of}"),
         (
             "figure",
             Figure(
@@ -741,23 +827,23 @@ def _blocks(
             ),
         ),
         ("table", _distribution_table(data)),
-        ("h2", "Best gait per optimiser"),
+        ("h2", f"Best gait per optimiser{of}"),
         (
             "p",
-            "The best run's best gait (highest final best fitness over seeds); time to "
+            f"The best run's best gait (highest `{data.key}` over seeds); time to "
             "170 cm is – when it did not get there.",
         ),
         ("table", _best_gait_table(data)),
     ]
     if SPEED_FITNESS in fitnesses:
         blocks += [
-            ("h2", "Best walking speed (speed preset)"),
+            ("h2", f"Best walking speed (speed preset){of}"),
             ("p", "Forward speed of each run's best gait over its full episode."),
             ("table", _speed_table(data)),
         ]
     if any(_other_simulator(r) for r in data.runs):
         blocks += [
-            ("h2", "Cross-simulator check"),
+            ("h2", f"Cross-simulator check{of}"),
             (
                 "p",
                 "Each run's best chromosome re-evaluated in the other physics engine "
@@ -768,7 +854,7 @@ def _blocks(
         ]
     if _final_rows(data):
         blocks += [
-            ("h2", "Final re-evaluation at a faithful time step"),
+            ("h2", f"Final re-evaluation at a faithful time step{of}"),
             (
                 "p",
                 "Each run's best gait simulated again at `sim.final_time_step` "
@@ -779,7 +865,7 @@ def _blocks(
             ("table", _final_table(data)),
         ]
     blocks += [
-        ("h2", "Wall time"),
+        ("h2", f"Wall time{of}"),
         (
             "p",
             f"Whole sweep: {_seconds(data.sweep_seconds)} (the parent run's start to end, "
@@ -790,35 +876,54 @@ def _blocks(
     return blocks
 
 
-def write_report(data: ReportData, out_dir: Path) -> dict[str, Path]:
-    """Write report.md, report.html and figures/*.png into ``out_dir``; return every path."""
+def _section_figures(data: ReportData, folder: Path, suffix: str) -> dict[str, Path]:
+    """One protocol's figures; ``suffix`` keeps the names of several sections apart."""
+    paper = is_paper_protocol(split(data.runs).popitem()[0])
+    figures = {
+        "fig5": plot_fig5(data, folder / f"fig5_convergence{suffix}.png"),
+        "fig6": plot_fig6(data, folder / f"fig6_best_fitness{suffix}.png", paper=paper),
+        "anytime": plot_anytime(data, folder / f"anytime{suffix}.png"),
+        "distributions": plot_distributions(data, folder / f"generation_distributions{suffix}.png"),
+    }
+    ecdf = plot_ecdf(data, folder / f"ecdf_goal{suffix}.png")
+    if ecdf is not None:
+        figures["ecdf"] = ecdf
+    return figures
+
+
+def _slug(name: str) -> str:
+    import re
+
+    return "_" + re.sub(r"[^\w.-]+", "_", name).strip("_")
+
+
+def write_report(data: ReportData, out_dir: Path, family: str = "all") -> dict[str, Path]:
+    """Write report.md, report.html and figures/*.png into ``out_dir``; return every path.
+    ``family``: the tests' family (gaitbench.analysis.benchmark.FAMILIES)."""
+    from dataclasses import replace
+
     from gaitbench.analysis import lineage, section
-    from gaitbench.analysis.headline import headline
+    from gaitbench.analysis.headline import headline, supported_winner
 
     out_dir = Path(out_dir)
     figures_dir = out_dir / "figures"
-    paper = _paper_problem(data)
-    bench = section.analyse(data)
-    lineages = lineage.analyse(paper, data)
-    figures = {
-        "fig5": plot_fig5(paper, figures_dir / "fig5_convergence.png"),
-        "fig6": plot_fig6(paper, figures_dir / "fig6_best_fitness.png"),
-        "anytime": plot_anytime(data, figures_dir / "anytime.png"),
-        "distributions": plot_distributions(data, figures_dir / "generation_distributions.png"),
-        **section.plot(bench, figures_dir),
-        **lineage.plot(lineages, figures_dir),
-    }
-    ecdf = plot_ecdf(data, figures_dir / "ecdf_goal.png")
-    if ecdf is not None:
-        figures["ecdf"] = ecdf
+    bench = section.analyse(data, family=family)
+    data = replace(data, ranked_by=bench.key)
+    sections = data.sections()
+    first = next(iter(sections.values()), data)
+    lineages = lineage.analyse(first, data)
+    figures = {**section.plot(bench, figures_dir), **lineage.plot(lineages, figures_dir)}
     answer = headline(data, bench)
-    blocks = _blocks(
-        data,
-        figures,
-        section.blocks(bench, figures),
-        lineage.blocks(lineages, figures),
-        answer.sentence,
-    )
+    blocks = _header_blocks(data, bench.key, answer.sentence, sections)
+    blocks += section.blocks(bench, figures)
+    several = len(sections) > 1
+    for index, (name, part) in enumerate(sections.items()):
+        found = _section_figures(part, figures_dir, _slug(name) if index else "")
+        suffix = _slug(name) if index else ""
+        figures.update({f"{key}{suffix}": path for key, path in found.items()})
+        winner = supported_winner(bench, name, part)
+        after = lineage.blocks(lineages, figures) if not index else ()
+        blocks += _section_blocks(name, part, found, winner, after, heading=several)
     markdown = out_dir / "report.md"
     text = _markdown(blocks, out_dir)
     markdown.write_text(text)

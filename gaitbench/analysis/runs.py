@@ -80,7 +80,12 @@ class ProblemRun:
     fitness: np.ndarray
     #: Evaluations the run spent: fewer than the budget if it stopped at a fixed target.
     spent: int
+    #: The value the report ranks by (:func:`gaitbench.analysis.ranking.ranking_key`).
     final_best: float
+    #: The run-step value as optimised (``fitness/final_best``), shown beside it.
+    as_optimised: float = math.nan
+    #: Evaluations of generation 1, which every optimiser of a seed shares.
+    first_generation: int = 0
 
     def runtimes(self, targets: Sequence[float] | None = None) -> np.ndarray:
         """Runtime per target (∞ if not reached); ``targets`` defaults to the run's own ladder."""
@@ -90,8 +95,9 @@ class ProblemRun:
         return np.maximum.accumulate(np.where(np.isnan(self.fitness), -np.inf, self.fitness))
 
 
-def problem_run(record: Any) -> ProblemRun:
-    """A :class:`RunRecord` read as a run on a problem (the data contract, or its defaults)."""
+def problem_run(record: Any, key: str = schema.FINAL_BEST, label: str | None = None) -> ProblemRun:
+    """A :class:`RunRecord` read as a run on a problem (the data contract, or its defaults),
+    ranked by ``key`` and named ``label`` (its protocol's name; default its problem)."""
     params = record.params
     targets = _ladder(params.get("problem.targets")) or default_targets(record.fitness)
     rows = sorted(record.evaluations, key=lambda row: row["chromosome_id"])
@@ -102,19 +108,22 @@ def problem_run(record: Any) -> ProblemRun:
     fitness = np.array([row["fitness"] for row in rows], dtype=float)[:budget]
     requested = record.metric(schema.EVALUATIONS_REQUESTED)
     spent = int(min(requested, budget)) if math.isfinite(requested) else fitness.size
-    final = record.metric(schema.FINAL_BEST)
-    if not math.isfinite(final) and fitness.size:
-        final = float(np.nanmax(fitness))
+    optimised = record.metric(schema.FINAL_BEST)
+    if not math.isfinite(optimised) and fitness.size:
+        optimised = float(np.nanmax(fitness))
+    final = optimised if key == schema.FINAL_BEST else record.metric(key)
     return ProblemRun(
         run_id=record.run_id,
         optimizer=record.optimizer,
-        problem=problem_name(record),
+        problem=label or problem_name(record),
         seed=str(record.seed),
         targets=targets,
         budget=int(budget),
         fitness=fitness,
         spent=spent,
         final_best=float(final),
+        as_optimised=float(optimised),
+        first_generation=sum(row["generation"] == 1 for row in rows),
     )
 
 
@@ -131,14 +140,15 @@ def by_problem(runs: Sequence[ProblemRun]) -> dict[str, dict[str, list[ProblemRu
 
 
 def paired_table(
-    optimizers: dict[str, list[ProblemRun]],
+    optimizers: dict[str, list[ProblemRun]], value: str = "final_best"
 ) -> tuple[list[str], dict[str, np.ndarray]]:
-    """Seeds every optimiser ran (the complete blocks) and, per optimiser, its final best
-    fitness on them in seed order. Seeds some optimiser lacks are left out."""
+    """Seeds every optimiser ran (the complete blocks) and, per optimiser, its ``value`` (the
+    ranked value, or ``as_optimised``) on them in seed order. Seeds some optimiser lacks are
+    left out."""
     common = set.intersection(*(set(r.seed for r in rs) for rs in optimizers.values()))
     seeds = sorted(common, key=lambda s: (_int(s) is None, _int(s) or 0, s))
     table = {}
     for name, records in optimizers.items():
-        final = {r.seed: r.final_best for r in records}
+        final = {r.seed: getattr(r, value) for r in records}
         table[name] = np.array([final[s] for s in seeds], dtype=float)
     return seeds, table

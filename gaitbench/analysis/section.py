@@ -20,6 +20,7 @@ from gaitbench.analysis.document import DASH, Block, Figure, Table, _fmt
 from gaitbench.analysis.figures import MIN_BAND_SEEDS, _new_figure, _save, optimizer_style
 from gaitbench.analysis.runs import ProblemRun, by_problem, paired_table, problem_run
 from gaitbench.analysis.stats import ecdf
+from gaitbench.results import schema
 
 if TYPE_CHECKING:
     from gaitbench.analysis.report import ReportData
@@ -38,8 +39,17 @@ class Benchmark:
     comparisons: list[bm.PairedComparison]
     #: problem -> the seeds every optimiser ran on it (the paired blocks).
     seeds: dict[str, list[str]]
-    powers: list[bm.PowerResult]
+    powers: list[bm.PairPower]
     friedman: bm.FriedmanResult | None
+    #: Per (problem, target): whether it discriminates, and the success and runtime tests.
+    statuses: list[bm.TargetStatus] = field(default_factory=list)
+    target_comparisons: list[bm.TargetComparison] = field(default_factory=list)
+    posthoc_pairs: list[bm.PosthocPair] = field(default_factory=list)
+    #: The value every test ranks by (gaitbench.analysis.ranking).
+    key: str = schema.FINAL_BEST
+    family: str = "all"
+    #: Testable tests per family (``all``, or each problem).
+    family_sizes: dict[str, int] = field(default_factory=dict)
     alpha: float = bm.ALPHA
     verdict: str = field(default="")
 
@@ -53,6 +63,11 @@ class Benchmark:
     def budget(self, problem: str) -> int:
         return max(r.budget for runs in self.grouped[problem].values() for r in runs)
 
+    def level(self, problem: str) -> float:
+        """Holm's strictest level α/m in the family of ``problem``'s tests: the planning level."""
+        size = self.family_sizes.get("all" if self.family == "all" else problem, 1)
+        return self.alpha / max(size, 1)
+
     def pooled_runtimes(self, optimizer: str) -> np.ndarray:
         """Runtimes of every (problem, target, seed) triple of one optimiser."""
         pooled = [
@@ -63,12 +78,30 @@ class Benchmark:
         return np.concatenate(pooled) if pooled else np.zeros(0)
 
 
-def analyse(data: ReportData, alpha: float = bm.ALPHA) -> Benchmark:
-    """Runtimes, ERT, paired tests, Friedman and power for the runs of a report."""
-    runs = [problem_run(record) for records in data.groups().values() for record in records]
+def problem_runs(data: ReportData, key: str) -> list[ProblemRun]:
+    """The report's runs ranked by ``key``, each named by its protocol (the problem, and what
+    differs from another protocol of the same problem)."""
+    from gaitbench.analysis.ranking import labels, protocol
+
+    names = labels([protocol(r) for r in data.runs])
+    return [
+        problem_run(record, key, names[protocol(record)])
+        for records in data.groups().values()
+        for record in records
+    ]
+
+
+def analyse(data: ReportData, alpha: float = bm.ALPHA, family: str = "all") -> Benchmark:
+    """Runtimes, ERT, the fixed-target and paired tests, Friedman, all corrected in one
+    declared ``family`` (:data:`gaitbench.analysis.benchmark.FAMILIES`), and their power."""
+    from gaitbench.analysis.ranking import ranking_key
+
+    key = ranking_key(data.runs)
+    runs = problem_runs(data, key)
     grouped = by_problem(runs)
     ladders = {problem: next(iter(o.values()))[0].targets for problem, o in grouped.items()}
-    targets, comparisons, powers, seeds = [], [], [], {}
+    targets, comparisons, statuses, target_comparisons, seeds = [], [], [], [], {}
+    differences: dict[tuple[str, str, str], np.ndarray] = {}
     for problem, optimizers in grouped.items():
         for name, records in optimizers.items():
             traced = [r for r in records if r.fitness.size]
@@ -79,10 +112,23 @@ def analyse(data: ReportData, alpha: float = bm.ALPHA) -> Benchmark:
         if len(optimizers) < 2:
             continue
         seeds[problem], table = paired_table(optimizers)
-        pairs = bm.paired_tests(problem, table)
-        comparisons += pairs
-        powers.append(bm.power_analysis(problem, len(seeds[problem]), pairs, alpha))
+        comparisons += bm.paired_tests(problem, table)
+        for i, a in enumerate(table):
+            for b in list(table)[i + 1 :]:
+                differences[(problem, a, b)] = table[a] - table[b]
+        fixed = _fixed_target(problem, optimizers, seeds[problem], ladders[problem])
+        if fixed:
+            budget = max(r.budget for rs in optimizers.values() for r in rs)
+            found = bm.target_tests(problem, ladders[problem], *fixed, budget)
+            statuses += found[0]
+            target_comparisons += found[1]
     result = bm.friedman(*_friedman_blocks(grouped))
+    posthoc = _posthoc_pairs(result)
+    tests = [*comparisons, *target_comparisons, *posthoc]
+    sizes = bm.apply_family(tests, family)
+    if result is not None:
+        for pair in posthoc:
+            result.posthoc.loc[pair.a, pair.b] = result.posthoc.loc[pair.b, pair.a] = pair.p_holm
     bench = Benchmark(
         grouped=grouped,
         ladders=ladders,
@@ -90,16 +136,79 @@ def analyse(data: ReportData, alpha: float = bm.ALPHA) -> Benchmark:
         targets=targets,
         comparisons=comparisons,
         seeds=seeds,
-        powers=powers,
+        powers=[],
         friedman=result,
+        statuses=statuses,
+        target_comparisons=target_comparisons,
+        posthoc_pairs=posthoc,
+        key=key,
+        family=family,
+        family_sizes=sizes,
         alpha=alpha,
     )
-    bench.verdict = bm.verdict(targets, comparisons, result, powers, alpha)
+    bench.powers = [
+        _power(c, differences[(c.problem, c.a, c.b)], bench.level(c.problem), alpha)
+        for c in comparisons
+    ]
+    bench.verdict = bm.verdict(
+        statuses,
+        target_comparisons,
+        comparisons,
+        bench.powers,
+        result,
+        bm.family_sentence(family, sizes, tests, alpha),
+        {problem: bench.level(problem) for problem in grouped},
+        alpha,
+    )
     return bench
 
 
+def _power(
+    c: bm.PairedComparison, differences: np.ndarray, level: float, alpha: float
+) -> bm.PairPower:
+    """The power of one pair's test at its observed differences; the seeds 80 % would need
+    only for a pair not detected (a detected one needs no more)."""
+    power = bm.resampled_power(differences, c.n, level)
+    seeds = math.nan
+    if not c.significant(alpha) and np.any(differences):
+        seeds = bm.seeds_for_power(differences, level)
+    return bm.PairPower(c.problem, c.a, c.b, c.n, level, power, seeds)
+
+
+def _fixed_target(
+    problem: str,
+    optimizers: dict[str, list[ProblemRun]],
+    seeds: list[str],
+    ladder: tuple[float, ...],
+):
+    """Seeds x targets runtimes and generation-1 sizes per optimiser on the paired seeds, or
+    None without a ladder or without every run's evaluations."""
+    if not ladder or not seeds:
+        return None
+    runtimes, first = {}, {}
+    for name, records in optimizers.items():
+        by_seed = {r.seed: r for r in records}
+        chosen = [by_seed[s] for s in seeds]
+        if not all(r.fitness.size for r in chosen):
+            return None
+        runtimes[name] = np.array([r.runtimes(ladder) for r in chosen])
+        first[name] = np.array([r.first_generation for r in chosen], dtype=float)
+    return runtimes, first
+
+
+def _posthoc_pairs(result: bm.FriedmanResult | None) -> list[bm.PosthocPair]:
+    if result is None:
+        return []
+    names = result.names
+    return [
+        bm.PosthocPair(a, b, float(result.posthoc.loc[a, b]))
+        for i, a in enumerate(names)
+        for b in names[i + 1 :]
+    ]
+
+
 def _friedman_blocks(grouped: dict[str, dict[str, list[ProblemRun]]]):
-    """(optimisers, blocks x optimisers final best fitness) over every (problem, seed) that all
+    """(optimisers, blocks x optimisers ranked values) over every (problem, seed) that all
     optimisers of the sweep ran."""
     names = list(dict.fromkeys(o for optimizers in grouped.values() for o in optimizers))
     rows = []
@@ -239,9 +348,9 @@ def ert_table(bench: Benchmark, problem: str) -> Table:
 
 
 def success_table(bench: Benchmark, problem: str) -> Table:
-    """Optimisers x targets: successes / runs [95 % bootstrap CI of the rate]."""
+    """Optimisers x targets: successes / runs [95 % Clopper–Pearson interval of the rate]."""
     ladder = bench.ladders[problem]
-    header = ["Optimiser", *(f"Reached {_target(t)} [95 % CI]" for t in ladder)]
+    header = ["Optimiser", *(f"Reached {_target(t)} [95 % Clopper–Pearson]" for t in ladder)]
     rows = []
     for name in bench.optimizers:
         cells = {r.target: r for r in bench.targets if r.problem == problem and r.optimizer == name}
@@ -329,34 +438,88 @@ def posthoc_table(result: bm.FriedmanResult) -> Table:
 
 
 def power_table(bench: Benchmark) -> Table:
+    """Per pair: the power of its Wilcoxon test against differences like the observed ones
+    (resampled) at the family's planning level, and the seeds 80 % power would need."""
     rows = []
     for power in bench.powers:
-        largest = power.largest
+        seeds = (
+            DASH
+            if math.isnan(power.seeds)
+            else _fmt(power.seeds, 0)
+            if math.isfinite(power.seeds)
+            else "> 400"
+        )
         rows.append(
             [
                 power.problem,
+                power.a,
+                power.b,
                 str(power.n),
-                str(power.pairs),
-                _fmt(power.alpha_per_pair, 4),
-                _fmt(power.min_p, 4),
-                "none" if math.isinf(power.detectable) else _fmt(power.detectable, 2),
-                f"{_fmt(largest.d_z, 2)} ({largest.a} vs {largest.b})"
-                if largest and math.isfinite(largest.d_z)
-                else ("±∞ (constant differences)" if largest else DASH),
-                _fmt(power.seeds_for_largest, 0),
+                _fmt(power.level, 5),
+                _fmt(bm.min_attainable_p(power.n), 5),
+                _fmt(power.power, 2),
+                seeds,
             ]
         )
     header = [
         "Problem",
+        "A",
+        "B",
         "Paired seeds n",
-        "Pairs m",
-        "α/m",
+        "α/m (family)",
         "Smallest attainable p (2/2ⁿ)",
-        f"Detectable d_z at {bm.PERCENT_POWER} power",
-        "Largest observed d_z",
-        f"Seeds for {bm.PERCENT_POWER} power at it",
+        "Power at the observed differences (resampled)",
+        f"Seeds for {bm.PERCENT_POWER} power (not detected pairs)",
     ]
     return Table(header, rows)
+
+
+def target_tests_table(bench: Benchmark, problem: str) -> Table:
+    """Per discriminating target and pair: the exact McNemar test on success and the Wilcoxon
+    test on censored runtimes, with the seeds on which each side did better."""
+    rows = [
+        [
+            _target(t.target),
+            t.a,
+            t.b,
+            "success (exact McNemar)" if t.test == "success" else "runtime (Wilcoxon, censored)",
+            f"{t.a_better} / {t.b_better}",
+            _fmt(t.p, 4),
+            _fmt(t.p_holm, 4),
+            "yes" if t.significant(bench.alpha) else "no",
+        ]
+        for t in bench.target_comparisons
+        if t.problem == problem
+    ]
+    header = [
+        "Target",
+        "A",
+        "B",
+        "Test",
+        "Seeds A better / B better",
+        "p (two-sided)",
+        "p (Holm, family)",
+        f"significant at {bench.alpha}",
+    ]
+    return Table(header, rows)
+
+
+def status_line(bench: Benchmark, problem: str) -> str:
+    """Which targets of ``problem`` discriminate: a target every run reached inside the shared
+    generation 1 tells the optimisers nothing apart."""
+    statuses = [s for s in bench.statuses if s.problem == problem]
+    if not statuses:
+        return ""
+    cells = [
+        f"{_target(s.target)}: {s.first_generation_seeds}/{s.seeds}"
+        + ("" if s.discriminating else " (non-discriminating)")
+        for s in statuses
+    ]
+    return (
+        "Seeds on which every optimiser reached each target inside the shared generation 1: "
+        + ", ".join(cells)
+        + "."
+    )
 
 
 def blocks(bench: Benchmark, figures: dict[str, Path]) -> list[Block]:
@@ -375,8 +538,9 @@ def blocks(bench: Benchmark, figures: dict[str, Path]) -> list[Block]:
             f"Problems: {described}. A run's runtime to target t is the number of evaluations "
             "until its best so far first reached t (cached duplicates count); ERT sums the "
             "evaluations every run spent until it reached t, or all it spent if it did not, "
-            "over the number of runs that did. CIs: 95 % percentile bootstrap over runs "
-            f"({bm.RESAMPLES} resamples; a resample without success has ERT = ∞).",
+            "over the number of runs that did. ERT intervals: 95 % percentile bootstrap over "
+            f"runs ({bm.RESAMPLES} resamples; a resample without success has ERT = ∞); "
+            "success rates: 95 % Clopper–Pearson (exact binomial) intervals.",
         )
     )
     if bench.untraced:
@@ -390,6 +554,22 @@ def blocks(bench: Benchmark, figures: dict[str, Path]) -> list[Block]:
             ("table", ert_table(bench, problem)),
             ("table", success_table(bench, problem)),
         ]
+        line = status_line(bench, problem)
+        if line:
+            out.append(("p", line))
+        if any(t.problem == problem for t in bench.target_comparisons):
+            out += [
+                (
+                    "p",
+                    "Fixed-target tests at the targets that discriminate, paired by seed: "
+                    "success by the exact McNemar test (`scipy.stats.binomtest` on the "
+                    "discordant seeds), runtimes by the two-sided Wilcoxon signed-rank test "
+                    "with every unsolved run censored at the budget (set to budget + 1: tied "
+                    "with each other, behind every solved run); p-values Holm-corrected in the "
+                    "report's family.",
+                ),
+                ("table", target_tests_table(bench, problem)),
+            ]
     if bench.targets:
         out += [
             ("h2", "Runtime ECDF over all problems and targets"),
@@ -420,10 +600,12 @@ def blocks(bench: Benchmark, figures: dict[str, Path]) -> list[Block]:
             (
                 "p",
                 "Two-sided Wilcoxon signed-rank test (`scipy.stats.wilcoxon`, "
-                f"`zero_method='{bm.ZERO_METHOD}'`) on final best fitness, paired by seed, Holm "
-                "over the pairs of each problem; Vargha–Delaney A = P(A > B) + ½ P(A = B) "
+                f"`zero_method='{bm.ZERO_METHOD}'`) on the ranked value (`{bench.key}`), paired "
+                "by seed, p-values Holm-corrected in the report's family (the verdict names "
+                "it); Vargha–Delaney A = P(A > B) + ½ P(A = B) "
                 "(unpaired), matched-pairs rank-biserial r (+1: A better on every seed), "
-                "d_z = mean / SD of the paired differences.",
+                "d_z = mean / SD of the paired differences (descriptive; the power below does "
+                "not assume a normal shift).",
             ),
             ("table", tests_table(bench)),
         ]
@@ -434,8 +616,9 @@ def blocks(bench: Benchmark, figures: dict[str, Path]) -> list[Block]:
             (
                 "p",
                 f"χ² = {result.statistic:.3f}, p = {result.p:.4f} over {result.blocks} blocks "
-                f"and {len(result.names)} optimisers (`scipy.stats.friedmanchisquare`); "
-                "post-hoc: Conover–Friedman, Holm-adjusted (`scikit_posthocs`).",
+                f"and {len(result.names)} optimisers (`scipy.stats.friedmanchisquare`) on the "
+                f"ranked value (`{bench.key}`); post-hoc: Conover–Friedman (`scikit_posthocs`), "
+                "Holm-adjusted in the report's family.",
             ),
             ("table", posthoc_table(result)),
             (
@@ -452,10 +635,14 @@ def blocks(bench: Benchmark, figures: dict[str, Path]) -> list[Block]:
             ("h2", "Power of the design"),
             (
                 "p",
-                f"Detectable d_z: the smallest normal shift of the paired differences the "
-                f"Wilcoxon test finds with {bm.PERCENT_POWER} power at α/m (Holm's strictest "
-                "step), by simulation; seeds needed: the paired t test's n (noncentral t) "
-                "divided by the Wilcoxon test's asymptotic relative efficiency 3/π.",
+                "Power of the test that runs, for each pair: designs of n seeds drawn with "
+                "replacement from the pair's observed paired differences (1000 resamples, "
+                "fixed seed), each tested by the two-sided Wilcoxon signed-rank test (exact "
+                "with midranks and the zero split up to 50 seeds) at α/m, Holm's strictest "
+                "level in the family; the share that rejects is the power against differences "
+                f"like the observed ones, skew and bounds kept. Seeds for {bm.PERCENT_POWER} "
+                "power: the fewest n at which that share reaches it (400 resamples per n), "
+                "for the pairs not detected.",
             ),
             ("table", power_table(bench)),
         ]

@@ -1,5 +1,5 @@
-"""The report's statistics: the paper's Eq. 4 interval, Holm, Mann–Whitney with Vargha–Delaney
-A, ECDFs, and the per-run series they are computed on. Plain functions, testable on
+"""The report's statistics: the paper's Eq. 4 interval, bootstrap intervals of shares, Holm,
+Vargha–Delaney A, ECDFs, and the per-run series they are computed on. Plain functions, testable on
 hand-worked numbers.
 """
 
@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -93,37 +92,25 @@ def vargha_delaney_a(a: Sequence[float], b: Sequence[float]) -> float:
     return float(((x > y).sum() + 0.5 * (x == y).sum()) / (x.size * y.size))
 
 
-@dataclass
-class Comparison:
-    """One pair of optimisers compared on final best fitness."""
-
-    a: str
-    b: str
-    u: float
-    p: float
-    p_holm: float
-    effect: float
-
-
-def pairwise_tests(samples: dict[str, Sequence[float]]) -> list[Comparison]:
-    """Two-sided Mann–Whitney U for every pair, Holm-corrected over the family of pairs."""
+def share_interval(values: Sequence[float], seed: int = 0) -> tuple[float, float, float]:
+    """Mean of per-seed shares with a 95 % percentile bootstrap interval (scipy, 2000
+    resamples), which stays inside [0, 1] as a share must; Eq. 4's mean ± t·σ/√n does not
+    (87.5 ± 158.8 % from three seeds). Fewer than two values: no interval (NaN)."""
     from scipy import stats
 
-    names = list(samples)
-    pairs = [(a, b) for i, a in enumerate(names) for b in names[i + 1 :]]
-    raw = []
-    for a, b in pairs:
-        x, y = np.asarray(samples[a], float), np.asarray(samples[b], float)
-        if x.size and y.size:
-            result = stats.mannwhitneyu(x, y, alternative="two-sided")
-            raw.append((float(result.statistic), float(result.pvalue)))
-        else:
-            raw.append((math.nan, math.nan))
-    adjusted = holm([p for _, p in raw])
-    return [
-        Comparison(a, b, u, p, float(p_adj), vargha_delaney_a(samples[a], samples[b]))
-        for (a, b), (u, p), p_adj in zip(pairs, raw, adjusted, strict=True)
-    ]
+    x = np.asarray(values, dtype=float)
+    x = x[np.isfinite(x)]
+    if x.size == 0:
+        return math.nan, math.nan, math.nan
+    mean = float(x.mean())
+    if x.size < 2:
+        return mean, math.nan, math.nan
+    if np.all(x == x[0]):
+        return mean, mean, mean
+    interval = stats.bootstrap(
+        (x,), np.mean, method="percentile", n_resamples=2000, rng=np.random.default_rng(seed)
+    ).confidence_interval
+    return mean, float(interval.low), float(interval.high)
 
 
 def ecdf(first_hits: Sequence[float], grid: Sequence[float]) -> np.ndarray:
