@@ -73,18 +73,24 @@ def log_tracked_run(
     fitness: list[float],
     pop: int,
     chromosome: list[float],
+    gait: str = "stub",
+    faithful: float | None = None,
+    metrics: dict[str, float] | None = None,
 ) -> str:
     """One finished run written through the real MLflow tracker's lifecycle hooks, beside the
     run's own files (``RunFiles``), dispatched by a plugin manager as in the run loop, with
     ``fitness`` as its evaluations in order (``pop`` per generation) and a config with the
-    ``problem`` and ``budget`` sections; returns the run id."""
+    ``problem`` and ``budget`` sections; returns the run id. ``gait``: the gait model's plugin
+    name; ``faithful``: the best gait's fitness in a final re-evaluation at 2 ms (a
+    ``FinalCheck`` in the run's result); ``metrics``: more final metrics, logged to the run
+    once it ended."""
     import numpy as np
     from gaitbench_plugins.mlflow.tracker import MlflowTracker
     from omegaconf import OmegaConf
 
     from gaitbench.genome import GeneLayout
     from gaitbench.plugins import make_plugin_manager
-    from gaitbench.records import Evaluation, GenerationSummary, RunInfo, RunResult
+    from gaitbench.records import Evaluation, FinalCheck, GenerationSummary, RunInfo, RunResult
     from gaitbench.results.artifacts import RunFiles
 
     tracker_cfg = {"plugin": "mlflow", "tracking_uri": uri, "experiment": experiment}
@@ -93,7 +99,7 @@ def log_tracked_run(
         {
             "seed": seed,
             "sim": {"plugin": "stub", "max_seconds": 1.0},
-            "gait": {"plugin": "stub"},
+            "gait": {"plugin": gait},
             "fitness": {"plugin": "salehi2018_forward"},
             "optimizer": {
                 "plugin": "genetic",
@@ -169,7 +175,23 @@ def log_tracked_run(
         episode_wall_seconds=0.01 * len(evaluations),
         output_dir=out,
     )
+    if faithful is not None:
+        from dataclasses import replace
+
+        result.final_check = FinalCheck(
+            time_step=0.002,
+            chromosomes=[best_x],
+            fast=[best],
+            faithful=[replace(best, fitness=float(faithful))],
+            wall_seconds=0.1,
+            episodes=1,
+        )
     hooks.hook.gaitbench_run_end(run=info, status="FINISHED", result=result)
+    if metrics:
+        from mlflow.tracking import MlflowClient
+
+        for key, value in metrics.items():
+            MlflowClient(tracking_uri=uri).log_metric(tracker.run_id, key, value, step=0)
     return tracker.run_id
 
 

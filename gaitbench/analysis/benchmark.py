@@ -688,9 +688,12 @@ def _target_sentences(
     sentences = []
     flat = [s.target for s in statuses if not s.discriminating]
     if flat:
+        one = len(flat) == 1
         sentences.append(
-            f"On **{problem}**, {_target_list(flat)} discriminate nothing: every run reached "
-            "them inside the shared generation 1, so they name no winner."
+            f"On **{problem}**, {_target_list(flat)} "
+            f"{'discriminates' if one else 'discriminate'} nothing: every run reached "
+            f"{'it' if one else 'them'} inside the shared generation 1, so "
+            f"{'it names' if one else 'they name'} no winner."
         )
     partial = [s for s in statuses if s.discriminating and s.first_generation_seeds]
     for status in partial:
@@ -837,7 +840,7 @@ def verdict(
     the fixed-target claims, the pairs the tests separate on the ranked value and, for the
     others, "not detected" with the power the design had; then Friedman. Nothing else."""
     problems = list(dict.fromkeys([s.problem for s in statuses] + [c.problem for c in comparisons]))
-    paragraphs = [family]
+    paragraphs = [family] if family else []
     for problem in problems:
         sentences = _target_sentences(
             problem,

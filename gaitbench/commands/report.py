@@ -24,19 +24,29 @@ def _parser() -> argparse.ArgumentParser:
     target_arguments(parser)
     store_arguments(parser)
     parser.add_argument("--out", type=Path, help="output folder (default: ./reports/<target>)")
+    parser.add_argument(
+        "--family",
+        default="all",
+        help="the tests' family for Holm: 'all' (default: every pairwise test of the report, "
+        "over all its problems) or 'per-problem' (each problem's tests alone, labelled so)",
+    )
     return parser
 
 
 def main(argv: list[str] | None = None, store: RunStore | None = None) -> None:
     """Exit 2 with one line on a user error, 1 if the report cannot be logged back."""
     args = _parser().parse_args(argv)
+    from gaitbench.analysis.benchmark import FAMILIES
     from gaitbench.analysis.report import ARTIFACT_PATH, write_report
     from gaitbench.results.store import StoreError
+
+    if args.family not in FAMILIES:
+        fail("report", f"--family {args.family!r}: allowed are {', '.join(map(repr, FAMILIES))}")
 
     store, data = collect_sweep("report", args, store)
     out_dir = args.out or Path("reports") / re.sub(r"[^\w.-]", "_", "+".join(args.targets))
     out_dir = out_dir.resolve()
-    paths = write_report(data, out_dir)
+    paths = write_report(data, out_dir, family=args.family)
     print(f"Report: {paths['markdown']}\n        {paths['html']}")
     for parent in [data.parent_id] if data.parent_id else data.parents:
         try:

@@ -27,6 +27,8 @@ from gaitbench.hookspecs import hookimpl
 
 NOTE_TAG = "mlflow.note.content"
 WINNER_TAG = "gaitbench.winner"
+#: The value the summary metrics and the winner rank by (gaitbench.analysis.ranking).
+RANKED_BY_TAG = "gaitbench.ranked_by"
 #: MLflow's longest tag value (characters); a longer verdict is cut there.
 NOTE_LIMIT = 8000
 
@@ -43,8 +45,9 @@ def sweep_params(config: Any) -> dict[str, str]:
 def publish(client: Any, uri: str, parent_id: str, final: bool = False) -> str | None:
     """Log the sweep's summary metrics and verdict on its parent run, from the jobs finished so
     far: from their final metrics alone while the sweep runs, with the benchmark section's
-    full verdict at its end (``final``); returns the verdict sentence (None while no job has
-    finished)."""
+    full verdict at its end (``final``); ranked as the report ranks (the headline reads the
+    one value of gaitbench.analysis.ranking); returns the verdict sentence (None while no
+    job has finished)."""
     from gaitbench_plugins.mlflow.store import MlflowRunStore
     from mlflow.entities import Metric, RunTag
 
@@ -75,6 +78,7 @@ def publish(client: Any, uri: str, parent_id: str, final: bool = False) -> str |
     tags = [
         RunTag(NOTE_TAG, note[:NOTE_LIMIT]),
         RunTag(WINNER_TAG, answer.winner or "none detectable"),
+        RunTag(RANKED_BY_TAG, answer.key),
     ]
     client.log_batch(parent_id, metrics=metrics, tags=tags)
     return answer.sentence
