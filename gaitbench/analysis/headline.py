@@ -127,19 +127,9 @@ def _seeds(n: int) -> str:
 
 
 def headline_protocol(data: ReportData) -> tuple[str, ReportData]:
-    """The protocol the headline is about, by its report name, and its runs: the paper's,
-    else the first."""
-    from dataclasses import replace
-
-    from gaitbench.analysis.ranking import labels, split
-    from gaitbench.analysis.runs import PAPER_PROBLEM
-
-    parts = split(data.runs)
-    if not parts:
-        return "?", data
-    names = labels(list(parts))
-    chosen = next((p for p in parts if p.problem == PAPER_PROBLEM), next(iter(parts)))
-    return names[chosen], replace(data, runs=parts[chosen])
+    """The protocol the headline is about, by its report name, and its runs: the report's
+    first section (the paper's protocol when the sweep has it)."""
+    return next(iter(data.sections().items()), ("?", data))
 
 
 def headline(data: ReportData, bench: Benchmark | None = None) -> Headline:

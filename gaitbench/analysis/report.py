@@ -659,7 +659,6 @@ def _header_blocks(
     data: ReportData, bench_key: str, verdict: str, sections: dict[str, ReportData]
 ) -> list[Block]:
     """Title, verdict, warnings, what the runs are, the one ranking and its protocols."""
-    groups = data.groups()
     fitnesses = sorted({r.fitness for r in data.runs})
     if data.parent_id:
         logged = f"parent run `{data.parent_id}`"
@@ -683,7 +682,12 @@ def _header_blocks(
             f"`{data.experiment_id}`, report "
             f"logged to {logged}. {len(data.runs)} finished runs: "
             + "; ".join(
-                f"**{n}** seeds {', '.join(r.seed for r in rs)}" for n, rs in groups.items()
+                (f"{name}: " if len(sections) > 1 else "")
+                + ", ".join(
+                    f"**{n}** seeds {', '.join(r.seed for r in rs)}"
+                    for n, rs in part.groups().items()
+                )
+                for name, part in sections.items()
             )
             + f". Fitness `{', '.join(fitnesses)}`, simulator "
             f"`{_distinct([r.sim for r in data.runs])}`, commit "

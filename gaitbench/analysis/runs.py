@@ -131,7 +131,7 @@ def by_problem(runs: Sequence[ProblemRun]) -> dict[str, dict[str, list[ProblemRu
     """problem -> optimiser -> runs (sorted by seed): the paper problem first, then the others
     by name; optimisers in first-seen order of the (already grouped) input."""
     grouped: dict[str, dict[str, list[ProblemRun]]] = {}
-    for run in sorted(runs, key=lambda r: (r.problem != PAPER_PROBLEM, r.problem)):
+    for run in sorted(runs, key=lambda r: (not r.problem.startswith(PAPER_PROBLEM), r.problem)):
         grouped.setdefault(run.problem, {}).setdefault(run.optimizer, []).append(run)
     for optimizers in grouped.values():
         for records in optimizers.values():
