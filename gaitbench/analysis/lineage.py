@@ -233,15 +233,17 @@ def at_bounds(table: LineageTable) -> tuple[float, float]:
 
 
 def bound_rows(data: ReportData) -> dict[tuple[str, str], tuple[list[float], list[float]]]:
-    """(problem, optimiser) -> per-seed shares (best, generation 1), over every problem."""
-    from gaitbench.analysis.runs import problem_name
+    """(protocol, optimiser) -> per-seed shares (best, generation 1), over every protocol
+    (named as the report names it: gaitbench.analysis.ranking.labels)."""
+    from gaitbench.analysis.ranking import labels, protocol
 
+    names = labels([protocol(r) for r in data.runs])
     rows: dict[tuple[str, str], tuple[list[float], list[float]]] = {}
     for name, records in data.groups().items():
         for record in records:
             if record.lineage is not None:
                 best, first = at_bounds(record.lineage)
-                shares = rows.setdefault((problem_name(record), name), ([], []))
+                shares = rows.setdefault((names[protocol(record)], name), ([], []))
                 shares[0].append(best)
                 shares[1].append(first)
     return dict(sorted(rows.items(), key=lambda item: item[0][0]))

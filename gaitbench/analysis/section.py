@@ -434,7 +434,7 @@ def posthoc_table(result: bm.FriedmanResult) -> Table:
         [a] + [DASH if a == b else _fmt(float(result.posthoc.loc[a, b]), 4) for b in names]
         for a in names
     ]
-    return Table(["Conover p (Holm)", *names], rows)
+    return Table(["Conover p (Holm, family)", *names], rows)
 
 
 def power_table(bench: Benchmark) -> Table:
