@@ -651,7 +651,11 @@ def family_sentence(family: str, sizes: dict[str, int], tests: Sequence[Any], al
         ),
         "Conover–Friedman post-hoc pairs": sum(isinstance(t, PosthocPair) for t in tests),
     }
-    listed = ", ".join(f"{count} {kind}" for kind, count in kinds.items() if count)
+    listed = ", ".join(
+        f"{count} {kind if count != 1 else kind.replace('tests', 'test').replace('pairs', 'pair')}"
+        for kind, count in kinds.items()
+        if count
+    )
     untested = sum(not np.isfinite(t.p) for t in tests)
     left_out = (
         f"; {untested} comparisons with nothing to test (equal on every seed) are left out"
@@ -661,7 +665,7 @@ def family_sentence(family: str, sizes: dict[str, int], tests: Sequence[Any], al
     if family == "all":
         return (
             f"**Family:** every pairwise comparison this report makes, over all its problems "
-            f"({listed}): {sizes.get('all', 0)} tests, Holm-corrected together at α = {alpha}"
+            f"({listed}): {_tests(sizes.get('all', 0))}, Holm-corrected together at α = {alpha}"
             f"{left_out}. Adding an optimiser or a problem adds tests to the family, so a claim "
             "can weaken; it is never corrected over fewer tests than the report holds."
         )
@@ -671,6 +675,10 @@ def family_sentence(family: str, sizes: dict[str, int], tests: Sequence[Any], al
         f"{listed}) at α = {alpha}{left_out}. A claim here is not corrected for the other "
         "problems of the report."
     )
+
+
+def _tests(n: int) -> str:
+    return f"{n} test" + ("s" if n != 1 else "")
 
 
 def _target_list(values: Sequence[float]) -> str:

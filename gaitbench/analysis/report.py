@@ -237,8 +237,9 @@ def table3(data: ReportData, threshold: float = THRESHOLD, paper: bool = True) -
 
 
 def relative_threshold(rows: Sequence[Table3Row], share: float = THRESHOLD) -> float:
-    """``share`` x the best mean final fitness over the rows (NaN without any)."""
-    means = [row.mean for row in rows if np.isfinite(row.mean)]
+    """``share`` x the best mean final fitness as optimised over the rows, the scale of the
+    best-so-far curves it is read on (NaN without any)."""
+    means = [row.as_optimised for row in rows if np.isfinite(row.as_optimised)]
     return share * max(means) if means else math.nan
 
 
