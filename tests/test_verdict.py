@@ -124,6 +124,9 @@ class TestOneRanking:
             "the order of the means changes on 1 of 1 protocols (1 of 1 pairs of optimisers "
             "swap) and the leader on 1" in markdown
         )
+        # ga4 wins every seed as optimised, ga2 at the faithful step: the tested winner changes
+        assert "The tested winner (paired Wilcoxon" in markdown
+        assert "changes on 1 of 1 protocols." in markdown
         table3 = _table(markdown, "## Table 3")
         assert list(table3) == ["ga2", "ga4"]
         # faithful means 0.725 and 0.525; as optimised 0.825 and 0.925 beside them

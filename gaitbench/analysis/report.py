@@ -13,6 +13,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, fields
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -67,6 +68,9 @@ from gaitbench.analysis.stats import (
 from gaitbench.results import schema
 from gaitbench.results.schema import RunRecord, Sweep
 from gaitbench.results.store import RunStore
+
+if TYPE_CHECKING:
+    from gaitbench.analysis.section import Benchmark
 
 #: Where the report goes inside the reported run's artifacts.
 ARTIFACT_PATH = schema.REPORT_DIR
@@ -657,7 +661,7 @@ def _same(ours: str, paper: str) -> bool:
 
 
 def _header_blocks(
-    data: ReportData, bench_key: str, verdict: str, sections: dict[str, ReportData]
+    data: ReportData, bench: Benchmark, verdict: str, sections: dict[str, ReportData]
 ) -> list[Block]:
     """Title, verdict, warnings, what the runs are, the one ranking and its protocols."""
     fitnesses = sorted({r.fitness for r in data.runs})
@@ -696,10 +700,16 @@ def _header_blocks(
             f"Wall time of the sweep: {_seconds(data.sweep_seconds)}. {versions_line(data)}",
         ),
     ]
-    change = ranking_change(
-        [section.groups() for section in sections.values()], bench_key
-    ).sentence(bench_key)
-    blocks.append(("p", f"**Ranking:** {ranking_line(data.runs, bench_key)} {change}".strip()))
+    key = bench.key
+    change = ranking_change([section.groups() for section in sections.values()], key)
+    text = f"**Ranking:** {ranking_line(data.runs, key)} {change.sentence(key)}".strip()
+    if key != AS_OPTIMISED and bench.winners:
+        changed = sum(ranked != optimised for ranked, optimised in bench.winners.values())
+        text += (
+            f" The tested winner (paired Wilcoxon, Holm over every protocol's pairs, the same "
+            f"family for either value) changes on {changed} of {len(bench.winners)} protocols."
+        )
+    blocks.append(("p", text))
     listed = "; ".join(
         f"**{name}**: {split(section.runs).popitem()[0].describe()}"
         for name, section in sections.items()
@@ -919,7 +929,7 @@ def write_report(data: ReportData, out_dir: Path, family: str = "all") -> dict[s
     lineages = lineage.analyse(first, data)
     figures = {**section.plot(bench, figures_dir), **lineage.plot(lineages, figures_dir)}
     answer = headline(data, bench)
-    blocks = _header_blocks(data, bench.key, answer.sentence, sections)
+    blocks = _header_blocks(data, bench, answer.sentence, sections)
     blocks += section.blocks(bench, figures)
     several = len(sections) > 1
     for index, (name, part) in enumerate(sections.items()):

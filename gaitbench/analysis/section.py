@@ -50,6 +50,8 @@ class Benchmark:
     family: str = "all"
     #: Testable tests per family (``all``, or each problem).
     family_sizes: dict[str, int] = field(default_factory=dict)
+    #: problem -> (tested winner by the ranked value, as optimised), None where none.
+    winners: dict[str, tuple[str | None, str | None]] = field(default_factory=dict)
     alpha: float = bm.ALPHA
     verdict: str = field(default="")
 
@@ -146,6 +148,8 @@ def analyse(data: ReportData, alpha: float = bm.ALPHA, family: str = "all") -> B
         family_sizes=sizes,
         alpha=alpha,
     )
+    ranked, optimised = tested_winners(grouped), tested_winners(grouped, "as_optimised")
+    bench.winners = {problem: (ranked.get(problem), optimised.get(problem)) for problem in grouped}
     bench.powers = [
         _power(c, differences[(c.problem, c.a, c.b)], bench.level(c.problem), alpha)
         for c in comparisons
@@ -161,6 +165,37 @@ def analyse(data: ReportData, alpha: float = bm.ALPHA, family: str = "all") -> B
         alpha,
     )
     return bench
+
+
+def tested_winners(
+    grouped: dict[str, dict[str, list[ProblemRun]]],
+    value: str = "final_best",
+    alpha: float = bm.ALPHA,
+) -> dict[str, str | None]:
+    """Per problem, the optimiser with the highest paired mean of ``value`` if the Wilcoxon
+    tests (Holm over every problem's pairs, the same family for either value) separate it
+    from every other: how the winner is compared between the ranked value and as optimised."""
+    comparisons, means = [], {}
+    for problem, optimizers in grouped.items():
+        if len(optimizers) < 2:
+            continue
+        table = paired_table(optimizers, value)[1]
+        means[problem] = {name: float(np.mean(values)) for name, values in table.items()}
+        comparisons += bm.paired_tests(problem, table)
+    bm.apply_family(comparisons)
+    winners: dict[str, str | None] = {}
+    for problem, problem_means in means.items():
+        leader = max(problem_means, key=lambda name: problem_means[name])
+        beaten = [
+            c
+            for c in comparisons
+            if c.problem == problem
+            and leader in (c.a, c.b)
+            and c.significant(alpha)
+            and (c.rank_biserial > 0) == (c.a == leader)
+        ]
+        winners[problem] = leader if len(beaten) == len(problem_means) - 1 else None
+    return winners
 
 
 def _power(
