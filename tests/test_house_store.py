@@ -5,7 +5,10 @@ recaptured after random search got a stream of its own, which changes its draws;
 recaptured when it gained its verdict line, protocol warning, bold best row, shorter Table 3
 headers and the sentence for an empty goal ECDF, a diff of exactly those; then again for the
 bounds table and the final re-evaluation section, only those added; the replay line rounded
-to the millimetre and 4 decimals of fitness, its exact values checked by replay itself), stored in
+to the millimetre and 4 decimals of fitness, its exact values checked by replay itself; then for
+the one ranking value, the declared family, the fixed-target tests, the resampled power and the
+protocol lines of tests/test_verdict.py, which rank this sweep by its final re-evaluation),
+stored in
 ``fixtures/house_store_expected.json``. Volatile parts are left out: run ids, the store's
 path, wall times."""
 
