@@ -1,5 +1,6 @@
 """Command line: ``python -m gaitbench [overrides]``, and ``plugins [--check]``, ``new-plugin``,
-``report``, ``replay``, ``crosscheck``, ``export``, ``robustness`` sub-commands.
+``report``, ``replay``, ``crosscheck``, ``export``, ``robustness``, ``archive``, ``verify``
+sub-commands.
 
 The Hydra entry point is thin: it hands the composed config to
 :func:`gaitbench.run.run`. Heavy modules (pydrake, mlflow, pymoo) are imported
@@ -30,6 +31,8 @@ SUBCOMMANDS = {
     "crosscheck": "gaitbench.commands.crosscheck",
     "export": "gaitbench.commands.export",
     "robustness": "gaitbench.commands.robustness",
+    "archive": "gaitbench.commands.archive",
+    "verify": "gaitbench.commands.verify",
 }
 
 

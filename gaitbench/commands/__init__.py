@@ -38,8 +38,9 @@ def target_arguments(parser: argparse.ArgumentParser) -> None:
         "targets",
         nargs="+",
         metavar="target",
-        help="a parent run id (a multirun's sweep) or an experiment name; several: their runs "
-        "together, paired by problem and seed (e.g. a later sweep of more optimisers)",
+        help="a parent run id (a multirun's sweep), an experiment name or an archive folder "
+        "(gaitbench archive); several: their runs together, paired by problem and seed (e.g. a "
+        "later sweep of more optimisers)",
     )
 
 
@@ -47,12 +48,20 @@ def collect_sweep(
     command: str, args: argparse.Namespace, store: RunStore | None
 ) -> tuple[Any, Any]:
     """``(store, sweep)``: the store ``--tracker``/``--tracking-uri`` name (or ``store``) and the
-    runs of ``args.targets`` read from it; one line and exit 2 if either cannot be had."""
+    runs of ``args.targets`` read from it, or from the archive a target names; one line and
+    exit 2 if either cannot be had."""
     from gaitbench.analysis.report import collect_many
+    from gaitbench.archive import ArchiveStore, Sources, is_archive
     from gaitbench.results.store import StoreError, command_store
 
     try:
-        store = store or command_store(args.tracker, args.tracking_uri)
+        archives = {t: ArchiveStore(t) for t in args.targets if is_archive(t)}
+        if archives:
+            store = Sources(
+                archives, store or (lambda: command_store(args.tracker, args.tracking_uri))
+            )
+        else:
+            store = store or command_store(args.tracker, args.tracking_uri)
         return store, collect_many(store, args.targets)
     except StoreError as error:
         fail(command, error)

@@ -24,6 +24,13 @@ def _parser() -> argparse.ArgumentParser:
     target_arguments(parser)
     store_arguments(parser)
     parser.add_argument("--out", type=Path, help="output folder (default: ./reports/<target>)")
+    parser.add_argument(
+        "--against",
+        type=Path,
+        metavar="ARCHIVE",
+        help="an archive (gaitbench archive) whose runs join these, paired by problem and seed; "
+        "refused if a problem's protocol differs",
+    )
     return parser
 
 
@@ -33,8 +40,17 @@ def main(argv: list[str] | None = None, store: RunStore | None = None) -> None:
     from gaitbench.analysis.report import ARTIFACT_PATH, write_report
     from gaitbench.results.store import StoreError
 
+    named = list(args.targets)
+    if args.against is not None:
+        from gaitbench.archive import MANIFEST, is_archive
+
+        if not is_archive(args.against):
+            fail("report", f"--against {args.against}: not an archive (it has no {MANIFEST})")
+        args.targets = [*named, str(args.against)]
     store, data = collect_sweep("report", args, store)
-    out_dir = args.out or Path("reports") / re.sub(r"[^\w.-]", "_", "+".join(args.targets))
+    if args.against is not None:
+        _check_against(store, data, str(args.against))
+    out_dir = args.out or Path("reports") / re.sub(r"[^\w.-]", "_", "+".join(named))
     out_dir = out_dir.resolve()
     paths = write_report(data, out_dir)
     print(f"Report: {paths['markdown']}\n        {paths['html']}")
@@ -47,3 +63,26 @@ def main(argv: list[str] | None = None, store: RunStore | None = None) -> None:
     hint = store.browse_hint(data.experiment_id)
     if hint:
         print(hint)
+
+
+def _check_against(store, data, folder: str) -> None:
+    """Exit 2 naming the keys when the new runs' protocol is not the archive's; a line on
+    stderr naming the versions that differ, and one on stdout with what was paired."""
+    import sys
+
+    from gaitbench.archive import check_against
+    from gaitbench.results.store import StoreError
+
+    archive = store.archives[folder]
+    new = [r for r in data.runs if r.run_id not in archive.rows()]
+    try:
+        differing = check_against(store, new, archive)
+    except StoreError as error:
+        fail("report", error)
+    if differing:
+        print(f"gaitbench report: warning: {differing}", file=sys.stderr)
+    seeds = sorted({r.seed for r in new} & {r.seed for r in archive.records().values()})
+    print(
+        f"Against {archive.location}: {len(new)} new runs beside {len(archive.rows())} archived, "
+        f"seeds in both: {', '.join(seeds) or 'none'}"
+    )

@@ -80,6 +80,9 @@ class MemoryRunStore:
     def browse_hint(self, experiment_id: str) -> str | None:
         return None
 
+    def sweep_command(self, parent_id: str) -> str | None:
+        return None
+
     def sweep(self, target: str) -> Sweep:
         parent = self.runs.get(target)
         if parent is not None:

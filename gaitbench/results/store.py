@@ -53,6 +53,10 @@ class RunStore(Protocol):
     def browse_hint(self, experiment_id: str) -> str | None:
         """How to look at the experiment's runs in the tracker's own UI, or None."""
 
+    def sweep_command(self, parent_id: str) -> str | None:
+        """The command line that launched the sweep of parent run ``parent_id`` (for an
+        archive's manifest), or None if the store does not know it."""
+
 
 def open_store(tracker_cfg: Any, location: str | None = None) -> RunStore:
     """The run store of the tracker ``tracker_cfg`` names (``tracker_cfg.plugin``);

@@ -125,6 +125,17 @@ class MlflowRunStore:
     def browse_hint(self, experiment_id: str) -> str | None:
         return runs_table_link(self.location, experiment_id)
 
+    def sweep_command(self, parent_id: str) -> str | None:
+        """From the parent's params, the sweep's command-line overrides (gaitbench_plugins.mlflow
+        .sweep); None for a run that is not a sweep's parent."""
+        import shlex
+
+        run = self._run(parent_id)
+        if "gaitbench.sweep_dir" not in run.data.tags:
+            return None
+        overrides = [f"{key}={value}" for key, value in sorted(run.data.params.items())]
+        return shlex.join(["python", "-m", "gaitbench", "--multirun", *overrides])
+
     def find_checkpoint(self, run_id: str, workdir: Path) -> Path | None:
         from mlflow.exceptions import MlflowException
 
