@@ -74,12 +74,18 @@ class ArchiveError(StoreError):
 # --- what a job is ------------------------------------------------------------------------------
 
 
-def _container(cfg: Any) -> dict:
+def _container(cfg: Any, keys: Sequence[str] | None = None) -> dict:
+    """``cfg`` (a DictConfig or a dict) as a plain dict, resolved; only ``keys`` if given (a
+    job's composed config holds Hydra's section, which resolves only inside the job)."""
     from omegaconf import DictConfig, OmegaConf
 
-    if isinstance(cfg, DictConfig):
-        return dict(OmegaConf.to_container(cfg, resolve=True))  # type: ignore[arg-type]
-    return dict(cfg)
+    if not isinstance(cfg, DictConfig):
+        return {k: v for k, v in cfg.items() if keys is None or k in keys}
+    return {
+        k: OmegaConf.to_container(v, resolve=True) if isinstance(v, DictConfig) else v
+        for k, v in cfg.items()
+        if keys is None or k in keys
+    }
 
 
 def flatten(section: Any, prefix: str = "") -> dict[str, Any]:
@@ -96,7 +102,7 @@ def flatten(section: Any, prefix: str = "") -> dict[str, Any]:
 
 def protocol_of(cfg: Any) -> dict[str, Any]:
     """The :data:`PROTOCOL` keys of a run's config, flattened."""
-    container = _container(cfg)
+    container = _container(cfg, PROTOCOL)
     return flatten({name: container.get(name) or {} for name in PROTOCOL})
 
 
@@ -117,7 +123,7 @@ class Job:
 
 def job_of(cfg: Any) -> Job:
     """The :class:`Job` of a composed or logged config."""
-    container = _container(cfg)
+    container = _container(cfg, (*PROTOCOL, "optimizer", "seed"))
     return Job(
         protocol=digest(protocol_of(container)),
         optimizer_hash=digest(flatten(container.get("optimizer") or {})),

@@ -117,6 +117,7 @@ def register_schemas() -> None:
             "_target_": f"{GaitbenchSweeper.__module__}.{GaitbenchSweeper.__name__}",
             "max_batch_size": None,
             "params": None,
+            "skip_finished": None,
         },
         provider="gaitbench",
     )

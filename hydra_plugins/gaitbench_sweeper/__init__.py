@@ -8,6 +8,10 @@ composes through the sweep's config loader: the basic and the joblib one), so ea
 is composed once. ``gaitbench.config.register_schemas`` stores it as ``hydra/sweeper=gaitbench``,
 which ``conf/config.yaml`` selects; it lives in ``hydra_plugins`` because Hydra instantiates
 sweepers from there only.
+
+``hydra.sweeper.skip_finished=[<parent run id | experiment | archive folder>,...]`` leaves out
+the jobs whose (protocol, optimiser, seed) already finished there (gaitbench.archive.Job), so
+that an interrupted sweep goes on and a long one runs in chunks, archived together.
 """
 
 from __future__ import annotations
@@ -47,7 +51,20 @@ class _ComposedOnce:
 
 
 class GaitbenchSweeper(BasicSweeper):
-    """``BasicSweeper`` (same overrides, batches and checks) with one composition per job."""
+    """``BasicSweeper`` (same overrides, batches and checks) with one composition per job, and
+    without the jobs that already finished in ``skip_finished``."""
+
+    def __init__(
+        self,
+        max_batch_size: int | None,
+        params: dict[str, str] | None = None,
+        skip_finished: Sequence[str] | str | None = None,
+    ) -> None:
+        super().__init__(max_batch_size, params)
+        if isinstance(skip_finished, str):
+            skip_finished = [skip_finished]
+        self.skip_finished = [str(source) for source in skip_finished or ()]
+        self.finished: set[Any] | None = None
 
     def setup(
         self, *, hydra_context: HydraContext, task_function: TaskFunction, config: DictConfig
@@ -65,6 +82,30 @@ class GaitbenchSweeper(BasicSweeper):
         loader = self.hydra_context.config_loader
         assert isinstance(loader, _ComposedOnce)
         for overrides in batch:
-            loader.composed[tuple(overrides)] = loader.loader.load_sweep_config(
-                self.config, list(overrides)
-            )
+            if tuple(overrides) not in loader.composed:
+                loader.composed[tuple(overrides)] = loader.loader.load_sweep_config(
+                    self.config, list(overrides)
+                )
+
+    def get_job_batch(self) -> Sequence[Sequence[str]]:
+        """The next batch, less its jobs that finished in ``skip_finished`` (composed here,
+        once, to know what each job is)."""
+        batch = super().get_job_batch()
+        if not self.skip_finished:
+            return batch
+        from gaitbench.archive import finished_jobs, job_of
+
+        assert self.hydra_context is not None and self.config is not None
+        loader = self.hydra_context.config_loader
+        assert isinstance(loader, _ComposedOnce)
+        kept = []
+        for overrides in batch:
+            cfg = loader.loader.load_sweep_config(self.config, list(overrides))
+            if self.finished is None:
+                self.finished = finished_jobs(self.skip_finished, cfg.tracker)
+            if job_of(cfg) in self.finished:
+                print(f"gaitbench: skipped, finished already: {' '.join(overrides)}")
+                continue
+            loader.composed[tuple(overrides)] = cfg
+            kept.append(overrides)
+        return kept
