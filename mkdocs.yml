@@ -35,6 +35,7 @@ nav:
   - Watching a gait (replay): replay.md
   - Comparing runs in the MLflow UI: mlflow-ui.md
   - The comparison report: report.md
+  - "Results archives: comparing against them": archive.md
   - When things go wrong: failures.md
   - Running on a Ray cluster: ray.md
   - Performance: performance.md

@@ -122,6 +122,15 @@ class TestArchive:
         assert "--out" in capsys.readouterr().err
 
 
+def test_the_docs_name_every_table_and_protocol_column():
+    """docs/archive.md describes the archive this code writes."""
+    text = (Path(__file__).parents[1] / "docs" / "archive.md").read_text()
+    for name in (*archive.TABLES, archive.MANIFEST, *archive.PROTOCOL, *archive.PROTOCOL_COLUMNS):
+        assert f"`{name}`" in text, name
+    for name in archive.EVALUATION_COLUMNS:
+        assert f"`{name}`" in text, name
+
+
 class TestReadBack:
     def test_report_from_the_archive_needs_no_mlflow(self, archived, tmp_path):
         """``report DIR`` runs with MLflow unimportable, and writes the store's report (but
