@@ -215,6 +215,25 @@ class TestAgainst:
         assert "not an archive" in capsys.readouterr().err
 
 
+def test_verify_draws_the_same_runs_for_the_same_seed():
+    """The runs ``verify`` re-runs depend on ``--seed`` alone, never more than there are."""
+    from gaitbench.commands.verify import drawn
+
+    ids = [f"run{i}" for i in range(20)]
+    assert drawn(ids, 5, 0) == drawn(list(reversed(ids)), 5, 0)
+    assert drawn(ids, 5, 0) != drawn(ids, 5, 1)
+    assert drawn(ids, 50, 0) == sorted(ids)
+
+
+def test_verify_refuses_a_folder_that_is_no_archive(cli, tmp_path):
+    done = cli(["verify", str(tmp_path), "--runs", "2"], cwd=tmp_path)
+    assert done.returncode == 2
+    assert (
+        done.stderr.strip()
+        == f"gaitbench verify: error: {tmp_path} is not an archive: it has no manifest.json"
+    )
+
+
 # --- real runs: verify and resumed sweeps ------------------------------------------------------
 
 QUICK_PAPER = [

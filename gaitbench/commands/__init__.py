@@ -1,7 +1,8 @@
 """The sub-commands that read tracked runs back: ``report``, ``export``, ``replay``,
-``crosscheck``. Each is argparse over a :class:`gaitbench.results.store.RunStore`; none imports
-a tracker. ``python -m gaitbench <command>`` runs the module's ``main(argv)``; ``main(argv,
-store)`` reads ``store`` instead of the one ``--tracker`` names (tests, notebooks)."""
+``crosscheck``, ``archive`` (and ``verify``, which reads an archive). Each is argparse over a
+:class:`gaitbench.results.store.RunStore`; none imports a tracker. ``python -m gaitbench
+<command>`` runs the module's ``main(argv)``; ``main(argv, store)`` reads ``store`` instead of
+the one ``--tracker`` names (tests, notebooks)."""
 
 from __future__ import annotations
 

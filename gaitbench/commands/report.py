@@ -81,7 +81,11 @@ def _check_against(store, data, folder: str) -> None:
         fail("report", error)
     if differing:
         print(f"gaitbench report: warning: {differing}", file=sys.stderr)
-    seeds = sorted({r.seed for r in new} & {r.seed for r in archive.records().values()})
+    both = {r.seed for r in new} & {r.seed for r in archive.records().values()}
+    seeds = sorted(
+        both,
+        key=lambda s: (not s.lstrip("-").isdigit(), int(s) if s.lstrip("-").isdigit() else 0, s),
+    )
     print(
         f"Against {archive.location}: {len(new)} new runs beside {len(archive.rows())} archived, "
         f"seeds in both: {', '.join(seeds) or 'none'}"

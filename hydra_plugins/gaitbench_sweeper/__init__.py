@@ -16,6 +16,7 @@ that an interrupted sweep goes on and a long one runs in chunks, archived togeth
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Sequence
 from dataclasses import replace
 from typing import Any
@@ -50,6 +51,19 @@ class _ComposedOnce:
         return (_ComposedOnce, (self.loader,))
 
 
+def _finished(sources: list[str], config: DictConfig) -> set[Any]:
+    """The jobs finished in ``sources`` (before the sweep opens its parent run); one line and
+    exit 2 if one cannot be read."""
+    from gaitbench.archive import finished_jobs
+    from gaitbench.results.store import StoreError
+
+    try:
+        return finished_jobs(sources, config.tracker)
+    except StoreError as error:
+        print(f"gaitbench: error: hydra.sweeper.skip_finished: {error}", file=sys.stderr)
+        raise SystemExit(2) from None
+
+
 class GaitbenchSweeper(BasicSweeper):
     """``BasicSweeper`` (same overrides, batches and checks) with one composition per job, and
     without the jobs that already finished in ``skip_finished``."""
@@ -64,11 +78,13 @@ class GaitbenchSweeper(BasicSweeper):
         if isinstance(skip_finished, str):
             skip_finished = [skip_finished]
         self.skip_finished = [str(source) for source in skip_finished or ()]
-        self.finished: set[Any] | None = None
+        self.finished: set[Any] = set()
 
     def setup(
         self, *, hydra_context: HydraContext, task_function: TaskFunction, config: DictConfig
     ) -> None:
+        if self.skip_finished:
+            self.finished = _finished(self.skip_finished, config)
         loader = _ComposedOnce(hydra_context.config_loader)
         super().setup(
             hydra_context=replace(hydra_context, config_loader=loader),  # type: ignore[arg-type]
@@ -93,7 +109,7 @@ class GaitbenchSweeper(BasicSweeper):
         batch = super().get_job_batch()
         if not self.skip_finished:
             return batch
-        from gaitbench.archive import finished_jobs, job_of
+        from gaitbench.archive import job_of
 
         assert self.hydra_context is not None and self.config is not None
         loader = self.hydra_context.config_loader
@@ -101,8 +117,6 @@ class GaitbenchSweeper(BasicSweeper):
         kept = []
         for overrides in batch:
             cfg = loader.loader.load_sweep_config(self.config, list(overrides))
-            if self.finished is None:
-                self.finished = finished_jobs(self.skip_finished, cfg.tracker)
             if job_of(cfg) in self.finished:
                 print(f"gaitbench: skipped, finished already: {' '.join(overrides)}")
                 continue
