@@ -6,7 +6,7 @@ synthetic runs in the in-memory run store, with each run's composed config, arch
 ``gaitbench archive``'s writer, and prints the bytes per file and per run. Then one new
 optimiser's runs on ``paper`` (the archived seeds) are reported against the archive, timed.
 
-    python benchmarks/archive_size.py [--seeds 15]
+    python benchmarks/archive_size.py [--seeds 15] [--out DIR] [--no-report]
 
 The fitness values are random draws, which compress worse than a real run's repeats (elitist
 survivors, cached duplicates): an upper bound for the evaluations table.
@@ -134,6 +134,8 @@ def configs(optimizers, seeds: int) -> list:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=15)
+    parser.add_argument("--out", type=Path, help="keep the archive (and the report) here")
+    parser.add_argument("--no-report", action="store_true", help="measure the archive only")
     args = parser.parse_args()
     cfg = compose([])
     genes = list(plugins.get("gait_model", cfg.gait.plugin)(cfg.gait).layout.names)
@@ -145,7 +147,8 @@ def main() -> None:
     for i, one in enumerate(new):
         store.add(synthetic_run(one, genes, f"new{i:04d}", "new-parent", rng))
     with tempfile.TemporaryDirectory() as tmp:
-        folder = Path(tmp) / "archive"
+        where = args.out or Path(tmp)
+        folder = where / "archive"
         start = time.perf_counter()
         archive.write(store, ["suite-parent"], folder, "benchmarks/archive_size.py")
         written = time.perf_counter() - start
@@ -153,8 +156,10 @@ def main() -> None:
         start = time.perf_counter()
         runs = len(archive.ArchiveStore(folder).records())
         print(f"read back (checksums, {runs} RunRecords) in {time.perf_counter() - start:.2f} s")
+        if args.no_report:
+            return
         start = time.perf_counter()
-        argv = ["new-parent", "--against", str(folder), "--out", str(Path(tmp) / "report")]
+        argv = ["new-parent", "--against", str(folder), "--out", str(where / "report")]
         report.main(argv, store=store)
         print(
             f"report new-parent ({len(new)} runs) --against the archive: "
