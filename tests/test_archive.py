@@ -313,16 +313,53 @@ def comparable(folder: Path) -> dict[str, list[dict]]:
     return out
 
 
+def interrupted(cwd: Path, store: str, args: list[str], after: int) -> str:
+    """A real multirun stopped by SIGINT (Ctrl-C) once ``after`` of its jobs have ended;
+    returns its output."""
+    import os
+    import signal
+
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    env.pop("MLFLOW_TRACKING_URI", None)
+    command = [sys.executable, "-m", "gaitbench", "--multirun", *QUICK_PAPER]
+    command += [f"tracker.tracking_uri={store}", *args]
+    launch = subprocess.Popen(
+        command,
+        cwd=cwd,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        # Python ignores Ctrl-C if it starts with SIGINT ignored (under `cmd &`, `timeout`)
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
+    assert launch.stdout is not None
+    lines = []
+    for line in launch.stdout:
+        lines.append(line)
+        if sum(seen.startswith("artifacts: ") for seen in lines) == after:
+            launch.send_signal(signal.SIGINT)
+            break
+    lines += launch.stdout.readlines()
+    assert launch.wait(timeout=300) != 0, "the sweep was not interrupted"
+    return "".join(lines)
+
+
 @pytest.mark.slow
-def test_a_resumed_sweep_runs_only_the_missing_jobs(cli, store, tmp_path):
-    """Half of a 6-job sweep, then the whole told to skip what finished: only the missing 3
-    jobs run, and the archive of both parts equals that of the sweep run in one go."""
+def test_an_interrupted_sweep_resumed_runs_only_the_missing_jobs(cli, store, tmp_path):
+    """A 6-job sweep interrupted after 3 jobs, launched again told to skip what finished:
+    only the missing jobs run, and the archive of both parts equals that of the sweep run in
+    one go."""
     jobs = ["optimizer=ga4,de,random", "seed=0,1"]
     whole = parent_of(multirun(cli, tmp_path, store, *jobs))
-    first = parent_of(multirun(cli, tmp_path, store, "optimizer=ga4,de,random", "seed=0"))
+    first = parent_of(interrupted(tmp_path, store, jobs, after=3))
+    args = ["archive", first, "--out", str(tmp_path / "first"), "--tracking-uri", store]
+    assert cli(args, tmp_path).returncode == 0
+    finished = pq.read_table(tmp_path / "first" / archive.RUNS).num_rows
+    assert 1 <= finished < 6
     output = multirun(cli, tmp_path, store, *jobs, f"hydra.sweeper.skip_finished=[{first}]")
-    assert output.count("skipped, finished already") == 3
-    assert "Launching 3 jobs" in output
+    assert output.count("skipped, finished already") == finished
+    assert f"Launching {6 - finished} jobs" in output
     rest = parent_of(output)
     for name, targets in (("whole", [whole]), ("parts", [first, rest])):
         args = ["archive", *targets, "--out", str(tmp_path / name), "--tracking-uri", store]
