@@ -152,13 +152,15 @@ def main(argv: list[str] | None = None) -> None:
 
 def _verify(archive: Any, run_id: str, folder: Path) -> bool:
     """Re-run one archived run and print how it compares; True if it differs."""
-    from gaitbench.run import ConfigError
+    from gaitbench.run import ConfigError, RunFailed
 
     record = archive.records()[run_id]
     try:
         result, names, here = rerun(archive.config(run_id), folder, run_id)
     except ConfigError as error:
         fail("verify", f"run {run_id}: {error}")
+    except RunFailed as error:
+        fail("verify", f"run {run_id} did not finish here: {error}", status=1)
     found = compare(record, archive.genes(run_id), result, names)
     what = f"run {run_id} ({record.optimizer} seed {record.seed})"
     if found:
