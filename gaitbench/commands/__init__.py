@@ -1,7 +1,8 @@
 """The sub-commands that read tracked runs back: ``report``, ``export``, ``replay``,
-``crosscheck``. Each is argparse over a :class:`gaitbench.results.store.RunStore`; none imports
-a tracker. ``python -m gaitbench <command>`` runs the module's ``main(argv)``; ``main(argv,
-store)`` reads ``store`` instead of the one ``--tracker`` names (tests, notebooks)."""
+``crosscheck``, ``archive`` (and ``verify``, which reads an archive). Each is argparse over a
+:class:`gaitbench.results.store.RunStore`; none imports a tracker. ``python -m gaitbench
+<command>`` runs the module's ``main(argv)``; ``main(argv, store)`` reads ``store`` instead of
+the one ``--tracker`` names (tests, notebooks)."""
 
 from __future__ import annotations
 
@@ -52,8 +53,9 @@ def target_arguments(parser: argparse.ArgumentParser) -> None:
         "targets",
         nargs="+",
         metavar="target",
-        help="a parent run id (a multirun's sweep) or an experiment name; several: their runs "
-        "together, paired by problem and seed (e.g. a later sweep of more optimisers)",
+        help="a parent run id (a multirun's sweep), an experiment name or an archive folder "
+        "(gaitbench archive); several: their runs together, paired by problem and seed (e.g. a "
+        "later sweep of more optimisers)",
     )
 
 
@@ -61,12 +63,20 @@ def collect_sweep(
     command: str, args: argparse.Namespace, store: RunStore | None
 ) -> tuple[Any, Any]:
     """``(store, sweep)``: the store ``--tracker``/``--tracking-uri`` name (or ``store``) and the
-    runs of ``args.targets`` read from it; one line and exit 2 if either cannot be had."""
+    runs of ``args.targets`` read from it, or from the archive a target names; one line and
+    exit 2 if either cannot be had."""
     from gaitbench.analysis.report import collect_many
+    from gaitbench.archive import ArchiveStore, Sources, is_archive
     from gaitbench.results.store import StoreError, command_store
 
     try:
-        store = store or command_store(args.tracker, args.tracking_uri)
+        archives = {t: ArchiveStore(t) for t in args.targets if is_archive(t)}
+        if archives:
+            store = Sources(
+                archives, store or (lambda: command_store(args.tracker, args.tracking_uri))
+            )
+        else:
+            store = store or command_store(args.tracker, args.tracking_uri)
         return store, collect_many(store, args.targets)
     except StoreError as error:
         fail(command, error)
