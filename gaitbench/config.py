@@ -15,7 +15,7 @@ from omegaconf import MISSING, DictConfig
 
 from gaitbench.analysis.robustness import RobustnessConfig
 from gaitbench.checks import ranged
-from gaitbench.world import WorldConfig
+from gaitbench.world import HeldOutConfig, WorldConfig
 
 CONFIG_MODULE = "gaitbench_conf"
 CONFIG_NAME = "config"
@@ -58,6 +58,8 @@ class GaitbenchConfig:
     budget: BudgetConfig = field(default_factory=BudgetConfig)
     #: The worlds every evaluation's episodes run in (``conf/world/``, docs/worlds.md).
     world: WorldConfig = field(default_factory=WorldConfig)
+    #: The held-out worlds of the true value scored at the run's end (``sim.final_time_step``).
+    final: HeldOutConfig = field(default_factory=HeldOutConfig)
     #: The robustness map of the best gait, drawn at the run's end when ``at_end`` is true.
     robustness: RobustnessConfig = field(default_factory=RobustnessConfig)
     #: MLflow run id or checkpoint path to continue from.

@@ -1,12 +1,14 @@
-"""The final re-evaluation: a run's best gaits simulated again where the engine is faithful.
+"""The true value of a run's result: its recommended gaits scored again in held-out worlds at a
+converged time step, the run's one end-of-run stage.
 
-Optimising at a fast time step is fine if the result is checked at a step that agrees with a
-finer one (docs/simulator.md, "Final re-evaluation"). With ``sim.final_time_step`` set, the
-run's best gait and the next best, up to ``sim.final_top_k`` distinct genomes, are simulated
-once more at that step, in the run's own process, by the same gait model, simulator plugin
-and fitness with only the time step changed; the engine stays behind its plugin factory.
-A gait scored over K worlds is re-simulated in the same K worlds (those of the generation
-that scored it) and aggregated the same way, so both values measure the same thing.
+One deterministic episode of an optimised gait is chaotic in the time step: the optimiser
+selects gaits whose luck at the run's step a finer step does not share (docs/simulator.md,
+"The true value"). So a result is judged by an expectation: with ``sim.final_time_step`` set,
+the run's best gait and the next best, up to ``sim.final_top_k`` distinct genomes, are each
+simulated in the same M held-out worlds (``final.*``, :func:`gaitbench.world.held_out_worlds`)
+at that step, in the run's own process, by the same gait model, simulator plugin and fitness;
+their mean fitness and survival share are the true value. The run-step fitness stays beside
+it as the value "as optimised".
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ from omegaconf import DictConfig, OmegaConf
 from gaitbench.evaluation import EvaluationPipeline, combine
 from gaitbench.records import Evaluation, FinalCheck
 from gaitbench.simulation import final_sim_config
-from gaitbench.world import draw_worlds, world_section
+from gaitbench.world import held_out_worlds
 
 
 def candidates(
@@ -46,27 +48,26 @@ def candidates(
     return chosen + ranked[: k - 1]
 
 
-def reevaluate(
+def true_values(
     cfg: DictConfig, best: np.ndarray, scored: Iterable[tuple[np.ndarray, Evaluation]]
 ) -> FinalCheck:
-    """Simulate the top ``cfg.sim.final_top_k`` genomes at ``cfg.sim.final_time_step``."""
+    """The top ``cfg.sim.final_top_k`` genomes, each over the run's held-out worlds at
+    ``cfg.sim.final_time_step``: the mean fitness of their episodes (whatever the run's own
+    aggregate: the true value is an expectation) and the share that stayed up."""
     start = time.perf_counter()
     chosen = candidates(best, scored, int(cfg.sim.get("final_top_k", 1)))
     pipeline = EvaluationPipeline(OmegaConf.merge(cfg, {"sim": final_sim_config(cfg.sim)}))
-    world = world_section(cfg)
-    # The run's own step draws the worlds, so the push starts at the same instant in both.
-    step = float(cfg.sim.get("time_step", 0.001))
-    faithful, episodes = [], 0
-    for chromosome, evaluation in chosen:
-        worlds = draw_worlds(world, int(cfg.seed), evaluation.generation, step)
-        outcomes = [pipeline.evaluate(chromosome, w) for w in worlds]
-        faithful.append(combine(outcomes, str(world.aggregate), float(world.cvar_share)))
-        episodes += len(outcomes)
+    worlds = held_out_worlds(cfg)
+    scores = [
+        combine([pipeline.evaluate(chromosome, world) for world in worlds], "mean", 1.0)
+        for chromosome, _ in chosen
+    ]
     return FinalCheck(
         time_step=float(cfg.sim.final_time_step),
+        worlds=len(worlds),
         chromosomes=[chromosome for chromosome, _ in chosen],
         fast=[evaluation for _, evaluation in chosen],
-        faithful=faithful,
+        true=scores,
         wall_seconds=time.perf_counter() - start,
-        episodes=episodes,
+        episodes=len(chosen) * len(worlds),
     )

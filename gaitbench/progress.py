@@ -92,21 +92,18 @@ def robustness_rows(metrics: dict[str, float]) -> list[tuple[str, str]]:
 
 
 def final_rows(check) -> list[tuple[str, str]]:
-    """The summary's lines on the final re-evaluation (gaitbench.final), none when it is off."""
+    """The summary's lines on the true value (gaitbench.final), none when it is off."""
     if check is None:
         return []
-    best, fast = check.faithful[0], check.fast[0]
+    best, fast = check.true[0], check.fast[0]
     rows = [
         (
-            f"best fitness at {check.time_step * 1e3:g} ms",
-            f"{best.fitness:.4f} (gap {best.fitness - fast.fitness:+.4f}), "
-            f"{best.distance:.3f} m, {best.termination}",
+            f"true value ({check.worlds} worlds at {check.time_step * 1e3:g} ms)",
+            f"{best.fitness:.4f} (as optimised {fast.fitness:.4f}), "
+            f"survived {best.worlds_survived:.0%}",
         ),
-        (
-            "final re-evaluation",
-            f"{check.episodes} episodes, {check.wall_seconds:.1f} s",
-        ),
+        ("true value cost", f"{check.episodes} episodes, {check.wall_seconds:.1f} s"),
     ]
-    if len(check.faithful) > 1:
-        rows.insert(1, (f"best of top {len(check.faithful)}", f"{check.best_faithful.fitness:.4f}"))
+    if len(check.true) > 1:
+        rows.insert(1, (f"best of top {len(check.true)}", f"{check.best_true.fitness:.4f}"))
     return rows

@@ -136,21 +136,24 @@ class Evaluation:
 
 @dataclass
 class FinalCheck:
-    """The re-evaluated gaits, best (by the optimisation's fitness) first."""
+    """The true values of a run's recommended gaits (gaitbench.final), its best gait first."""
 
     time_step: float
+    #: M: the held-out worlds every gait was scored in.
+    worlds: int
     chromosomes: list[np.ndarray]
-    #: Each gait's evaluation during the run and at ``time_step``.
+    #: Each gait's evaluation during the run ("as optimised") and its true value: the mean
+    #: over the M held-out worlds at ``time_step`` (``worlds_survived``: the survival share).
     fast: list[Evaluation]
-    faithful: list[Evaluation]
+    true: list[Evaluation]
     wall_seconds: float
     #: Episodes simulated for it: one per gait and world.
     episodes: int
 
     @property
-    def best_faithful(self) -> Evaluation:
-        """The best of the re-evaluated gaits at the faithful step (the run's pick)."""
-        return max(self.faithful, key=lambda e: e.fitness)
+    def best_true(self) -> Evaluation:
+        """The best true value among the scored gaits."""
+        return max(self.true, key=lambda e: e.fitness)
 
 
 @dataclass
@@ -226,7 +229,7 @@ class RunResult:
     wall_seconds: float
     episode_wall_seconds: float
     output_dir: Path
-    #: The best gaits re-simulated at ``sim.final_time_step`` (gaitbench.final); None when off.
+    #: The true values of the recommended gaits (gaitbench.final); None when off.
     final_check: FinalCheck | None = None
     #: The survival metrics of the robustness map drawn at the end (``robustness.at_end``).
     robustness: dict[str, float] = field(default_factory=dict)

@@ -26,13 +26,20 @@ from gaitbench import lineage, plugins, versions
 from gaitbench.analysis import robustness
 from gaitbench.checks import check_section
 from gaitbench.evaluation import combine
-from gaitbench.final import reevaluate
+from gaitbench.final import true_values
 from gaitbench.genome import GeneLayout
 from gaitbench.records import Evaluation, GenerationSummary, RunInfo, RunResult
 from gaitbench.results.artifacts import RunFiles
 from gaitbench.results.schema import CHECKPOINT, ROBUSTNESS_DIR
 from gaitbench.results.store import StoreError, open_store
-from gaitbench.world import World, check_world, draw_worlds, world_section
+from gaitbench.world import (
+    World,
+    check_held_out,
+    check_world,
+    draw_worlds,
+    held_out_section,
+    world_section,
+)
 
 
 class ConfigError(ValueError):
@@ -115,6 +122,7 @@ def check_config(cfg: DictConfig) -> None:
     try:
         check_section("", cfg)
         check_world(world_section(cfg), float(cfg.sim.max_seconds))
+        check_held_out(held_out_section(cfg))
         if cfg.get("robustness") is not None:  # the push's end matters only if it runs
             episode = float(cfg.sim.max_seconds) if cfg.robustness.at_end else math.inf
             robustness.check_grid(robustness.grid_of(cfg.robustness), episode)
@@ -299,7 +307,7 @@ def run(cfg: DictConfig, extra_plugins: list[object] = ()) -> RunResult:
             result = None  # a FAILED run has no result (gaitbench_run_end's contract)
             raise RunFailed(verdict)
         if cfg.sim.get("final_time_step") is not None:
-            result.final_check = reevaluate(cfg, result.best_chromosome, _scored(progress))
+            result.final_check = true_values(cfg, result.best_chromosome, _scored(progress))
         if cfg.get("robustness") is not None and cfg.robustness.at_end:
             result.robustness = _robustness_map(info, result.best_chromosome, evaluator)
         status = "FINISHED"

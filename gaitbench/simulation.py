@@ -27,7 +27,13 @@ from gaitbench.hookspecs import hookimpl
 from gaitbench.records import Episode
 from gaitbench.robot import LEG_JOINTS, STANDING_TORSO_HEIGHT, WALK_READY
 from gaitbench.trajectory import JointTrajectory
-from gaitbench.world import NOMINAL, WORLD_KEYS, World, check_world_support
+from gaitbench.world import (
+    NOMINAL,
+    WORLD_KEYS,
+    World,
+    check_held_out_support,
+    check_world_support,
+)
 
 START_POSTURES = ("first_knot", "walk_ready")
 #: The largest time step (s) an engine accepts.
@@ -68,9 +74,9 @@ class SharedSimConfig:
     start_posture: str = "first_knot"
     #: Base path samples per second (the Episode's coarse ``base_path``).
     path_rate: float = 4.0
-    #: At the end of a run its best gait (and the next best, up to ``final_top_k``) is
-    #: simulated again at this time step (s), where the engine is faithful, and both values
-    #: are logged (docs/simulator.md, "Final re-evaluation"); None: no re-evaluation.
+    #: At the end of a run its best gait (and the next best, up to ``final_top_k``) is scored
+    #: by its true value: the mean over the ``final.worlds`` held-out worlds at this time step
+    #: (s), where that mean has converged (docs/simulator.md, "The true value"); None: off.
     final_time_step: float | None = None
     final_top_k: int = ranged(1, ge=1)
 
@@ -444,6 +450,7 @@ def simulator_hooks(
         applied = world_keys(cfg.sim) if callable(world_keys) else world_keys
         check_world_support(cfg.get("world"), name, applied)
         if cfg.sim.get("final_time_step") is not None:
+            check_held_out_support(cfg, name, applied)
             try:
                 check(final_sim_config(cfg.sim))
             except ValueError as error:

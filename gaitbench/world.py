@@ -36,6 +36,9 @@ WORLD_KEYS = (
 )
 #: Mixed into the seed so that the worlds' stream is not the optimiser's or the population's.
 _WORLD_STREAM = 1701
+#: The held-out worlds' stream: a seed sequence of another length than the run's worlds'
+#: ``[seed, 1701, generation]``, so no run world is ever a held-out one.
+_HELD_OUT_STREAM = 1702
 #: The largest ground slope (deg) a world may have: beyond it the robot slides off by design.
 MAX_SLOPE_DEG = 15.0
 
@@ -267,6 +270,101 @@ def aggregate(values: np.ndarray, how: str, cvar_share: float) -> float:
         return float(values.min())
     worst = max(1, math.ceil(cvar_share * len(values) - 1e-9))
     return float(np.sort(values)[:worst].mean())
+
+
+@dataclass
+class HeldOutConfig:
+    """The ``final`` section: the M held-out worlds a run's recommendation is scored in at the
+    end (its true value, :mod:`gaitbench.final`; sizes justified in docs/worlds.md).
+
+    Small perturbations, each below what the benchmark can know of a real robot, so that the
+    mean over them measures the gait and not one episode's numerical luck. A key the run's own
+    ``world`` already varies keeps the run's range (the problem's worlds); the others get these.
+    """
+
+    #: M: held-out worlds (episodes) per recommended gait.
+    worlds: int = ranged(8, ge=1)
+    #: Standard deviation (rad) of each leg joint's start-angle noise: the MX-28's backlash.
+    posture_noise: float = ranged(0.006, ge=0)
+    #: Foot-ground friction times a factor from this range (around ``sim.friction``).
+    friction_scale: list[float] = _span(0.95, 1.05)
+    #: Servo gains times factors from these ranges, the same for every leg servo.
+    kp_scale: list[float] = _span(0.95, 1.05)
+    kd_scale: list[float] = _span(0.95, 1.05)
+
+
+#: ``final`` range key -> the world key it perturbs.
+HELD_OUT_KEYS = {
+    "posture_noise": "posture_noise",
+    "friction_scale": "friction",
+    "kp_scale": "kp_scale",
+    "kd_scale": "kd_scale",
+}
+
+
+def check_held_out(final: Any) -> None:
+    """Raise ValueError naming the first ``final.*`` range that is malformed or not > 0."""
+    for key in ("friction_scale", "kp_scale", "kd_scale"):
+        values = [float(v) for v in final[key]]
+        if (
+            len(values) != 2
+            or not all(math.isfinite(v) for v in values)
+            or not (0 < values[0] <= values[1])
+        ):
+            raise ValueError(
+                f"final.{key}={values} is out of range; allowed: [low, high] with 0 < low <= high"
+            )
+
+
+def held_out_section(cfg: Any) -> Any:
+    """``cfg.final``, or its defaults for a run configured before the section existed."""
+    from omegaconf import OmegaConf
+
+    final = cfg.get("final")
+    return final if final is not None else OmegaConf.structured(HeldOutConfig)
+
+
+def check_held_out_support(cfg: Any, engine: str, supported: tuple[str, ...]) -> None:
+    """Refuse, naming the ``final.*`` key, a held-out perturbation ``engine`` cannot apply:
+    dropping it would score this run's true value in other worlds than its rivals'."""
+    final = held_out_section(cfg)
+    for key, world_key in HELD_OUT_KEYS.items():
+        off = 0.0 if key == "posture_noise" else [1.0, 1.0]
+        if final[key] != off and world_key not in supported:
+            raise ValueError(
+                f"final.{key}={final[key]} cannot be applied by sim={engine} with these sim "
+                f"settings; it applies: {', '.join(supported)}; set final.{key}={off}"
+            )
+
+
+def held_out_spec(cfg: Any) -> Any:
+    """The ``world`` config the held-out worlds are drawn from: the run's own, M samples, with
+    ``final``'s small ranges on the keys the run's worlds leave nominal."""
+    from omegaconf import OmegaConf
+
+    world = world_section(cfg)
+    final = held_out_section(cfg)
+    spec = OmegaConf.merge(world, {"samples": int(final.worlds), "resample": "run"})
+    varied = perturbed_keys(world)
+    if "friction" not in varied:
+        base = float(cfg.sim.friction)
+        spec.friction = [base * float(v) for v in final.friction_scale]
+    for key in ("kp_scale", "kd_scale"):
+        if key not in varied:
+            spec[key] = [float(v) for v in final[key]]
+    if "posture_noise" not in varied:
+        spec.posture_noise = float(final.posture_noise)
+    return spec
+
+
+def held_out_worlds(cfg: Any) -> list[World]:
+    """The M held-out worlds of a run: a function of its seed and config alone, so every
+    optimiser on that problem seed is scored in the same ones (common random numbers) and a
+    resumed run draws them again; push times on multiples of the run's own step."""
+    rng = np.random.default_rng([int(cfg.seed), _HELD_OUT_STREAM])
+    spec = held_out_spec(cfg)
+    step = float(cfg.sim.get("time_step", 0.001))
+    return [draw_world(spec, rng, step) for _ in range(int(spec.samples))]
 
 
 def world_section(cfg: Any) -> Any:

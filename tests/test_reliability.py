@@ -292,10 +292,10 @@ class TestConcurrentRuns:
         per_child_params = {len(c.data.params) for c in children}
         assert len(per_child_params) == 1
         # 10 per-generation metrics (worlds survived among them) x 2 generations +
-        # fitness/best_by_evaluations x 2 + 9 finals + 7 of the final re-evaluation (Drake's
-        # default sim.final_time_step)
-        assert {len(c.data.metrics) for c in children} == {10 + 1 + 9 + 7}
-        assert points == 4 * (10 * 2 + 2 + 9 + 7)
+        # fitness/best_by_evaluations x 2 + 9 finals + 6 of the true value (Drake's default
+        # sim.final_time_step)
+        assert {len(c.data.metrics) for c in children} == {10 + 1 + 9 + 6}
+        assert points == 4 * (10 * 2 + 2 + 9 + 6)
 
     def test_four_runs_started_together_in_one_directory(self, quick, tmp_path):
         """Four runs at once into one fresh store (./mlflow.db): all FINISHED, each with its own

@@ -17,7 +17,7 @@ from gaitbench import testing
 from gaitbench.config import compose
 from gaitbench.evaluation import Evaluation, EvaluationPipeline, combine
 from gaitbench.run import ConfigError, check_config, generation_worlds, run
-from gaitbench.world import NOMINAL, World, aggregate, draw_worlds
+from gaitbench.world import NOMINAL, World, aggregate, draw_worlds, held_out_worlds
 
 SECONDS = 4.0
 ENGINES = ("drake", "mujoco")
@@ -228,21 +228,31 @@ def test_k_worlds_run_in_parallel_and_resume_bit_identically(tmp_path):
     ]
 
 
-def test_final_re_evaluation_of_a_k_world_run_uses_the_same_worlds(tmp_path):
-    """With K worlds the final check simulates each top gait in the K worlds that scored it
-    (K episodes a gait), aggregated the same way, at the faithful step."""
-    cfg = K_WORLDS(tmp_path, "sim.final_time_step=0.0005", "sim.final_top_k=2")
+def test_the_true_value_of_a_k_world_run_is_the_mean_over_held_out_worlds(tmp_path):
+    """With K worlds the true value scores each top gait in the same M held-out worlds, none of
+    them a world of the run, drawn from the problem's own ranges (pushes, slopes), at the final
+    step; its fitness is their mean whatever the run's aggregate, its survival their share."""
+    cfg = K_WORLDS(
+        tmp_path,
+        "sim.final_time_step=0.0005",
+        "sim.final_top_k=2",
+        "final.worlds=3",
+        "world.aggregate=min",
+    )
     result = run(cfg)
     check = result.final_check
-    assert check.episodes == 2 * 3
+    assert (check.worlds, check.episodes) == (3, 2 * 3)
     assert check.fast[0] == result.best_evaluation
-    best = check.faithful[0]
-    assert len(json.loads(best.world_outcomes)) == 3
+    worlds = held_out_worlds(cfg)
+    run_worlds = {w for generation in (1, 2, 3) for w in generation_worlds(cfg, generation)}
+    assert len(worlds) == 3 and not run_worlds & set(worlds)
+    assert all(w.pushes and w.gravity != NOMINAL.gravity for w in worlds)
     fine = EvaluationPipeline(compose(["sim=mujoco", "sim.max_seconds=2", "sim.time_step=0.0005"]))
-    worlds = generation_worlds(cfg, result.best_evaluation.generation)
-    again = combine([fine.evaluate(result.best_chromosome, w) for w in worlds], "mean", 0.25)
-    assert best.fitness == again.fitness
-    assert best.world_outcomes == again.world_outcomes
+    episodes = [fine.evaluate(result.best_chromosome, w) for w in worlds]
+    best = check.true[0]
+    assert best.fitness == pytest.approx(np.mean([e.fitness for e in episodes]), abs=1e-12)
+    assert best.worlds_survived == np.mean([e.termination in ("goal", "timeout") for e in episodes])
+    assert best.world_outcomes == combine(episodes, "mean", 1.0).world_outcomes
 
 
 def test_cli_refuses_a_push_longer_than_the_episode_in_one_line(cli, tmp_path):

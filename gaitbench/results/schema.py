@@ -132,7 +132,7 @@ def summary_metrics(result: Any) -> dict[str, float]:
         WORLDS_SURVIVED: best.worlds_survived,
         RUN_SECONDS: result.wall_seconds,
         EPISODE_SECONDS: result.episode_wall_seconds,
-        **(final_metrics(result.final_check) if result.final_check is not None else {}),
+        **(true_metrics(result.final_check) if result.final_check is not None else {}),
         **result.robustness,
     }
     if best.goal_time is not None:
@@ -143,9 +143,10 @@ def summary_metrics(result: Any) -> dict[str, float]:
     return {key: float(value) for key, value in metrics.items() if math.isfinite(value)}
 
 
-#: The final re-evaluation (gaitbench.final), its own group: its time step, how many gaits it
-#: simulated and the seconds that took, the run's best gait at that step, the best of the
-#: re-evaluated gaits there, and the gap faithful minus optimisation fitness of the best gait.
+#: The final re-evaluation of runs logged before the true value replaced it: the best gaits
+#: at ``sim.final_time_step`` in the run's own worlds. No run writes them now; they stay so
+#: that old stores read: its step, gaits simulated and their seconds, the best gait there, the
+#: best of the re-evaluated gaits, and the gap faithful minus optimisation fitness.
 FINAL_TIME_STEP = "final/time_step"
 FINAL_EPISODES = "final/episodes"
 FINAL_WALL_SECONDS = "final/wall_seconds"
@@ -168,17 +169,16 @@ TRUE_EPISODES = "true/episodes"
 TRUE_WALL_SECONDS = "true/wall_seconds"
 
 
-def final_metrics(check: Any) -> dict[str, float]:
-    """The metrics of a :class:`gaitbench.final.FinalCheck` (step 0)."""
-    best = check.faithful[0]
+def true_metrics(check: Any) -> dict[str, float]:
+    """The metrics of a :class:`gaitbench.records.FinalCheck` (step 0): the run's best gait's."""
+    best = check.true[0]
     return {
-        FINAL_TIME_STEP: check.time_step,
-        FINAL_EPISODES: float(check.episodes),
-        FINAL_WALL_SECONDS: check.wall_seconds,
-        FAITHFUL_BEST_FITNESS: best.fitness,
-        FAITHFUL_BEST_DISTANCE: best.distance,
-        FAITHFUL_TOP_FITNESS: check.best_faithful.fitness,
-        FAITHFUL_GAP: best.fitness - check.fast[0].fitness,
+        TRUE_FITNESS: best.fitness,
+        TRUE_SURVIVAL: best.worlds_survived,
+        TRUE_TIME_STEP: check.time_step,
+        TRUE_WORLDS: float(check.worlds),
+        TRUE_EPISODES: float(check.episodes),
+        TRUE_WALL_SECONDS: check.wall_seconds,
     }
 
 

@@ -57,7 +57,12 @@ class MujocoSimConfig(SharedSimConfig, MujocoEngineConfig):
     sinking and the robot from falling (docs/mujoco.md has the measurements). ``friction`` is
     sliding only: no torsional or rolling friction. Dataclass fields follow the bases from right
     to left: MuJoCo's keys, then the shared ones, the order of conf/sim/mujoco.yaml.
+
+    ``final_time_step`` 2 ms, MuJoCo's own step: the true value is scored there
+    (docs/simulator.md, "The true value").
     """
+
+    final_time_step: float | None = 0.002
 
 
 def check_sim_config(cfg: Any) -> None:
