@@ -19,6 +19,23 @@ from pymoo.util.display.single import SingleObjectiveOutput
 from gaitbench.api import FloatArray
 
 
+def initial_distribution(
+    initial_population: FloatArray, lower: FloatArray, upper: FloatArray
+) -> tuple[FloatArray, float]:
+    """The problem's initial distribution as every optimiser receives it, generation 1: its
+    mean, and its spread as one step size in the unit box of the bounds (the root mean square
+    over genes of each gene's standard deviation over its bound width; fixed genes left out).
+
+    A library's mean and step size start from these rather than from the box centre or the
+    best member, so no optimiser starts nearer a good gait than the GAs' shared population.
+    """
+    X = np.asarray(initial_population, dtype=np.float64)
+    width = np.asarray(upper, dtype=np.float64) - np.asarray(lower, dtype=np.float64)
+    free = width > 0
+    spread = X[:, free].std(axis=0) / width[free]
+    return X.mean(axis=0), float(np.sqrt(np.mean(spread**2)))
+
+
 class AskTellAlgorithm(Algorithm):  # type: ignore[misc]  # pymoo ships no type information
     """Subclass and implement :meth:`start`, :meth:`propose` and :meth:`observe`.
 

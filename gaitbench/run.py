@@ -228,6 +228,26 @@ def _prepare_output_dir(path: Path) -> None:
         raise ConfigError(f"output_dir={str(path)!r} is not writable: {error.strerror}") from None
 
 
+def build_optimizer(cfg: DictConfig, gait: Any) -> tuple[Any, np.ndarray]:
+    """A new run's optimiser, set up, and generation 1, the shared initial population drawn
+    from the problem's initial distribution (``gait.init``) with the run's seed, which the
+    factory receives as ``initial``: its first ask."""
+    seed = int(cfg.seed)
+    factory = plugins.get("optimizer", cfg.optimizer.plugin)
+    initial = gait.initial_population(int(cfg.optimizer.pop_size), np.random.default_rng(seed))
+    # A factory that asks for ``sample`` draws from the problem's initial distribution; one
+    # that asks for ``budget`` (a library that plans its search, e.g. Nevergrad) gets it.
+    parameters = inspect.signature(factory).parameters
+    extra: dict[str, Any] = {}
+    if "sample" in parameters:
+        extra["sample"] = gait.initial_population
+    if "budget" in parameters:
+        extra["budget"] = evaluation_budget(cfg)
+    algorithm = factory(cfg.optimizer, gait.layout, initial, seed, **extra)
+    algorithm.setup(GaitProblem(gait.layout), seed=seed, verbose=False)
+    return algorithm, initial
+
+
 def run(cfg: DictConfig, extra_plugins: list[object] = ()) -> RunResult:
     """Optimise a gait as ``cfg`` says; return the best individual and every generation.
 
@@ -271,17 +291,7 @@ def run(cfg: DictConfig, extra_plugins: list[object] = ()) -> RunResult:
         versions=versions.of_run(factory),
     )
     if progress is None:
-        initial = gait.initial_population(int(cfg.optimizer.pop_size), np.random.default_rng(seed))
-        # A factory that asks for ``sample`` draws from the problem's initial distribution; one
-        # that asks for ``budget`` (a library that plans its search, e.g. Nevergrad) gets it.
-        parameters = inspect.signature(factory).parameters
-        extra: dict[str, Any] = {}
-        if "sample" in parameters:
-            extra["sample"] = gait.initial_population
-        if "budget" in parameters:
-            extra["budget"] = evaluation_budget(cfg)
-        algorithm = factory(cfg.optimizer, layout, initial, seed, **extra)
-        algorithm.setup(GaitProblem(layout), seed=seed, verbose=False)
+        algorithm, _ = build_optimizer(cfg, gait)
         progress = _Progress(algorithm=algorithm, lineage=lineage.Lineage(layout))
     else:
         info.state.update(progress.tracker_state)

@@ -1,5 +1,6 @@
-# Baseline: pymoo's CMA-ES. The first generation is the shared initial population and x0 its
-# best member; sigma is in bound-normalised units (0.1 = a tenth of each gene's bound width).
+# Baseline: pymoo's CMA-ES. The first generation is the shared initial population; x0 and sigma
+# are its mean and spread (bound-normalised units), so it starts from the problem's initial
+# distribution (docs/optimizers.md, "Priors"), not from the best member.
 defaults:
   - baseline_schema
   - _self_
@@ -7,6 +8,5 @@ defaults:
 plugin: pymoo_cmaes
 name: cmaes
 options:
-  sigma: 0.1
   normalize: true
   restarts: 0

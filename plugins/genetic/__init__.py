@@ -37,7 +37,7 @@ BASELINES = {
     "pymoo_ga": "pymoo's GA with its default operators",
     "pymoo_de": "pymoo's differential evolution",
     "pymoo_pso": "pymoo's particle swarm optimisation",
-    "pymoo_cmaes": "pymoo's CMA-ES (cma package), x0 = best of the initial population",
+    "pymoo_cmaes": "pymoo's CMA-ES (cma package), x0 and sigma from the initial population",
     "random_search": "uniform random samples within the gene bounds",
     "resample": "the null baseline: every generation drawn anew from the initial distribution",
 }

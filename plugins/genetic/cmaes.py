@@ -1,4 +1,5 @@
-"""CMA-ES seeded from the shared initial population, drawing its normals from pymoo's RNG.
+"""CMA-ES started from the shared initial population's distribution, drawing its normals from
+pymoo's RNG.
 
 A module of its own because importing ``cma`` costs seconds (it imports scipy.stats).
 """
@@ -8,11 +9,14 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from pymoo.algorithms.base.local import LocalSearch
 from pymoo.algorithms.soo.nonconvex.cmaes import CMAES
+from pymoo.core.individual import Individual
 from pymoo.core.initialization import Initialization
 
 from gaitbench import lineage
 from gaitbench.api import NotResumable
+from gaitbench.ask_tell import initial_distribution
 
 from .algorithms import CutLastGeneration
 
@@ -31,8 +35,21 @@ class GeneratorNormal:
         return self.random_state.standard_normal(shape)
 
 
-class SeededCMAES(CutLastGeneration, CMAES):
-    """pymoo's CMA-ES whose first generation is the given population and x0 its best member."""
+class StartAtInitialDistribution(LocalSearch):
+    """x0 and sigma from the evaluated first generation's distribution (its mean and spread,
+    in the unit box pymoo's CMA-ES normalises to), not its best member: sits between
+    ``CMAES`` and ``LocalSearch``, which would set x0 to the best before cma starts."""
+
+    def _initialize_advance(self, infills=None, **kwargs):
+        super()._initialize_advance(infills=infills, **kwargs)
+        mean, self.sigma = initial_distribution(infills.get("X"), self.problem.xl, self.problem.xu)
+        self.x0 = Individual(X=mean)
+
+
+class SeededCMAES(CutLastGeneration, CMAES, StartAtInitialDistribution):
+    """pymoo's CMA-ES whose first generation is the given population, evaluated, and whose
+    x0 and sigma are that population's mean and spread (pymoo runs cma's own loop, so the
+    population cannot be told to it as its first generation)."""
 
     def __init__(self, initial_population: np.ndarray, seed: int | None = None, **kwargs: Any):
         super().__init__(**kwargs)

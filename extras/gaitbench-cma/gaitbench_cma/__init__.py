@@ -31,7 +31,8 @@ class CmaBipopConfig(OptimizerConfig):
     name: str = "cma_bipop"
     #: The first run's lambda; every lambda is a multiple of it (one core batch per chunk).
     pop_size: int = ranged(20, ge=2)
-    #: Initial step size as a share of each gene's bound width (cma works in the unit box).
+    #: The restarts' initial step size as a share of each gene's bound width (cma works in the
+    #: unit box); the first run's is generation 1's spread (docs/optimizers.md, "Priors").
     sigma0: float = ranged(0.2, gt=0, le=1)
     #: Restarts with a larger population (``cma.fmin2``'s ``restarts``); small-population
     #: restarts of BIPOP do not count.

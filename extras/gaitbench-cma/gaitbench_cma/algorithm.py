@@ -6,8 +6,10 @@ so this module replays fmin2's restart scheme (``restarts``, ``incpopsize``, ``b
 holds: every lambda is rounded to a multiple of ``pop_size`` (a cma generation is handed out as
 whole ``pop_size`` batches), and fmin2's ``np.random.uniform`` draws (small-run sigma and lambda)
 and restart points come from a generator of the run's seed. Restarts start from a uniform point
-of the box, as fmin2's documentation recommends for BIPOP; the first run starts from the best
-member of the initial population. Everything pickles: a run resumes bit-identically.
+of the box, as fmin2's documentation recommends for BIPOP; the first run starts from the problem's
+initial distribution (generation 1's mean, and its spread as the step size,
+:func:`gaitbench.ask_tell.initial_distribution`) and is told generation 1 as its first
+generation, so it starts where the GAs do. Everything pickles: a run resumes bit-identically.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ import cma
 import numpy as np
 
 from gaitbench.api import FloatArray
-from gaitbench.ask_tell import AskTellAlgorithm
+from gaitbench.ask_tell import AskTellAlgorithm, initial_distribution
 
 
 class GeneratorNormal:
@@ -127,10 +129,12 @@ class BipopCMA(AskTellAlgorithm):
         return np.asarray(self.lower + batch * (self.upper - self.lower))
 
     def observe(self, chromosomes: FloatArray, losses: FloatArray) -> None:
-        if self.es is None:  # the initial population: the first run starts at its best
-            best = chromosomes[int(np.argmin(losses))]
-            self.es = self._new_es(self._unit(best), self.sigma0, self.pop_size, None)
+        if self.es is None:  # the initial population: the first run's prior and first generation
+            mean, sigma = initial_distribution(chromosomes, self.lower, self.upper)
+            self.es = self._new_es(self._unit(mean), sigma, self.pop_size, None)
             self.maxiter0 = float(self.es.opts["maxiter"])
+            self.es.ask()  # cma tells only after an ask; the points it told are generation 1's
+            self.es.tell([self._unit(x) for x in chromosomes], [float(v) for v in losses])
             return
         self.losses += [float(loss) for loss in losses]
         if len(self.losses) == len(self.solutions):

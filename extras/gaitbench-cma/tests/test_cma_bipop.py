@@ -51,3 +51,25 @@ def test_resumes_bit_identically_in_the_run_loop(gaitbench_stub_run):
     assert resumed.evaluations_requested == 40
     assert [e.fitness for e in resumed.evaluations] == [e.fitness for e in whole.evaluations]
     assert resumed.best_chromosome.tobytes() == whole.best_chromosome.tobytes()
+
+
+def test_the_first_run_starts_from_generation_one_and_is_told_it():
+    """The first asks are generation 1; cma's first run starts at its mean with its spread as
+    sigma, and generation 1 is told as its first generation (not its best as x0)."""
+    from gaitbench import plugins
+    from gaitbench.ask_tell import initial_distribution
+    from gaitbench.config import compose
+    from gaitbench.run import build_optimizer
+
+    cfg = compose(["problem=paper", "optimizer=cma_bipop", "optimizer.pop_size=6"])
+    gait = plugins.get("gait_model", cfg.gait.plugin)(cfg.gait)
+    algorithm, initial = build_optimizer(cfg, gait)
+    pop = algorithm.ask()
+    assert np.array_equal(pop.get("X"), initial)
+    pop.set("F", np.arange(6.0)[:, None])
+    algorithm.tell(infills=pop)
+    mean, sigma = initial_distribution(initial, gait.layout.lower, gait.layout.upper)
+    es = algorithm.es
+    assert np.allclose(es.x0, algorithm._unit(mean)) and es.sigma0 == sigma
+    assert es.countiter == 1 and es.countevals == 6
+    assert es.best.f == 0.0 and np.allclose(es.best.x, algorithm._unit(initial[0]))

@@ -1,7 +1,9 @@
 """A Nevergrad optimiser as an ask/tell :class:`gaitbench.ask_tell.AskTellAlgorithm`.
 
 The parametrization is an ``ng.p.Array`` bounded by the gene bounds, its random state seeded
-from the run's seed. The initial population enters through ``suggest`` (every optimiser
+from the run's seed, centred on the initial population's mean with its per-gene spread as the
+mutation sigma (not Nevergrad's box centre and a sixth of the width: the box centre is the
+reference gait). The initial population enters through ``suggest`` (every optimiser
 supports it, unlike telling points it never asked for), so it counts towards Nevergrad's
 budget like every other ask. Some optimisers also draw from the global ``np.random`` (NGOpt's
 MetaModel builds unseeded helper optimisers), so every call into Nevergrad runs with a global
@@ -75,7 +77,11 @@ class NevergradAlgorithm(AskTellAlgorithm):
 
     def start(self, lower: FloatArray, upper: FloatArray) -> None:
         with self._own_global_random_state():
-            parametrization = ng.p.Array(init=(lower + upper) / 2, lower=lower, upper=upper)
+            mean = self.initial_population.mean(axis=0)
+            spread = self.initial_population.std(axis=0)
+            parametrization = ng.p.Array(init=mean, lower=lower, upper=upper)
+            # A gene generation 1 does not vary keeps Nevergrad's own sigma, a sixth of its width.
+            parametrization.set_mutation(sigma=np.where(spread > 0, spread, (upper - lower) / 6))
             parametrization.random_state = np.random.RandomState(self.seed)
             self.optimizer = ng.optimizers.registry[self.method](
                 parametrization=parametrization, budget=self.budget, num_workers=self.pop_size

@@ -69,3 +69,25 @@ def test_resumes_bit_identically_in_the_run_loop(gaitbench_stub_run, tmp_path):
     resumed = run(compose([f"resume={tmp_path / 'cut' / 'run'}"]))
     assert [e.fitness for e in resumed.evaluations] == [e.fitness for e in whole.evaluations]
     assert resumed.best_chromosome.tobytes() == whole.best_chromosome.tobytes()
+
+
+def test_starts_from_generation_one_not_the_box_centre():
+    """The first asks are generation 1, suggested; the parametrization is centred on its mean
+    with its per-gene spread as sigma (the box centre is the reference gait)."""
+    from gaitbench import plugins
+    from gaitbench.config import compose
+    from gaitbench.run import build_optimizer
+
+    cfg = compose(["problem=paper", "optimizer=nevergrad", "optimizer.pop_size=6"])
+    gait = plugins.get("gait_model", cfg.gait.plugin)(cfg.gait)
+    algorithm, initial = build_optimizer(cfg, gait)
+    pop = algorithm.ask()
+    assert np.array_equal(pop.get("X"), initial)
+    pop.set("F", -np.arange(6.0)[:, None])
+    algorithm.tell(infills=pop)
+    parametrization = algorithm.optimizer.parametrization
+    assert np.array_equal(parametrization.value, initial.mean(axis=0))
+    assert np.array_equal(parametrization.sigma.value, initial.std(axis=0))
+    assert algorithm.optimizer.num_tell == 6
+    centre = (gait.layout.lower + gait.layout.upper) / 2
+    assert not np.array_equal(parametrization.value, centre)

@@ -1,8 +1,9 @@
 """An Optuna study as an ask/tell :class:`gaitbench.ask_tell.AskTellAlgorithm`.
 
 The samplers are seeded with the run's seed. The initial population is added as completed
-trials, so TPE models it at once; CMA-ES starts at the box's centre with Optuna's default
-step (its warm start, ``source_trials``, needs at least ten times more trials than it keeps). An
+trials, so TPE models it at once; CMA-ES, which learns only from trials it asked (its warm
+start, ``source_trials``, needs at least ten times more trials than it keeps), starts at their
+mean with their spread as its step (:func:`gaitbench.ask_tell.initial_distribution`). An
 in-memory study pickles whole with the algorithm (storage, sampler and its random state), so
 a run resumes bit-identically. A study in an RDB storage lives outside the checkpoint (the
 database may hold trials asked after it was written), so unpickling it raises
@@ -19,7 +20,7 @@ import optuna
 from optuna.distributions import BaseDistribution, FloatDistribution
 
 from gaitbench.api import FloatArray, NotResumable
-from gaitbench.ask_tell import AskTellAlgorithm
+from gaitbench.ask_tell import AskTellAlgorithm, initial_distribution
 
 
 class OptunaAlgorithm(AskTellAlgorithm):
@@ -63,10 +64,16 @@ class OptunaAlgorithm(AskTellAlgorithm):
             for name, lo, hi in zip(self.names, lower, upper, strict=True)
         }
 
-    def _make_sampler(self) -> optuna.samplers.BaseSampler:
+    def _make_sampler(self, initial: FloatArray) -> optuna.samplers.BaseSampler:
         if self.sampler == "tpe":
             return optuna.samplers.TPESampler(seed=self.seed)
-        return optuna.samplers.CmaEsSampler(popsize=self.pop_size, seed=self.seed)
+        mean, sigma = initial_distribution(initial, self.lower, self.upper)
+        return optuna.samplers.CmaEsSampler(
+            x0=dict(zip(self.names, (float(v) for v in mean), strict=True)),
+            sigma0=sigma,
+            popsize=self.pop_size,
+            seed=self.seed,
+        )
 
     def propose(self, n: int) -> FloatArray | None:
         self.pending = [self.study.ask(self.distributions) for _ in range(n)]
@@ -87,7 +94,7 @@ class OptunaAlgorithm(AskTellAlgorithm):
             ]
             self.study = optuna.create_study(
                 storage=self.storage,
-                sampler=self._make_sampler(),
+                sampler=self._make_sampler(chromosomes),
                 study_name=self.study_name,
                 direction="minimize",
             )

@@ -47,3 +47,26 @@ def test_resume_of_a_study_in_a_database_is_refused_in_one_line(gaitbench_stub_r
         gaitbench_stub_run(overrides, "cut", [InterruptAfter(2)])
     with pytest.raises(ConfigError, match="resume: .*optimizer.storage=.*cannot resume"):
         run(compose([f"resume={tmp_path / 'cut' / 'run'}"]))
+
+
+def test_cmaes_starts_at_generation_ones_mean_with_its_spread():
+    """The first asks are generation 1 (added as trials); Optuna's CMA-ES, which learns only
+    from the trials it asked, starts at their mean with their spread as sigma0."""
+    import numpy as np
+
+    from gaitbench import plugins
+    from gaitbench.ask_tell import initial_distribution
+    from gaitbench.config import compose
+    from gaitbench.run import build_optimizer
+
+    cfg = compose(["problem=paper", "optimizer=optuna_cmaes", "optimizer.pop_size=6"])
+    gait = plugins.get("gait_model", cfg.gait.plugin)(cfg.gait)
+    algorithm, initial = build_optimizer(cfg, gait)
+    pop = algorithm.ask()
+    assert np.array_equal(pop.get("X"), initial)
+    pop.set("F", np.arange(6.0)[:, None])
+    algorithm.tell(infills=pop)
+    mean, sigma = initial_distribution(initial, gait.layout.lower, gait.layout.upper)
+    sampler = algorithm.study.sampler
+    assert list(sampler._x0.values()) == list(mean) and sampler._sigma0 == sigma
+    assert len(algorithm.study.trials) == 6
