@@ -179,6 +179,24 @@ def table(path: Path) -> str:
             f"{survival:.0%} | {m.mean():+.3f} | {np.median(np.abs(m)):.3f} | "
             f"{np.mean(np.abs(m) <= TOLERANCE):.0%} | {next_finer} |"
         )
+    lines += [
+        "",
+        "Every episode (each gait in each held-out world and the nominal one) against the same "
+        f"episode at {finest:g} ms:",
+        "",
+        "| step (ms) | episodes | same fall/no-fall | median abs d | within 0.05 |",
+        "|---|---|---|---|---|",
+    ]
+    for step in steps:
+        pairs = [(c[(step, w)], c[(finest, w)]) for c in gaits for w in [-1, *worlds]]
+        d = np.array([a["fitness"] - b["fitness"] for a, b in pairs])
+        same = np.mean(
+            [(a["termination"] == "fell") == (b["termination"] == "fell") for a, b in pairs]
+        )
+        lines.append(
+            f"| {step:g} | {len(pairs)} | {same:.0%} | {np.median(np.abs(d)):.3f} | "
+            f"{np.mean(np.abs(d) <= TOLERANCE):.0%} |"
+        )
     spread = [
         np.std([c[(finest, w)]["fitness"] for w in worlds], ddof=1) / np.sqrt(len(worlds))
         for c in complete.values()

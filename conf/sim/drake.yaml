@@ -28,5 +28,5 @@ armature: 0.0033            # kg·m², reflected rotor inertia per leg servo (es
 mass_scale: 0.932476        # 2.9 kg quoted / 3.11 kg in the source URDF
 start_posture: first_knot   # first_knot | walk_ready
 path_rate: 4.0              # base path samples per second
-final_time_step: 0.002      # s; the true value (final.*) is scored at this step, null: off
+final_time_step: 0.001      # s; the true value (final.*) is scored at this step, null: off
 final_top_k: 1              # how many of the best distinct gaits get one

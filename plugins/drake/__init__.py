@@ -91,11 +91,12 @@ class DrakeSimConfig(SharedSimConfig, DrakeEngineConfig):
     gains are Drake's built-in PD. Dataclass fields follow the bases from right to left:
     Drake's keys, then the shared ones, the order of conf/sim/drake.yaml.
 
-    ``final_time_step`` 2 ms: the one step measured faithful under issue 20's criterion
-    against a 4x smaller one (docs/simulator.md), so every run's best gait is checked there.
+    ``final_time_step`` 1 ms: the step whose mean over held-out worlds comes closest to 0.5 ms
+    on optimised gaits at an eighth of an 8 ms run's episode speed (docs/simulator.md, "The
+    true value"), so every run's true value is scored there.
     """
 
-    final_time_step: float | None = 0.002
+    final_time_step: float | None = 0.001
 
 
 def check_sim_config(cfg: Any) -> None:
