@@ -317,11 +317,11 @@ def check_held_out(final: Any) -> None:
 
 
 def held_out_section(cfg: Any) -> Any:
-    """``cfg.final``, or its defaults for a run configured before the section existed."""
+    """``cfg.final`` over its defaults: a run configured before the section existed (an old
+    store's config, a checkpoint) gets them, for the keys it lacks."""
     from omegaconf import OmegaConf
 
-    final = cfg.get("final")
-    return final if final is not None else OmegaConf.structured(HeldOutConfig)
+    return OmegaConf.merge(OmegaConf.structured(HeldOutConfig), cfg.get("final") or {})
 
 
 def check_held_out_support(cfg: Any, engine: str, supported: tuple[str, ...]) -> None:

@@ -6,6 +6,7 @@ import json
 import numpy as np
 import pytest
 from mlflow.tracking import MlflowClient
+from omegaconf import OmegaConf
 
 from gaitbench.config import compose
 from gaitbench.evaluation import EvaluationPipeline
@@ -69,6 +70,12 @@ def test_held_out_worlds_pair_runs_and_are_none_of_the_runs_own():
     assert all(len(w.posture_offset) == 12 and not w.pushes for w in nominal)
     # A problem whose worlds vary a key keeps its range: world=perturbed's gains, +-20 %.
     assert max(abs(w.kp_scale - 1) for w in worlds) > 0.05
+    # A config from before the section (an old store's) gets the defaults for what it lacks.
+    old = OmegaConf.to_container(compose(["optimizer=ga2", "seed=3", *perturbed]))
+    del old["final"]
+    assert held_out_worlds(OmegaConf.merge(OmegaConf.create(old), {"final": {"worlds": 8}})) == (
+        worlds
+    )
     # An engine setting that cannot apply the gains runs once they are off.
     check_config(
         compose(["sim.servo=spring_damper", "final.kp_scale=[1,1]", "final.kd_scale=[1,1]"])
