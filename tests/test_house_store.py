@@ -4,7 +4,8 @@ the outputs of the code before the run store (commit 6ae64d6; its random-search 
 recaptured after random search got a stream of its own, which changes its draws; the report
 recaptured when it gained its verdict line, protocol warning, bold best row, shorter Table 3
 headers and the sentence for an empty goal ECDF, a diff of exactly those; then again for the
-bounds table and the final re-evaluation section, only those added), stored in
+bounds table and the final re-evaluation section, only those added; then without that section,
+since runs log the true value instead of the final/* metrics it read), stored in
 ``fixtures/house_store_expected.json``. Volatile parts are left out: run ids, the store's
 path, wall times."""
 
