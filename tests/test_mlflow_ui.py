@@ -74,7 +74,8 @@ def test_a_job_run_logs_few_params_grouped_metrics_and_no_nan(cli, store, tmp_pa
     metrics = run.data.metrics
     assert all(math.isfinite(value) for value in metrics.values())
     groups = {key.split("/")[0] for key in metrics}
-    assert groups == {"fitness", "population", "budget", "time", "gait"}
+    # "true": the true value, which MuJoCo scores at its own 2 ms by default.
+    assert groups == {"fitness", "population", "budget", "time", "gait", "true"}
     assert metrics[schema.REACHED_GOAL] in (0.0, 1.0)
     assert (schema.GOAL_TIME in metrics) == (metrics[schema.REACHED_GOAL] == 1.0)
     steps = [m.step for m in client.get_metric_history(run.info.run_id, schema.BEST)]
