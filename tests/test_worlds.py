@@ -202,7 +202,8 @@ def K_WORLDS(folder, *extra):
 
 def test_k_worlds_run_in_parallel_and_resume_bit_identically(tmp_path):
     """K x pop_size episodes a generation through two worker processes; every world's outcome
-    in evaluations.csv; a run cut in generation 2 and resumed equals the whole one."""
+    in evaluations.csv; a run cut in generation 2 and resumed equals the whole one, its true
+    value too."""
     whole = run(K_WORLDS(tmp_path / "whole"))
     assert whole.evaluations_requested == 12
     # Each new chromosome is simulated once per world; cached ones not again.
@@ -225,6 +226,10 @@ def test_k_worlds_run_in_parallel_and_resume_bit_identically(tmp_path):
     assert [e.fitness for e in resumed.evaluations] == [e.fitness for e in whole.evaluations]
     assert [e.world_outcomes for e in resumed.evaluations] == [
         e.world_outcomes for e in whole.evaluations
+    ]
+    # The true value at the end (MuJoCo's default: 8 held-out worlds at 2 ms) is redone exactly.
+    assert [e.fitness for e in resumed.final_check.true] == [
+        e.fitness for e in whole.final_check.true
     ]
 
 
