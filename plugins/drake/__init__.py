@@ -91,9 +91,9 @@ class DrakeSimConfig(SharedSimConfig, DrakeEngineConfig):
     gains are Drake's built-in PD. Dataclass fields follow the bases from right to left:
     Drake's keys, then the shared ones, the order of conf/sim/drake.yaml.
 
-    ``final_time_step`` 1 ms: the step whose mean over held-out worlds comes closest to 0.5 ms
-    on optimised gaits at an eighth of an 8 ms run's episode speed (docs/simulator.md, "The
-    true value"), so every run's true value is scored there.
+    ``final_time_step`` 1 ms: on optimised gaits the first step whose mean over held-out worlds
+    is within the noise of 0.5 ms for the median gait, at 8x an 8 ms episode's cost
+    (docs/simulator.md, "The true value"), so every run's true value is scored there.
     """
 
     final_time_step: float | None = 0.001
