@@ -10,8 +10,8 @@ from gaitbench.commands import plural
 from gaitbench.hookspecs import hookimpl
 from gaitbench.results.schema import ROBUSTNESS_PREFIX
 
-#: A best gait whose fitness at the final, faithful step differs from its run-step fitness by
-#: more than this is flagged in the summary. The default fitness (Eq. 3) is distance over the
+#: A best gait whose true value differs from its fitness as optimised by more than this is
+#: flagged in the summary. The default fitness (Eq. 3) is distance over the
 #: 1.70-m course, and a step counts as faithful when walkers' distances agree within 5 %
 #: (docs/simulator.md): 5 % of the course is 0.085 m, 0.05 of fitness. A larger gap means the
 #: run's step misjudged the gait.
@@ -116,35 +116,33 @@ def robustness_rows(metrics: dict[str, float]) -> list[tuple[str, str]]:
 
 
 def final_rows(check, run_step: float) -> list[tuple[str, str]]:
-    """The summary's lines on the final re-evaluation (gaitbench.final), none when it is off:
-    the best gait's fitness at the final step, and in words how far it is from its fitness at
-    the run's step, flagged beyond :data:`FINAL_GAP_FLAG`."""
+    """The summary's lines on the true value (gaitbench.final), none when it is off: the best
+    gait's mean fitness over the held-out worlds at the final step, and in words how far it is
+    from its fitness as optimised, flagged beyond :data:`FINAL_GAP_FLAG`."""
     if check is None:
         return []
-    best, fast = check.faithful[0], check.fast[0]
+    best, fast = check.true[0], check.fast[0]
     final_ms, run_ms = f"{check.time_step * 1e3:g} ms", f"{run_step * 1e3:g} ms"
     gap = best.fitness - fast.fitness
     if gap == 0:
-        versus = f"as at the run's {run_ms}"
+        versus = "as optimised"
     else:
         versus = (
-            f"{abs(gap):.4f} {'above' if gap > 0 else 'below'} its {fast.fitness:.4f} at {run_ms}"
+            f"{abs(gap):.4f} {'above' if gap > 0 else 'below'} its {fast.fitness:.4f} as "
+            f"optimised at {run_ms}"
         )
     if abs(gap) > FINAL_GAP_FLAG:
         versus = (
-            f"[bold yellow]{versus}: more than {FINAL_GAP_FLAG:g} apart, so {run_ms} misjudged "
-            f"this gait; trust {final_ms}[/bold yellow]"
+            f"[bold yellow]{versus}: more than {FINAL_GAP_FLAG:g} apart, so the run's {run_ms} "
+            f"episode misjudged this gait; trust the true value[/bold yellow]"
         )
     rows = [
         (
-            f"best fitness at {final_ms}",
-            f"{best.fitness:.4f}, {versus}; {best.distance:.3f} m, {best.termination}",
+            f"true value ({check.worlds} worlds at {final_ms})",
+            f"{best.fitness:.4f}, {versus}; survived {best.worlds_survived:.0%}",
         ),
-        (
-            "final re-evaluation",
-            f"{plural(check.episodes, 'episode')}, {check.wall_seconds:.1f} s",
-        ),
+        ("true value cost", f"{plural(check.episodes, 'episode')}, {check.wall_seconds:.1f} s"),
     ]
-    if len(check.faithful) > 1:
-        rows.insert(1, (f"best of top {len(check.faithful)}", f"{check.best_faithful.fitness:.4f}"))
+    if len(check.true) > 1:
+        rows.insert(1, (f"best of top {len(check.true)}", f"{check.best_true.fitness:.4f}"))
     return rows

@@ -26,13 +26,20 @@ from gaitbench import lineage, plugins, versions
 from gaitbench.analysis import robustness
 from gaitbench.checks import check_section
 from gaitbench.evaluation import combine
-from gaitbench.final import reevaluate
+from gaitbench.final import true_values
 from gaitbench.genome import GeneLayout
 from gaitbench.records import Evaluation, GenerationSummary, RunInfo, RunResult
 from gaitbench.results.artifacts import RunFiles
 from gaitbench.results.schema import CHECKPOINT, ROBUSTNESS_DIR
 from gaitbench.results.store import StoreError, open_store
-from gaitbench.world import World, check_world, draw_worlds, world_section
+from gaitbench.world import (
+    World,
+    check_held_out,
+    check_world,
+    draw_worlds,
+    held_out_section,
+    world_section,
+)
 
 
 class ConfigError(ValueError):
@@ -115,6 +122,7 @@ def check_config(cfg: DictConfig) -> None:
     try:
         check_section("", cfg)
         check_world(world_section(cfg), float(cfg.sim.max_seconds))
+        check_held_out(held_out_section(cfg))
         if cfg.get("robustness") is not None:  # the push's end matters only if it runs
             episode = float(cfg.sim.max_seconds) if cfg.robustness.at_end else math.inf
             robustness.check_grid(robustness.grid_of(cfg.robustness), episode)
@@ -220,6 +228,26 @@ def _prepare_output_dir(path: Path) -> None:
         raise ConfigError(f"output_dir={str(path)!r} is not writable: {error.strerror}") from None
 
 
+def build_optimizer(cfg: DictConfig, gait: Any) -> tuple[Any, np.ndarray]:
+    """A new run's optimiser, set up, and generation 1, the shared initial population drawn
+    from the problem's initial distribution (``gait.init``) with the run's seed, which the
+    factory receives as ``initial``: its first ask."""
+    seed = int(cfg.seed)
+    factory = plugins.get("optimizer", cfg.optimizer.plugin)
+    initial = gait.initial_population(int(cfg.optimizer.pop_size), np.random.default_rng(seed))
+    # A factory that asks for ``sample`` draws from the problem's initial distribution; one
+    # that asks for ``budget`` (a library that plans its search, e.g. Nevergrad) gets it.
+    parameters = inspect.signature(factory).parameters
+    extra: dict[str, Any] = {}
+    if "sample" in parameters:
+        extra["sample"] = gait.initial_population
+    if "budget" in parameters:
+        extra["budget"] = evaluation_budget(cfg)
+    algorithm = factory(cfg.optimizer, gait.layout, initial, seed, **extra)
+    algorithm.setup(GaitProblem(gait.layout), seed=seed, verbose=False)
+    return algorithm, initial
+
+
 def run(cfg: DictConfig, extra_plugins: list[object] = ()) -> RunResult:
     """Optimise a gait as ``cfg`` says; return the best individual and every generation.
 
@@ -263,17 +291,7 @@ def run(cfg: DictConfig, extra_plugins: list[object] = ()) -> RunResult:
         versions=versions.of_run(factory),
     )
     if progress is None:
-        initial = gait.initial_population(int(cfg.optimizer.pop_size), np.random.default_rng(seed))
-        # A factory that asks for ``sample`` draws from the problem's initial distribution; one
-        # that asks for ``budget`` (a library that plans its search, e.g. Nevergrad) gets it.
-        parameters = inspect.signature(factory).parameters
-        extra: dict[str, Any] = {}
-        if "sample" in parameters:
-            extra["sample"] = gait.initial_population
-        if "budget" in parameters:
-            extra["budget"] = evaluation_budget(cfg)
-        algorithm = factory(cfg.optimizer, layout, initial, seed, **extra)
-        algorithm.setup(GaitProblem(layout), seed=seed, verbose=False)
+        algorithm, _ = build_optimizer(cfg, gait)
         progress = _Progress(algorithm=algorithm, lineage=lineage.Lineage(layout))
     else:
         info.state.update(progress.tracker_state)
@@ -299,7 +317,7 @@ def run(cfg: DictConfig, extra_plugins: list[object] = ()) -> RunResult:
             result = None  # a FAILED run has no result (gaitbench_run_end's contract)
             raise RunFailed(verdict)
         if cfg.sim.get("final_time_step") is not None:
-            result.final_check = reevaluate(cfg, result.best_chromosome, _scored(progress))
+            result.final_check = true_values(cfg, result.best_chromosome, _scored(progress))
         if cfg.get("robustness") is not None and cfg.robustness.at_end:
             result.robustness = _robustness_map(info, result.best_chromosome, evaluator)
         status = "FINISHED"

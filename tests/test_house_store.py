@@ -7,8 +7,8 @@ headers and the sentence for an empty goal ECDF, a diff of exactly those; then a
 bounds table and the final re-evaluation section, only those added; the replay line rounded
 to the millimetre and 4 decimals of fitness, its exact values checked by replay itself; then for
 the one ranking value, the declared family, the fixed-target tests, the resampled power and the
-protocol lines of tests/test_verdict.py, which rank this sweep by its final re-evaluation),
-stored in
+protocol lines of tests/test_verdict.py; then for the true value, which the runs log instead of
+the final/* metrics and which this sweep's report ranks by), stored in
 ``fixtures/house_store_expected.json``. Volatile parts are left out: run ids, the store's
 path, wall times."""
 
