@@ -138,7 +138,7 @@ def final_rows(check, run_step: float) -> list[tuple[str, str]]:
         )
     rows = [
         (
-            f"true value ({check.worlds} worlds at {final_ms})",
+            f"true value ({plural(check.worlds, 'world')} at {final_ms})",
             f"{best.fitness:.4f}, {versus}; survived {best.worlds_survived:.0%}",
         ),
         ("true value cost", f"{plural(check.episodes, 'episode')}, {check.wall_seconds:.1f} s"),

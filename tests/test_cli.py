@@ -6,6 +6,7 @@ import platform
 import subprocess
 from pathlib import Path
 
+import numpy as np
 import pytest
 from mlflow.tracking import MlflowClient
 
@@ -167,15 +168,16 @@ class TestRunLogsToMlflow:
             for cells in [[c.strip().strip("*") for c in line.strip("|").split("|")]]
         }
         for optimizer in ("ga1", "ga4"):
-            finals = [
-                c.data.metrics[schema.FINAL_BEST]
-                for c in children
-                if c.data.tags["optimizer"] == optimizer
-            ]
-            mean, half_width = confidence_interval(finals)
+            runs = [c for c in children if c.data.tags["optimizer"] == optimizer]
+            # ranked by the true value, with the value as optimised in the last column
+            mean, half_width = confidence_interval(
+                [c.data.metrics[schema.TRUE_FITNESS] for c in runs]
+            )
             row = table3[optimizer]
             assert row[1:4] == ["4", "2", "2"]  # chromosomes, generations, repetitions
             assert float(row[4]) == pytest.approx(mean, abs=1e-4)
             assert float(row[5]) == pytest.approx(half_width, abs=1e-4)
+            as_optimised = np.mean([c.data.metrics[schema.FINAL_BEST] for c in runs])
+            assert float(row[-1]) == pytest.approx(as_optimised, abs=1e-4)
         logged = {a.path for a in client.list_artifacts(parent, "report")}
         assert "report/report.md" in logged and "report/report.html" in logged

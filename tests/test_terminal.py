@@ -21,8 +21,8 @@ def _table(stderr: str) -> list[str]:
 @pytest.mark.slow
 def test_the_summary_of_a_run(cli, quick, tmp_path, store):
     """On a fresh store: no MLflow INFO lines; the table opens on its first row (no empty
-    header), counts in words ("1 episode"), says where the budget came from and how the best
-    gait fares at the final step."""
+    header), counts in words, says where the budget came from and the best gait's true value
+    beside its fitness as optimised."""
     out = cli([*quick, f"tracker.tracking_uri={store}", f"output_dir={tmp_path}/out"], tmp_path)
     assert out.returncode == 0, out.stderr[-3000:]
     assert MLFLOW_INFO not in out.stderr and " INFO " not in out.stderr
@@ -30,12 +30,12 @@ def test_the_summary_of_a_run(cli, quick, tmp_path, store):
     assert table[1].startswith("│ best fitness ")
     text = " ".join(" ".join(line.split("│")) for line in table)
     text = " ".join(text.split())  # the cells' words, in reading order, wrapping undone
-    assert "final re-evaluation 1 episode, " in text
+    assert "true value cost 8 episodes, " in text
     assert (
         "budget 8 evaluations: optimizer.generations=2 x pop_size 4 "
         "(budget.evaluations=400 not used)" in text
     )
-    assert "best fitness at 2 ms" in text and " at 8 ms" in text
+    assert "true value (8 worlds at 1 ms)" in text and " as optimised at 8 ms" in text
 
 
 @pytest.mark.parametrize("verbose", [False, True])
@@ -68,27 +68,28 @@ def _evaluation(fitness: float, termination: str = "timeout") -> Evaluation:
 
 
 @pytest.mark.parametrize(
-    "fast,faithful,words,flagged",
+    "fast,true,words,flagged",
     [
-        (0.17, 0.0, "0.1700 below its 0.1700 at 8 ms", True),
-        (0.30, 0.30 + FINAL_GAP_FLAG + 0.001, "0.0510 above its 0.3000 at 8 ms", True),
-        (0.30, 0.28, "0.0200 below its 0.3000 at 8 ms", False),
-        (0.30, 0.30, "as at the run's 8 ms", False),
+        (0.17, 0.0, "0.1700 below its 0.1700 as optimised at 8 ms", True),
+        (0.30, 0.30 + FINAL_GAP_FLAG + 0.001, "0.0510 above its 0.3000 as optimised at 8 ms", True),
+        (0.30, 0.28, "0.0200 below its 0.3000 as optimised at 8 ms", False),
+        (0.30, 0.30, "as optimised;", False),
     ],
 )
-def test_the_final_step_row_says_the_gap_in_words(fast, faithful, words, flagged):
-    """The best gait's fitness at 2 ms beside its fitness at the run's 8 ms, in words, and
-    flagged (trust 2 ms) when they differ by more than FINAL_GAP_FLAG."""
+def test_the_true_value_row_says_the_gap_in_words(fast, true, words, flagged):
+    """The best gait's true value beside its fitness as optimised at the run's 8 ms, in words,
+    and flagged (trust the true value) when they differ by more than FINAL_GAP_FLAG."""
     check = FinalCheck(
-        time_step=0.002,
+        time_step=0.001,
+        worlds=1,
         chromosomes=[np.zeros(3)],
         fast=[_evaluation(fast)],
-        faithful=[_evaluation(faithful, "fall" if faithful == 0 else "timeout")],
+        true=[_evaluation(true, "fall" if true == 0 else "timeout")],
         wall_seconds=2.0,
         episodes=1,
     )
     (label, value), episodes = final_rows(check, run_step=0.008)
-    assert label == "best fitness at 2 ms"
-    assert value.startswith(f"{faithful:.4f}, ") and words in value
-    assert ("8 ms misjudged this gait; trust 2 ms" in value) == flagged
-    assert episodes == ("final re-evaluation", "1 episode, 2.0 s")
+    assert label == "true value (1 world at 1 ms)"
+    assert value.startswith(f"{true:.4f}, ") and words in value
+    assert ("8 ms episode misjudged this gait; trust the true value" in value) == flagged
+    assert episodes == ("true value cost", "1 episode, 2.0 s")
