@@ -46,6 +46,10 @@ FORMAT = "gaitbench-archive/1"
 
 #: The config sections that make a run's protocol: two runs pair only if these are equal.
 PROTOCOL = ("problem", "budget", "fitness", "gait", "sim", "world")
+#: Keys of those sections that decide how a finished run's result is scored or shown, not how
+#: its optimisation ran: runs that differ only in them pair (the report ranks by a value only
+#: when every run has it, and says which).
+SCORING_KEYS = ("sim.final_time_step", "sim.final_top_k", "sim.verbose")
 #: Protocol keys shown as their own columns of ``runs.parquet`` (column name -> config key).
 PROTOCOL_COLUMNS = {
     "problem": "problem.name",
@@ -101,9 +105,10 @@ def flatten(section: Any, prefix: str = "") -> dict[str, Any]:
 
 
 def protocol_of(cfg: Any) -> dict[str, Any]:
-    """The :data:`PROTOCOL` keys of a run's config, flattened."""
+    """The :data:`PROTOCOL` keys of a run's config, flattened, without :data:`SCORING_KEYS`."""
     container = _container(cfg, PROTOCOL)
-    return flatten({name: container.get(name) or {} for name in PROTOCOL})
+    flat = flatten({name: container.get(name) or {} for name in PROTOCOL})
+    return {key: value for key, value in flat.items() if key not in SCORING_KEYS}
 
 
 def digest(values: Mapping[str, Any]) -> str:
@@ -148,6 +153,7 @@ def _run_row(
     from gaitbench.analysis.runs import problem_run
 
     protocol = protocol_of(cfg)
+    sections = flatten(_container(cfg, PROTOCOL))
     problem = problem_run(record)
     row: dict[str, Any] = {
         "run_id": record.run_id,
@@ -159,7 +165,7 @@ def _run_row(
         "optimizer_hash": job_of(cfg).optimizer_hash,
         "seed": record.seed,
         "protocol": digest(protocol),
-        **{column: _text(protocol.get(key)) for column, key in PROTOCOL_COLUMNS.items()},
+        **{column: _text(sections.get(key)) for column, key in PROTOCOL_COLUMNS.items()},
         "pop_size": record.pop_size,
         "generations": record.generations,
         "targets": [float(t) for t in problem.targets],

@@ -215,6 +215,20 @@ class TestAgainst:
         assert "not an archive" in capsys.readouterr().err
 
 
+def test_runs_that_differ_only_in_how_they_are_scored_pair():
+    """The true value's step and the terminal's verbosity are no part of the protocol: a run
+    made before the true value pairs with one scored by it; another optimisation step does not."""
+    from gaitbench.config import compose
+
+    base = compose(["problem=paper"])
+    scored = compose(["problem=paper", "sim.final_time_step=0.002", "sim.verbose=true"])
+    other_step = compose(["problem=paper", "sim.time_step=0.004"])
+    assert archive.protocol_of(base) == archive.protocol_of(scored)
+    assert archive.job_of(base) == archive.job_of(scored)
+    assert archive.protocol_of(base) != archive.protocol_of(other_step)
+    assert "sim.final_time_step" not in archive.protocol_of(base)
+
+
 def test_verify_draws_the_same_runs_for_the_same_seed():
     """The runs ``verify`` re-runs depend on ``--seed`` alone, never more than there are."""
     from gaitbench.commands.verify import drawn
