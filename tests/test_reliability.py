@@ -361,7 +361,8 @@ class TestConcurrentRuns:
             assert out.returncode == 0, out.stderr[-3000:]
             runs, params, points = count_back(server.uri)
             assert runs == 1 and 20 <= params <= schema.MAX_PARAMS
-            assert points == 10 * 2 + 2 + 9 + 7
+            # 10 per generation, 2 anytime points, 9 summary metrics and the 6 of the true value
+            assert points == 10 * 2 + 2 + 9 + 6
             (run,) = runs_of(server.uri)
             assert run.info.status == "FINISHED"
             artifacts = {a.path for a in MlflowClient(server.uri).list_artifacts(run.info.run_id)}
