@@ -81,16 +81,16 @@ def log_tracked_run(
     run's own files (``RunFiles``), dispatched by a plugin manager as in the run loop, with
     ``fitness`` as its evaluations in order (``pop`` per generation) and a config with the
     ``problem`` and ``budget`` sections; returns the run id. ``gait``: the gait model's plugin
-    name; ``faithful``: the best gait's fitness in a final re-evaluation at 2 ms (a
-    ``FinalCheck`` in the run's result); ``metrics``: more final metrics, logged to the run
-    once it ended."""
+    name; ``faithful``: the best gait's fitness in a final re-evaluation at 2 ms, logged as
+    the ``final/*`` metrics of a run made before the true value; ``metrics``: more final
+    metrics (e.g. ``true/*``), logged to the run once it ended."""
     import numpy as np
     from gaitbench_plugins.mlflow.tracker import MlflowTracker
     from omegaconf import OmegaConf
 
     from gaitbench.genome import GeneLayout
     from gaitbench.plugins import make_plugin_manager
-    from gaitbench.records import Evaluation, FinalCheck, GenerationSummary, RunInfo, RunResult
+    from gaitbench.records import Evaluation, GenerationSummary, RunInfo, RunResult
     from gaitbench.results.artifacts import RunFiles
 
     tracker_cfg = {"plugin": "mlflow", "tracking_uri": uri, "experiment": experiment}
@@ -175,18 +175,20 @@ def log_tracked_run(
         episode_wall_seconds=0.01 * len(evaluations),
         output_dir=out,
     )
-    if faithful is not None:
-        from dataclasses import replace
-
-        result.final_check = FinalCheck(
-            time_step=0.002,
-            chromosomes=[best_x],
-            fast=[best],
-            faithful=[replace(best, fitness=float(faithful))],
-            wall_seconds=0.1,
-            episodes=1,
-        )
     hooks.hook.gaitbench_run_end(run=info, status="FINISHED", result=result)
+    if faithful is not None:  # as a run logged before the true value has it
+        from gaitbench.results import schema
+
+        metrics = {
+            schema.FINAL_TIME_STEP: 0.002,
+            schema.FINAL_EPISODES: 1.0,
+            schema.FINAL_WALL_SECONDS: 0.1,
+            schema.FAITHFUL_BEST_FITNESS: float(faithful),
+            schema.FAITHFUL_BEST_DISTANCE: best.distance,
+            schema.FAITHFUL_TOP_FITNESS: float(faithful),
+            schema.FAITHFUL_GAP: float(faithful) - best.fitness,
+            **(metrics or {}),
+        }
     if metrics:
         from mlflow.tracking import MlflowClient
 

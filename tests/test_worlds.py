@@ -173,7 +173,7 @@ def test_engine_that_cannot_apply_a_key_refuses_it_at_start_up():
     )
     manager = make_plugin_manager()
     manager.register(plugin, name="rigid")
-    cfg = compose(["world=perturbed"])
+    cfg = compose(["world=perturbed", "sim.final_time_step=null"])  # no held-out worlds either
     cfg.sim.plugin = "rigid"
     with pytest.raises(ValueError, match=r"^world\.payload=.* cannot be applied by sim=rigid"):
         manager.hook.gaitbench_check_config(cfg=cfg)
