@@ -284,6 +284,7 @@ class MlflowTracker:
 
         if self.run_id is None or self.lost is not None:
             return
+        ended = status
         try:
             if result is not None:
                 now = int(time.time() * 1000)
@@ -292,8 +293,11 @@ class MlflowTracker:
                 self.client.log_batch(self.run_id, metrics=metrics)
             for path, folder in run.files.items():
                 self.client.log_artifact(self.run_id, str(path), folder or None)
+        except KeyboardInterrupt:
+            ended = "KILLED"  # stopped while sending its files: not FINISHED without them
+            raise
         finally:
-            self.client.set_terminated(self.run_id, status=status)
+            self.client.set_terminated(self.run_id, status=ended)
         if self.parent_id is not None and status == "FINISHED":
             self._publish_sweep()
 
