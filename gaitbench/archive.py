@@ -273,6 +273,40 @@ def write(store: RunStore, targets: Sequence[str], out: Path, command: str) -> d
     return manifest
 
 
+def with_metrics(
+    source: Path, out: Path, metrics: Mapping[str, Mapping[str, float]], step: dict
+) -> dict:
+    """A copy of the archive ``source`` in ``out`` whose runs carry ``metrics`` (run id ->
+    name -> value, as ``metrics.<name>`` columns of ``runs.parquet``), its manifest listing
+    ``step`` (what added them: command, date, versions) under ``"rescored"``; returns the
+    manifest. The other tables are copied byte for byte."""
+    import shutil
+
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    manifest = read_manifest(source)
+    out.mkdir(parents=True, exist_ok=True)
+    rows = pq.read_table(source / RUNS).to_pylist()
+    for row in rows:
+        row.update({f"metrics.{k}": float(v) for k, v in metrics.get(row["run_id"], {}).items()})
+    columns = sorted({key for row in rows for key in row}, key=_column_order)
+    table = pa.Table.from_pylist(rows, schema=_runs_schema(columns))
+    pq.write_table(
+        table, out / RUNS, compression="zstd", compression_level=19, write_statistics=False
+    )
+    for name in TABLES:
+        if name != RUNS:
+            shutil.copyfile(source / name, out / name)
+    manifest["rescored"] = [*manifest.get("rescored", []), step]
+    manifest["files"] = {
+        name: {"sha256": sha256(out / name), "bytes": (out / name).stat().st_size}
+        for name in TABLES
+    }
+    (out / MANIFEST).write_text(json.dumps(manifest, indent=1) + "\n")
+    return manifest
+
+
 def command_line(argv: Sequence[str]) -> str:
     """How a command was typed, for the manifest."""
     return shlex.join(["python", "-m", "gaitbench", *argv])

@@ -1,6 +1,6 @@
 """Command line: ``python -m gaitbench [overrides]``, and ``plugins [--check]``, ``new-plugin``,
-``report``, ``replay``, ``crosscheck``, ``export``, ``robustness``, ``archive``, ``verify``
-sub-commands.
+``report``, ``replay``, ``crosscheck``, ``export``, ``robustness``, ``archive``, ``verify``,
+``rescore`` sub-commands.
 
 The Hydra entry point is thin: it hands the composed config to
 :func:`gaitbench.run.run`. Heavy modules (pydrake, mlflow, pymoo) are imported
@@ -33,6 +33,7 @@ SUBCOMMANDS = {
     "robustness": "gaitbench.commands.robustness",
     "archive": "gaitbench.commands.archive",
     "verify": "gaitbench.commands.verify",
+    "rescore": "gaitbench.commands.rescore",
 }
 
 

@@ -54,20 +54,27 @@ def true_values(
     """The top ``cfg.sim.final_top_k`` genomes, each over the run's held-out worlds at
     ``cfg.sim.final_time_step``: the mean fitness of their episodes (whatever the run's own
     aggregate: the true value is an expectation) and the share that stayed up."""
-    start = time.perf_counter()
     chosen = candidates(best, scored, int(cfg.sim.get("final_top_k", 1)))
+    return score(cfg, [chromosome for chromosome, _ in chosen], [e for _, e in chosen])
+
+
+def score(cfg: DictConfig, chromosomes: list[np.ndarray], fast: list[Evaluation]) -> FinalCheck:
+    """The true value of each of ``chromosomes`` (``fast``: their evaluations as optimised,
+    in the same order) under ``cfg``: what a run does at its end, and what ``gaitbench
+    rescore`` does for an archived run's best gait."""
+    start = time.perf_counter()
     pipeline = EvaluationPipeline(OmegaConf.merge(cfg, {"sim": final_sim_config(cfg.sim)}))
     worlds = held_out_worlds(cfg)
     scores = [
         combine([pipeline.evaluate(chromosome, world) for world in worlds], "mean", 1.0)
-        for chromosome, _ in chosen
+        for chromosome in chromosomes
     ]
     return FinalCheck(
         time_step=float(cfg.sim.final_time_step),
         worlds=len(worlds),
-        chromosomes=[chromosome for chromosome, _ in chosen],
-        fast=[evaluation for _, evaluation in chosen],
+        chromosomes=list(chromosomes),
+        fast=list(fast),
         true=scores,
         wall_seconds=time.perf_counter() - start,
-        episodes=len(chosen) * len(worlds),
+        episodes=len(chromosomes) * len(worlds),
     )

@@ -5,6 +5,8 @@ import os
 # One BLAS thread, as the CLI sets: two cores shared by threads made CMA-ES ~100x slower.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
+import shutil
+import sqlite3
 import subprocess
 import sys
 from pathlib import Path
@@ -55,10 +57,48 @@ def quick() -> list[str]:
     return list(QUICK)
 
 
+@pytest.fixture(scope="session")
+def migrated_store(tmp_path_factory) -> Path:
+    """An empty sqlite MLflow store, created once per test session: MLflow's schema migrations
+    take seconds for every new store, a copy takes a millisecond."""
+    from mlflow.tracking import MlflowClient
+
+    path = tmp_path_factory.mktemp("migrated-store") / "mlflow.db"
+    MlflowClient(tracking_uri=f"sqlite:///{path}").search_experiments()
+    return path
+
+
+def copy_store(template: Path, folder: Path) -> str:
+    """A new empty store in ``folder``, copied from ``template``, with its Default experiment's
+    artifacts in ``folder`` as a store created there would have them; returns its URI."""
+    folder.mkdir(parents=True, exist_ok=True)
+    path = folder / "mlflow.db"
+    shutil.copyfile(template, path)
+    with sqlite3.connect(path) as db:
+        db.execute(
+            "UPDATE experiments SET artifact_location = ? WHERE experiment_id = 0",
+            (str(folder / "mlruns" / "0"),),
+        )
+    return f"sqlite:///{path}"
+
+
 @pytest.fixture
-def store(tmp_path) -> str:
-    """A fresh sqlite MLflow tracking URI in this test's directory."""
+def store(tmp_path, migrated_store) -> str:
+    """An empty, ready sqlite MLflow store in this test's directory; its tracking URI."""
+    return copy_store(migrated_store, tmp_path)
+
+
+@pytest.fixture
+def unopened_store(tmp_path) -> str:
+    """A tracking URI whose sqlite file does not exist yet: for runs that must be refused
+    before they create a store."""
     return f"sqlite:///{tmp_path}/mlflow.db"
+
+
+@pytest.fixture
+def new_store(migrated_store):
+    """:func:`copy_store` from this session's migrated store: ``new_store(folder)`` -> URI."""
+    return lambda folder: copy_store(migrated_store, Path(folder))
 
 
 def log_tracked_run(

@@ -287,9 +287,9 @@ class TestRefusedByTheCli:
         ],
         ids=lambda v: " ".join(v) if isinstance(v, list) else None,
     )
-    def test_bad_value(self, cli, tmp_path, store, overrides, fragments):
+    def test_bad_value(self, cli, tmp_path, unopened_store, overrides, fragments):
         """Exit 2, one line naming the key, the value and what is allowed; no MLflow run."""
-        out = cli([*TINY, *overrides, f"tracker.tracking_uri={store}"], tmp_path)
+        out = cli([*TINY, *overrides, f"tracker.tracking_uri={unopened_store}"], tmp_path)
         line = one_error_line(out)
         assert out.stderr.strip() == line, "nothing but the error line on stderr"
         for fragment in fragments:
@@ -318,7 +318,7 @@ class TestRefusedByTheCli:
 
     @pytest.mark.parametrize("names,values", [(86, 87), (87, 86)])
     def test_reference_whose_names_and_values_differ_in_number(
-        self, cli, tmp_path, store, names, values
+        self, cli, tmp_path, unopened_store, names, values
     ):
         """A reference JSON with 86 names and 87 values (or the reverse) says so."""
         from gaitbench import plugins
@@ -332,7 +332,9 @@ class TestRefusedByTheCli:
             "values": gait.reference().tolist()[:values],
         }
         path.write_text(json.dumps(kept))
-        out = cli([*TINY, f"gait.reference={path}", f"tracker.tracking_uri={store}"], tmp_path)
+        out = cli(
+            [*TINY, f"gait.reference={path}", f"tracker.tracking_uri={unopened_store}"], tmp_path
+        )
         line = one_error_line(out)
         assert f"{names} names but {values} values" in line and str(path) in line
         assert not (tmp_path / "mlflow.db").exists()
@@ -587,7 +589,7 @@ class TestThirdPartyPlugins:
         ],
     )
     def test_named_in_one_line_and_the_rest_still_listed(
-        self, cli, sites, tmp_path, store, name, fragments, listed, absent
+        self, cli, sites, tmp_path, unopened_store, name, fragments, listed, absent
     ):
         """`plugins` lists what did register and names the culprit (exit 2); a run is refused in
         one line before any MLflow run exists."""
@@ -601,7 +603,7 @@ class TestThirdPartyPlugins:
         for entry in absent:
             assert entry not in listing.stdout
 
-        out = cli([*TINY, f"tracker.tracking_uri={store}"], tmp_path, env=env)
+        out = cli([*TINY, f"tracker.tracking_uri={unopened_store}"], tmp_path, env=env)
         assert fragments[0] in one_error_line(out)
         assert not (tmp_path / "mlflow.db").exists()
 
@@ -614,10 +616,12 @@ class TestThirdPartyPlugins:
         ],
         ids=["range", "unknown-key", "own-hook"],
     )
-    def test_third_party_keys_are_checked(self, cli, sites, tmp_path, store, overrides, fragment):
+    def test_third_party_keys_are_checked(
+        self, cli, sites, tmp_path, unopened_store, overrides, fragment
+    ):
         """A third-party section gets the same range and unknown-key checks, and its own hook."""
         out = cli(
-            [*TINY, "fitness=weighted", *overrides, f"tracker.tracking_uri={store}"],
+            [*TINY, "fitness=weighted", *overrides, f"tracker.tracking_uri={unopened_store}"],
             tmp_path,
             env={"PYTHONPATH": str(sites["ranged"])},
         )
