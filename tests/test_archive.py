@@ -379,3 +379,59 @@ def test_an_interrupted_sweep_resumed_runs_only_the_missing_jobs(cli, store, tmp
         args = ["archive", *targets, "--out", str(tmp_path / name), "--tracking-uri", store]
         assert cli(args, tmp_path).returncode == 0
     assert comparable(tmp_path / "parts") == comparable(tmp_path / "whole")
+
+
+# --- rescore: an archive's runs scored by their true value --------------------------------------
+
+#: A true value of 2 held-out worlds at MuJoCo's 2 ms, cheap enough for a test.
+TRUE_VALUE = ["sim.final_time_step=0.002", "final.worlds=2"]
+
+
+@pytest.mark.slow
+def test_rescore_gives_an_archived_run_the_true_value_it_would_have_had(
+    cli, store, new_store, tmp_path
+):
+    """A run made without a true value, archived and rescored, carries exactly the true value
+    the same run made with one logged; the report of the new archive ranks by it; the
+    original archive is left as it was."""
+    from mlflow.tracking import MlflowClient
+
+    jobs = ["sim=mujoco", "optimizer=ga2,ga4", "seed=0"]
+    parent = parent_of(multirun(cli, tmp_path, store, *jobs, "sim.final_time_step=null"))
+    plain = tmp_path / "plain"
+    archive_command.main([parent, "--out", str(plain), "--tracking-uri", store])
+    before = archive.sha256(plain / archive.RUNS)
+    rescored = tmp_path / "rescored"
+    done = cli(["rescore", str(plain), "--out", str(rescored), *TRUE_VALUE], tmp_path)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "2 runs scored by their true value" in done.stdout
+
+    with_true = new_store(tmp_path / "with_true")
+    multirun(cli, tmp_path, with_true, *jobs, *TRUE_VALUE)
+    client = MlflowClient(with_true)
+    logged = {
+        run.data.params["optimizer.name"]: run.data.metrics["true/fitness"]
+        for run in client.search_runs([e.experiment_id for e in client.search_experiments()])
+        if "true/fitness" in run.data.metrics
+    }
+    assert len(logged) == 2
+    rows = pq.read_table(rescored / archive.RUNS).to_pylist()
+    assert {r["optimizer"]: r["metrics.true/fitness"] for r in rows} == logged
+    assert all(r["metrics.true/worlds"] == 2.0 for r in rows)
+    assert archive.sha256(plain / archive.RUNS) == before
+    manifest = json.loads((rescored / archive.MANIFEST).read_text())
+    (step,) = manifest["rescored"]
+    assert step["command"].startswith("python -m gaitbench rescore")
+    assert step["versions"]["mujoco"]
+    report.main([str(rescored), "--out", str(tmp_path / "report")])
+    text = (tmp_path / "report" / "report.md").read_text()
+    assert "Every ranking in this report is by the true value (`true/fitness`)" in text
+
+
+def test_rescore_refuses_a_key_that_does_not_score(cli, tmp_path):
+    done = cli(["rescore", str(tmp_path), "--out", str(tmp_path / "x"), "optimizer=ga2"], tmp_path)
+    assert done.returncode == 2
+    assert done.stderr.strip() == (
+        "gaitbench rescore: error: 'optimizer=ga2': give key=value of final.* or "
+        "sim.final_time_step (the keys that say how a true value is scored)"
+    )
