@@ -13,12 +13,14 @@ from pathlib import Path
 
 import pytest
 
-#: Overrides that make a whole run take seconds: a tiny population, short episodes, one process.
+#: Overrides that make a whole run take seconds: a tiny population, short episodes, one
+#: process, a true value over 2 held-out worlds (8 by default).
 QUICK = [
     "optimizer.pop_size=4",
     "optimizer.generations=2",
     "sim.max_seconds=1.0",
     "evaluator=serial",
+    "final.worlds=2",
 ]
 
 

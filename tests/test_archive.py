@@ -257,6 +257,7 @@ QUICK_PAPER = [
     "sim.max_seconds=1.0",
     "evaluator=serial",
     "tracker.log_replay=false",
+    "final.worlds=2",
 ]
 
 

@@ -50,6 +50,7 @@ class TestSameNumbersEverywhere:
             serial_results
         )
 
+    @pytest.mark.xdist_group("ray")
     def test_ray_matches_serial(self, population, serial_results):
         """Two Ray actors on a local Ray give the same numbers as one process."""
         assert numbers(evaluate("ray", population, "evaluator.workers=2")) == numbers(

@@ -28,6 +28,7 @@ QUICK = [
     "optimizer.generations=2",
     "sim.max_seconds=1.0",
     "evaluator=serial",
+    "final.worlds=2",
 ]
 #: The params a comparison of runs needs: what differs between optimisers and what the run
 #: store and the report read back.

@@ -25,6 +25,9 @@ import pytest
 
 from gaitbench.testing import processes_with
 
+#: One Ray at a time: pytest-xdist runs every Ray test in one worker.
+pytestmark = pytest.mark.xdist_group("ray")
+
 #: Seconds one `ray start` may take, and one sweep.
 START_TIMEOUT = 120
 SWEEP_TIMEOUT = 300

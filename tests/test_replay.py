@@ -35,6 +35,7 @@ QUICK_RUN = [
     "optimizer.generations=1",
     "sim.max_seconds=2.0",
     "evaluator=serial",
+    "final.worlds=2",
 ]
 
 

@@ -30,12 +30,12 @@ def test_the_summary_of_a_run(cli, quick, tmp_path, store):
     assert table[1].startswith("│ best fitness ")
     text = " ".join(" ".join(line.split("│")) for line in table)
     text = " ".join(text.split())  # the cells' words, in reading order, wrapping undone
-    assert "true value cost 8 episodes, " in text
+    assert "true value cost 2 episodes, " in text
     assert (
         "budget 8 evaluations: optimizer.generations=2 x pop_size 4 "
         "(budget.evaluations=400 not used)" in text
     )
-    assert "true value (8 worlds at 1 ms)" in text and " as optimised at 8 ms" in text
+    assert "true value (2 worlds at 1 ms)" in text and " as optimised at 8 ms" in text
 
 
 @pytest.mark.parametrize("verbose", [False, True])
