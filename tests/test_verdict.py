@@ -13,12 +13,14 @@ import math
 
 import numpy as np
 import pytest
+from rich.console import Console
 
 from gaitbench.analysis import benchmark as bm
 from gaitbench.analysis import report, section
 from gaitbench.analysis.headline import headline
 from gaitbench.analysis.stats import share_interval
 from gaitbench.commands import report as report_command
+from gaitbench.progress import answer_table
 from gaitbench.results import schema
 
 SEEDS = range(6)
@@ -153,9 +155,11 @@ class TestOneRanking:
         parent = client.create_run(experiment).info.run_id
         for run_id in runs["faithful"]:
             client.set_tag(run_id, "mlflow.parentRunId", parent)
-        publish(client, uri, parent, final=True)
+        client.set_tag(parent, "mlflow.runName", "sweep-x")
+        answer = publish(client, uri, parent, final=True)
         logged = client.get_run(parent).data
         assert logged.tags["gaitbench.winner"] == "ga2"
+        assert logged.tags["mlflow.runName"] == "sweep-x: ga2 wins on paper"
         assert logged.tags["gaitbench.ranked_by"] == schema.FAITHFUL_BEST_FITNESS
         mean = logged.metrics[schema.summary_metric("ga2", "final_best_fitness_mean")]
         assert mean == pytest.approx(0.725)
@@ -163,6 +167,15 @@ class TestOneRanking:
         assert optimised == pytest.approx(0.925)
         for run_id in runs["faithful"]:
             client.delete_tag(run_id, "mlflow.parentRunId")
+        console = Console(width=120, record=True)
+        console.print(answer_table(answer))
+        lines = console.export_text().splitlines()
+        ga2 = next(line for line in lines if "ga2" in line)
+        ga4 = next(line for line in lines if "ga4" in line)
+        assert lines.index(ga2) < lines.index(ga4), "the table is not in the ranking's order"
+        assert "ga2 (winner)" in ga2 and "0.725 [" in ga2 and "0.825" in ga2
+        assert "0 of 6" in ga2
+        assert "ga2 wins: the paired tests separate it from every other optimiser" in lines[-1]
 
     def test_the_true_value_outranks_the_faithful_one(self, store):
         uri, _ = store

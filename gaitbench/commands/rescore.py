@@ -86,6 +86,7 @@ def main(argv: list[str] | None = None) -> None:
     if args.out.resolve() == archive.folder:
         fail("rescore", f"--out {args.out}: give a new folder; the archive itself stays as it is")
     records = archive.records()
+    scored_by = versions.of_run()
     started = time.perf_counter()
     metrics: dict[str, dict[str, float]] = {}
     for number, (run_id, record) in enumerate(records.items(), start=1):
@@ -107,7 +108,7 @@ def main(argv: list[str] | None = None) -> None:
         "command": command_line(["rescore", *(argv if argv is not None else [])]),
         "created": datetime.now(UTC).strftime("%Y-%m-%dT%H:%M:%SZ"),
         "metrics": sorted({name for values in metrics.values() for name in values}),
-        "versions": versions.of_run(),
+        "versions": scored_by,
         "seconds": round(time.perf_counter() - started, 1),
     }
     with_metrics(archive.folder, args.out, metrics, step)

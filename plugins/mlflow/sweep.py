@@ -42,12 +42,13 @@ def sweep_params(config: Any) -> dict[str, str]:
     return params
 
 
-def publish(client: Any, uri: str, parent_id: str, final: bool = False) -> str | None:
+def publish(client: Any, uri: str, parent_id: str, final: bool = False) -> Any:
     """Log the sweep's summary metrics and verdict on its parent run, from the jobs finished so
     far: from their final metrics alone while the sweep runs, with the benchmark section's
     full verdict at its end (``final``); ranked as the report ranks (the headline reads the
-    one value of gaitbench.analysis.ranking); returns the verdict sentence (None while no
-    job has finished)."""
+    one value of gaitbench.analysis.ranking); returns the answer, a
+    :class:`gaitbench.analysis.headline.Headline` (None while no job has finished). At the
+    end the parent's name carries the verdict."""
     from gaitbench_plugins.mlflow.store import MlflowRunStore
     from mlflow.entities import Metric, RunTag
 
@@ -80,8 +81,12 @@ def publish(client: Any, uri: str, parent_id: str, final: bool = False) -> str |
         RunTag(WINNER_TAG, answer.winner or "none detectable"),
         RunTag(RANKED_BY_TAG, answer.key),
     ]
+    if final:
+        name = client.get_run(parent_id).info.run_name.split(": ")[0]
+        said = f"{answer.winner} wins" if answer.winner else "no winner detectable"
+        tags.append(RunTag("mlflow.runName", f"{name}: {said} on {answer.problem}"))
     client.log_batch(parent_id, metrics=metrics, tags=tags)
-    return answer.sentence
+    return answer
 
 
 @hookimpl
@@ -130,9 +135,14 @@ def gaitbench_sweep_end(config: Any, stopped: str | None) -> None:
     failed = any(child.info.status != "FINISHED" for child in children)
     status = stopped or ("FAILED" if failed or not children else "FINISHED")
     try:
-        sentence = publish(client, uri, parent_id, final=True)
-        if sentence:
-            print(sentence.replace("**", ""))
+        answer = publish(client, uri, parent_id, final=True)
+        if answer is not None:
+            from rich.console import Console
+
+            from gaitbench.progress import answer_table
+
+            Console().print(answer_table(answer))
+            print(answer.sentence.replace("**", ""))
     finally:  # the parent never stays RUNNING, even if its summary cannot be written
         client.set_terminated(parent_id, status=status)
     print(runs_table_link(uri, parent.info.experiment_id))
