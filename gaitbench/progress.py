@@ -153,7 +153,7 @@ def final_rows(check, run_step: float) -> list[tuple[str, str]]:
 
 def answer_table(answer: Any) -> Table:
     """The sweep's answer per optimiser (a :class:`gaitbench.analysis.headline.Headline`), best
-    mean first: the ranked value's mean with its Eq. 4 95 % interval, the value as optimised
+    mean first: the ranked value's mean ± its Eq. 4 95 % interval, the mean as optimised
     beside it, the seeds that reached the goal, and the winner the family's tests support."""
     from gaitbench.analysis.ranking import AS_OPTIMISED, RANKING_NOUNS
 
@@ -163,18 +163,18 @@ def answer_table(answer: Any) -> Table:
         stats.setdefault(optimizer, {})[statistic] = value
     ranked = sorted(stats, key=lambda o: -stats[o].get("final_best_fitness_mean", -math.inf))
     beside = answer.key != AS_OPTIMISED
-    columns = ["optimiser", "seeds", f"{RANKING_NOUNS[answer.key]}, mean [95 % CI]"]
-    columns += ["as optimised, mean"] if beside else []
+    columns = ["optimiser", "seeds", f"{RANKING_NOUNS[answer.key]} ± 95 % CI"]
+    columns += ["as optimised"] if beside else []
     table = Table(*columns, "reached the goal", title=f"Problem {answer.problem}")
     for optimizer in ranked:
         row = stats[optimizer]
         seeds = int(row.get("seeds", 0))
+        mean = row.get("final_best_fitness_mean", math.nan)
+        high = row.get("final_best_fitness_ci_high", math.nan)
         cells = [
             optimizer + (" (winner)" if optimizer == answer.winner else ""),
             str(seeds),
-            f"{row.get('final_best_fitness_mean', math.nan):.3f} "
-            f"[{row.get('final_best_fitness_ci_low', math.nan):.3f}, "
-            f"{row.get('final_best_fitness_ci_high', math.nan):.3f}]",
+            f"{mean:.3f} ± {(high - mean):.3f}",
         ]
         cells += [f"{row.get('as_optimised_mean', math.nan):.3f}"] if beside else []
         success = row.get("success_rate", math.nan)

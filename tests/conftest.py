@@ -39,6 +39,48 @@ def run_cli(args, cwd: Path, timeout: float = 300, env: dict | None = None):
     )
 
 
+@pytest.fixture
+def cli_here(monkeypatch):
+    """The CLI in this process, for tests of what a command says and its exit status that are
+    not about processes: ``cli_here(args, cwd)`` returns a CompletedProcess as :func:`run_cli`
+    does, an exception that escapes the CLI printed as Python would print it. It saves the
+    interpreter's start and the imports (seconds) per call."""
+    import contextlib
+    import io
+    import signal
+    import traceback
+
+    from gaitbench import cli as gaitbench_cli
+
+    def run(args, cwd: Path, env: dict | None = None) -> subprocess.CompletedProcess:
+        with monkeypatch.context() as patch:
+            patch.chdir(cwd)
+            patch.setattr(sys, "argv", ["gaitbench", *args])
+            for key in ("MLFLOW_TRACKING_URI", "MLFLOW_RUN_ID", gaitbench_cli.LAUNCH_ID_ENV):
+                patch.delenv(key, raising=False)
+            for key, value in (env or {}).items():
+                patch.setenv(key, value)
+            handler = signal.getsignal(signal.SIGTERM)
+            out, err = io.StringIO(), io.StringIO()
+            status = 0
+            with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+                try:
+                    gaitbench_cli.main()
+                except SystemExit as stop:
+                    code = stop.code
+                    status = code if isinstance(code, int) else (0 if code is None else 1)
+                    if isinstance(code, str):
+                        print(code, file=sys.stderr)
+                except BaseException:  # noqa: BLE001 -- as the interpreter reports it
+                    traceback.print_exc()
+                    status = 1
+                finally:
+                    signal.signal(signal.SIGTERM, handler)
+        return subprocess.CompletedProcess(args, status, out.getvalue(), err.getvalue())
+
+    return run
+
+
 @pytest.fixture(scope="session", autouse=True)
 def signing_key_dir(tmp_path_factory) -> Path:
     """The checkpoint signing key of this test session's "user", never the real user's."""

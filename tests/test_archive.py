@@ -239,8 +239,8 @@ def test_verify_draws_the_same_runs_for_the_same_seed():
     assert drawn(ids, 50, 0) == sorted(ids)
 
 
-def test_verify_refuses_a_folder_that_is_no_archive(cli, tmp_path):
-    done = cli(["verify", str(tmp_path), "--runs", "2"], cwd=tmp_path)
+def test_verify_refuses_a_folder_that_is_no_archive(cli_here, tmp_path):
+    done = cli_here(["verify", str(tmp_path), "--runs", "2"], cwd=tmp_path)
     assert done.returncode == 2
     assert (
         done.stderr.strip()
@@ -429,8 +429,10 @@ def test_rescore_gives_an_archived_run_the_true_value_it_would_have_had(
     assert "Every ranking in this report is by the true value (`true/fitness`)" in text
 
 
-def test_rescore_refuses_a_key_that_does_not_score(cli, tmp_path):
-    done = cli(["rescore", str(tmp_path), "--out", str(tmp_path / "x"), "optimizer=ga2"], tmp_path)
+def test_rescore_refuses_a_key_that_does_not_score(cli_here, tmp_path):
+    done = cli_here(
+        ["rescore", str(tmp_path), "--out", str(tmp_path / "x"), "optimizer=ga2"], tmp_path
+    )
     assert done.returncode == 2
     assert done.stderr.strip() == (
         "gaitbench rescore: error: 'optimizer=ga2': give key=value of final.* or "

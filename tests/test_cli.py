@@ -16,16 +16,16 @@ from gaitbench.results import schema
 
 
 class TestComposition:
-    def test_help_lists_the_groups(self, cli, tmp_path):
+    def test_help_lists_the_groups(self, cli_here, tmp_path):
         """`--help` shows every plugin group."""
-        out = cli(["--help"], tmp_path)
+        out = cli_here(["--help"], tmp_path)
         assert out.returncode == 0, out.stderr
         for group in ("sim", "gait", "optimizer", "fitness", "tracker", "evaluator", "experiment"):
             assert f"{group}:" in out.stdout
 
-    def test_cfg_job_prints_the_composed_config(self, cli, tmp_path):
+    def test_cfg_job_prints_the_composed_config(self, cli_here, tmp_path):
         """`--cfg job` prints the defaults: Drake, poly_tfs, GA-4, Eq. 3 forward-signed."""
-        out = cli(["--cfg", "job"], tmp_path)
+        out = cli_here(["--cfg", "job"], tmp_path)
         assert out.returncode == 0, out.stderr
         for text in (
             "plugin: drake",
@@ -35,9 +35,9 @@ class TestComposition:
         ):
             assert text in out.stdout
 
-    def test_unknown_option_lists_the_valid_ones(self, cli, tmp_path):
+    def test_unknown_option_lists_the_valid_ones(self, cli_here, tmp_path):
         """`optimizer=ga9` fails and names the options that exist."""
-        out = cli(["optimizer=ga9"], tmp_path)
+        out = cli_here(["optimizer=ga9"], tmp_path)
         assert out.returncode != 0
         assert "ga9" in out.stderr and "ga4" in out.stderr
         assert "Traceback" not in out.stderr
@@ -51,9 +51,9 @@ class TestComposition:
         ],
         ids=" ".join,
     )
-    def test_unknown_flag_of_a_subcommand_is_one_line(self, cli, tmp_path, args):
+    def test_unknown_flag_of_a_subcommand_is_one_line(self, cli_here, tmp_path, args):
         """Exit 2 with one line naming the flag and where the usage is; nothing runs."""
-        out = cli(args, tmp_path)
+        out = cli_here(args, tmp_path)
         assert out.returncode == 2
         assert out.stdout == ""
         command = f"python -m gaitbench {args[0]}"
@@ -61,9 +61,9 @@ class TestComposition:
             f"{command}: error: unrecognized arguments: --nonsense (see {command} --help)"
         ]
 
-    def test_wrong_type_names_the_key(self, cli, tmp_path):
+    def test_wrong_type_names_the_key(self, cli_here, tmp_path):
         """`optimizer.pop_size=abc` fails Hydra's type check, naming the key."""
-        out = cli(["optimizer.pop_size=abc"], tmp_path)
+        out = cli_here(["optimizer.pop_size=abc"], tmp_path)
         assert out.returncode != 0
         assert "pop_size" in out.stderr
         assert "Traceback" not in out.stderr

@@ -287,9 +287,9 @@ class TestRefusedByTheCli:
         ],
         ids=lambda v: " ".join(v) if isinstance(v, list) else None,
     )
-    def test_bad_value(self, cli, tmp_path, unopened_store, overrides, fragments):
+    def test_bad_value(self, cli_here, tmp_path, unopened_store, overrides, fragments):
         """Exit 2, one line naming the key, the value and what is allowed; no MLflow run."""
-        out = cli([*TINY, *overrides, f"tracker.tracking_uri={unopened_store}"], tmp_path)
+        out = cli_here([*TINY, *overrides, f"tracker.tracking_uri={unopened_store}"], tmp_path)
         line = one_error_line(out)
         assert out.stderr.strip() == line, "nothing but the error line on stderr"
         for fragment in fragments:
@@ -306,19 +306,19 @@ class TestRefusedByTheCli:
         ],
     )
     def test_database_store_without_its_driver_names_the_package(
-        self, cli, tmp_path, uri, module, package
+        self, cli_here, tmp_path, uri, module, package
     ):
         """A database tracking URI whose driver is absent says what to pip install."""
         if importlib.util.find_spec(module) is not None:
             pytest.skip(f"{module} is installed here")
-        out = cli([*TINY, "evaluator=serial", f"tracker.tracking_uri={uri}"], tmp_path)
+        out = cli_here([*TINY, "evaluator=serial", f"tracker.tracking_uri={uri}"], tmp_path)
         line = one_error_line(out)
         assert "tracker.tracking_uri" in line and f"pip install {package}" in line
         assert "secret" not in line, "the password is not echoed"
 
     @pytest.mark.parametrize("names,values", [(86, 87), (87, 86)])
     def test_reference_whose_names_and_values_differ_in_number(
-        self, cli, tmp_path, unopened_store, names, values
+        self, cli_here, tmp_path, unopened_store, names, values
     ):
         """A reference JSON with 86 names and 87 values (or the reverse) says so."""
         from gaitbench import plugins
@@ -332,7 +332,7 @@ class TestRefusedByTheCli:
             "values": gait.reference().tolist()[:values],
         }
         path.write_text(json.dumps(kept))
-        out = cli(
+        out = cli_here(
             [*TINY, f"gait.reference={path}", f"tracker.tracking_uri={unopened_store}"], tmp_path
         )
         line = one_error_line(out)

@@ -102,8 +102,8 @@ def test_held_out_worlds_pair_runs_and_are_none_of_the_runs_own():
         ),
     ],
 )
-def test_a_bad_true_value_setting_is_refused_in_one_line(cli, tmp_path, store, override, line):
-    out = cli([override, f"tracker.tracking_uri={store}"], tmp_path)
+def test_a_bad_true_value_setting_is_refused_in_one_line(cli_here, tmp_path, store, override, line):
+    out = cli_here([override, f"tracker.tracking_uri={store}"], tmp_path)
     assert out.returncode == 2
     assert out.stderr.strip().splitlines() == [f"gaitbench: error: {line}"]
 

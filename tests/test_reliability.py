@@ -25,10 +25,10 @@ class TestBadInput:
             "sim.fall_height=0.5",
         ],
     )
-    def test_out_of_range_value_names_the_key(self, cli, tmp_path, unopened_store, override):
+    def test_out_of_range_value_names_the_key(self, cli_here, tmp_path, unopened_store, override):
         """An out-of-range value exits 2 with one line naming the whole key, the value and
         what is allowed, and creates no run."""
-        out = cli([override, f"tracker.tracking_uri={unopened_store}"], tmp_path)
+        out = cli_here([override, f"tracker.tracking_uri={unopened_store}"], tmp_path)
         assert out.returncode == 2, out.stderr[-2000:]
         (line,) = out.stderr.strip().splitlines()
         key, value = override.split("=")
@@ -485,7 +485,7 @@ class TestServerLoss:
 
 class TestBadChromosomeFiles:
     @pytest.mark.parametrize("problem", ["short", "nan", "missing"])
-    def test_bad_reference_file_is_named(self, cli, tmp_path, unopened_store, problem):
+    def test_bad_reference_file_is_named(self, cli_here, tmp_path, unopened_store, problem):
         """A reference chromosome file of the wrong length, with NaN, or absent: exit 2, named."""
         from gaitbench import plugins
         from gaitbench.config import compose
@@ -500,7 +500,9 @@ class TestBadChromosomeFiles:
         path = tmp_path / "reference.json"
         if problem != "missing":
             path.write_text(json.dumps({"names": names, "values": values}))
-        out = cli([f"gait.reference={path}", f"tracker.tracking_uri={unopened_store}"], tmp_path)
+        out = cli_here(
+            [f"gait.reference={path}", f"tracker.tracking_uri={unopened_store}"], tmp_path
+        )
         assert out.returncode == 2, out.stderr[-2000:]
         assert str(path) in out.stderr or "reference" in out.stderr
         assert "Traceback" not in out.stderr

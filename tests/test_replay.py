@@ -101,21 +101,21 @@ def test_replay_html_true_logs_the_page_with_every_run(cli, store, tmp_path):
     assert (tmp_path / "run" / "replay" / "replay.html").stat().st_size > 100_000
 
 
-def test_an_unknown_run_id_is_one_line_and_exit_2(cli, store, tmp_path):
+def test_an_unknown_run_id_is_one_line_and_exit_2(cli_here, store, tmp_path):
     """A mistyped run id: one line naming it, exit status 2, no traceback."""
     from mlflow.tracking import MlflowClient
 
     MlflowClient(tracking_uri=store).search_experiments()  # creates the store's tables
-    done = cli(["replay", "0123456789abcdef", "--tracking-uri", store], tmp_path)
+    done = cli_here(["replay", "0123456789abcdef", "--tracking-uri", store], tmp_path)
     assert done.returncode == 2
     assert done.stderr.strip().splitlines() == [
         "gaitbench replay: error: no run '0123456789abcdef' in this store"
     ]
 
 
-def test_a_missing_store_is_not_created(cli, tmp_path):
+def test_a_missing_store_is_not_created(cli_here, tmp_path):
     """A mistyped sqlite path is an error, not a new empty store."""
-    done = cli(["replay", "abc", "--tracking-uri", f"sqlite:///{tmp_path}/none.db"], tmp_path)
+    done = cli_here(["replay", "abc", "--tracking-uri", f"sqlite:///{tmp_path}/none.db"], tmp_path)
     assert done.returncode == 2 and "no MLflow store" in done.stderr
     assert not (tmp_path / "none.db").exists()
 

@@ -173,7 +173,7 @@ class TestOneRanking:
         ga2 = next(line for line in lines if "ga2" in line)
         ga4 = next(line for line in lines if "ga4" in line)
         assert lines.index(ga2) < lines.index(ga4), "the table is not in the ranking's order"
-        assert "ga2 (winner)" in ga2 and "0.725 [" in ga2 and "0.825" in ga2
+        assert "ga2 (winner)" in ga2 and "0.725 ± " in ga2 and "0.825" in ga2
         assert "0 of 6" in ga2
         assert "ga2 wins: the paired tests separate it from every other optimiser" in lines[-1]
 

@@ -260,8 +260,8 @@ def test_the_true_value_of_a_k_world_run_is_the_mean_over_held_out_worlds(tmp_pa
     assert best.world_outcomes == combine(episodes, "mean", 1.0).world_outcomes
 
 
-def test_cli_refuses_a_push_longer_than_the_episode_in_one_line(cli, tmp_path):
-    result = cli(["world=perturbed", "sim.max_seconds=2"], cwd=tmp_path)
+def test_cli_refuses_a_push_longer_than_the_episode_in_one_line(cli_here, tmp_path):
+    result = cli_here(["world=perturbed", "sim.max_seconds=2"], cwd=tmp_path)
     assert result.returncode == 2
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and "world.push_time=[1.0, 3.0]" in lines[0]
@@ -374,8 +374,8 @@ def test_robustness_map_at_the_end_of_a_run(cli, tmp_path, store):
         ("robustness.push_start=14.95", "robustness.push_start=14.95: the push ends at 15.05 s"),
     ],
 )
-def test_a_bad_robustness_grid_is_refused_in_one_line(cli, tmp_path, override, named):
-    result = cli([override, "robustness.at_end=true"], cwd=tmp_path)
+def test_a_bad_robustness_grid_is_refused_in_one_line(cli_here, tmp_path, override, named):
+    result = cli_here([override, "robustness.at_end=true"], cwd=tmp_path)
     assert result.returncode == 2
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and named in lines[0], result.stderr
@@ -390,8 +390,8 @@ def test_a_bad_robustness_grid_is_refused_in_one_line(cli, tmp_path, override, n
         (["--push-start=-1"], "--push-start=-1 is refused; allowed: >= 0"),
     ],
 )
-def test_the_robustness_command_refuses_a_bad_grid_in_one_line(cli, tmp_path, flags, named):
-    result = cli(["robustness", "0123abcd", *flags], cwd=tmp_path)
+def test_the_robustness_command_refuses_a_bad_grid_in_one_line(cli_here, tmp_path, flags, named):
+    result = cli_here(["robustness", "0123abcd", *flags], cwd=tmp_path)
     assert result.returncode == 2
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and named in lines[0], result.stderr
