@@ -8,6 +8,24 @@ theme:
   features:
     - navigation.sections
     - content.code.copy
+plugins:
+  - search
+  # docs/reference/api.md: gaitbench.api and gaitbench.testing from their docstrings
+  - mkdocstrings:
+      handlers:
+        python:
+          paths: [.]
+          options:
+            docstring_style: sphinx
+            members_order: source
+            show_source: false
+            show_root_heading: true
+            show_signature_annotations: true
+            separate_signature: true
+            heading_level: 2
+            # what `__all__` exports, no private helpers
+            filters: public
+            show_if_no_docstring: true
 markdown_extensions:
   - admonition
   - tables
@@ -39,6 +57,8 @@ nav:
   - When things go wrong: failures.md
   - Running on a Ray cluster: ray.md
   - Performance: performance.md
+  - Reference:
+      - API (gaitbench.api, gaitbench.testing): reference/api.md
   - Results:
       - Overview: results/README.md
       - The benchmark suite, verdict: results/suite/README.md
