@@ -3,6 +3,12 @@ site_description: Which optimiser really finds the better walking gait? A biped 
 docs_dir: docs
 site_dir: site
 strict: true
+# docs/_hooks/ holds the build's hooks, not pages
+exclude_docs: |
+  _hooks/
+hooks:
+  # reference/config.md: every option of every config group, composed at every build
+  - docs/_hooks/config_reference.py
 theme:
   name: material
   features:
@@ -58,6 +64,7 @@ nav:
   - Running on a Ray cluster: ray.md
   - Performance: performance.md
   - Reference:
+      - Configuration (every option and key): reference/config.md
       - API (gaitbench.api, gaitbench.testing): reference/api.md
   - Results:
       - Overview: results/README.md
