@@ -62,7 +62,7 @@ nav:
   - "Results archives: comparing against them": archive.md
   - When things go wrong: failures.md
   - Running on a Ray cluster: ray.md
-  - Performance: performance.md
+  - How fast, and how to make it faster: performance.md
   - Reference:
       - Configuration (every option and key): reference/config.md
       - API (gaitbench.api, gaitbench.testing): reference/api.md
@@ -78,3 +78,4 @@ nav:
       - Speed preset: results/speed/report.md
       - Robust gaits, nominal vs perturbed worlds: results/robust/README.md
       - Robust gaits bred in Drake, crosschecked in MuJoCo: results/robust_drake/README.md
+      - "Notes: performance measurements (dated)": results/notes/performance.md
