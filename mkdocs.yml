@@ -44,6 +44,7 @@ markdown_extensions:
       check_paths: true
 nav:
   - Getting started: index.md
+  - "Tutorial: from install to a cluster": tutorial.md
   - Concepts: architecture.md
   - The paper's model and our readings:
       - Gait model: gait-model.md
