@@ -25,6 +25,7 @@ from typing import Any
 
 from omegaconf import DictConfig, OmegaConf
 
+from gaitbench import api
 from gaitbench.checks import RANGE
 from gaitbench.config import CONFIG_MODULE, CONFIG_NAME, SCHEMA_SUFFIX, register_schemas
 
@@ -45,6 +46,24 @@ GROUP_SUMMARIES = {
     "world": "the worlds each evaluation's episodes run in",
     "problem": "what is optimised: initial distribution, box, fitness, budget and targets",
     "experiment": "presets that pin a whole protocol, sweep included",
+}
+
+#: The base config of each group in :mod:`gaitbench.api`: a key an option's schema leaves
+#: undescribed is described by its base, whose keys the core reads from every option.
+GROUP_BASES: dict[str, type] = {
+    "sim": api.SimulatorConfig,
+    "gait": api.GaitModelConfig,
+    "fitness": api.FitnessConfig,
+    "optimizer": api.OptimizerConfig,
+    "evaluator": api.EvaluatorConfig,
+    "tracker": api.TrackerConfig,
+}
+#: The keys every option of a group has, as gaitbench.api's ``SimulatorConfig.plugin`` and
+#: ``OptimizerConfig`` describe them.
+COMMON_KEYS = {
+    "plugin": "The registered name of the code that runs (`register(name, factory)`; "
+    "`python -m gaitbench plugins` lists them).",
+    "name": "Only a label: the MLflow tag `optimizer` and the report's rows.",
 }
 
 
@@ -233,6 +252,10 @@ def describe(cfg: DictConfig, path: str, value: Any, fallback: dict[str, str]) -
         field = fields[name]
         type_name = str(field.type)
         meaning = field_doc(schema, name)
+        if not meaning and parent_path in GROUP_BASES:
+            base = GROUP_BASES[parent_path]
+            meaning = field_doc(base, name) if name in base.__dataclass_fields__ else ""
+            meaning = meaning or COMMON_KEYS.get(name, "")
         if not meaning and type_name.startswith("dict"):
             meaning = f"a mapping without schema, passed on as is: {class_summary(schema)}"
         declared = field.metadata.get(RANGE)

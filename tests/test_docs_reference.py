@@ -113,3 +113,9 @@ class TestConfigReference:
         """Takes a key's type, declared range and meaning from its schema field."""
         row = next(line for line in page.splitlines() if line.startswith("| `budget.evaluations`"))
         assert "int or None" in row and "null or >= 1" in row and "Evaluations asked for" in row
+
+    def test_describes_a_shared_key_from_the_groups_base_config(self, page: str) -> None:
+        """Describes a key the option's schema leaves bare by the group's base in gaitbench.api."""
+        drake = page.split("### sim=drake", 1)[1].split("### ", 1)[0]
+        row = next(line for line in drake.splitlines() if line.startswith("| `sim.max_seconds`"))
+        assert "time limit" in row
