@@ -22,6 +22,9 @@ plugins:
         python:
           paths: [.]
           options:
+            # reST roles (:class:`X`) as inline code
+            extensions:
+              - docs/_hooks/griffe_roles.py
             docstring_style: sphinx
             members_order: source
             show_source: false

@@ -253,9 +253,7 @@ def describe(cfg: DictConfig, path: str, value: Any, fallback: dict[str, str]) -
         type_name = str(field.type)
         meaning = field_doc(schema, name)
         if not meaning and parent_path in GROUP_BASES:
-            base = GROUP_BASES[parent_path]
-            meaning = field_doc(base, name) if name in base.__dataclass_fields__ else ""
-            meaning = meaning or COMMON_KEYS.get(name, "")
+            meaning = field_doc(GROUP_BASES[parent_path], name) or COMMON_KEYS.get(name, "")
         if not meaning and type_name.startswith("dict"):
             meaning = f"a mapping without schema, passed on as is: {class_summary(schema)}"
         declared = field.metadata.get(RANGE)
@@ -317,6 +315,8 @@ def compose_all() -> list[Option]:
 
 def compose_option(loader: Any, compose: Any, group: str, name: str) -> Option:
     """One option, composed as ``python -m gaitbench <group>=<name>`` would."""
+    # The option's own config, defaults list and package header, as Hydra's loader reads them
+    # (its ``repository``: Hydra 1.3's ConfigLoaderImpl; pyproject.toml holds hydra-core < 1.4).
     loaded = loader.repository.load_config(f"{group}/{name}")
     text = option_file(group, name)
     is_global = (loaded.header or {}).get("package") == "_global_"

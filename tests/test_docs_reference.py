@@ -50,7 +50,7 @@ def composed() -> Iterator[dict[str, Any]]:
     GlobalHydra.instance().clear()
     configs: dict[str, Any] = {}
     with initialize_config_module(config_module=CONFIG_MODULE, version_base="1.3"):
-        loader = GlobalHydra.instance().config_loader()
+        loader: Any = GlobalHydra.instance().config_loader()  # its `repository` below
         configs[""] = compose(config_name=CONFIG_NAME)
         configs["groups"] = sorted(g for g in loader.list_groups("") if g != "hydra")
         for group in configs["groups"]:
