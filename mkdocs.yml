@@ -35,8 +35,12 @@ plugins:
             # what `__all__` exports, no private helpers
             filters: public
             show_if_no_docstring: true
+extra_css:
+  - stylesheets/extra.css
 markdown_extensions:
   - admonition
+  # reference/config.md's tables sit in a <div class="config-reference" markdown>
+  - md_in_html
   - tables
   - toc:
       permalink: true

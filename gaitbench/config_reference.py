@@ -434,4 +434,6 @@ def markdown(options: list[Option] | None = None) -> str:
             if option.selects:
                 lines += ["", "Selects " + ", ".join(f"`{s}`" for s in option.selects) + "."]
             lines += ["", *table(option.keys), ""]
-    return "\n".join(lines)
+    # The tables in a block the site's stylesheet knows (keys on one line: md_in_html).
+    body = "\n".join(lines[1:])
+    return f'{lines[0]}\n\n<div class="config-reference" markdown>\n{body}\n</div>\n'
