@@ -3,13 +3,44 @@ site_description: Which optimiser really finds the better walking gait? A biped 
 docs_dir: docs
 site_dir: site
 strict: true
+# docs/_hooks/ holds the build's hooks, not pages
+exclude_docs: |
+  _hooks/
+hooks:
+  # reference/config.md: every option of every config group, composed at every build
+  - docs/_hooks/config_reference.py
 theme:
   name: material
   features:
     - navigation.sections
     - content.code.copy
+plugins:
+  - search
+  # docs/reference/api.md: gaitbench.api and gaitbench.testing from their docstrings
+  - mkdocstrings:
+      handlers:
+        python:
+          paths: [.]
+          options:
+            # reST roles (:class:`X`) as inline code
+            extensions:
+              - docs/_hooks/griffe_roles.py
+            docstring_style: sphinx
+            members_order: source
+            show_source: false
+            show_root_heading: true
+            show_signature_annotations: true
+            separate_signature: true
+            heading_level: 2
+            # what `__all__` exports, no private helpers
+            filters: public
+            show_if_no_docstring: true
+extra_css:
+  - stylesheets/extra.css
 markdown_extensions:
   - admonition
+  # reference/config.md's tables sit in a <div class="config-reference" markdown>
+  - md_in_html
   - tables
   - toc:
       permalink: true
@@ -20,6 +51,7 @@ markdown_extensions:
       check_paths: true
 nav:
   - Getting started: index.md
+  - "Tutorial: from install to a cluster": tutorial.md
   - Concepts: architecture.md
   - The paper's model and our readings:
       - Gait model: gait-model.md
@@ -38,7 +70,10 @@ nav:
   - "Results archives: comparing against them": archive.md
   - When things go wrong: failures.md
   - Running on a Ray cluster: ray.md
-  - Performance: performance.md
+  - How fast, and how to make it faster: performance.md
+  - Reference:
+      - Configuration (every option and key): reference/config.md
+      - API (gaitbench.api, gaitbench.testing): reference/api.md
   - Results:
       - Overview: results/README.md
       - The benchmark suite, verdict: results/suite/README.md
@@ -51,3 +86,4 @@ nav:
       - Speed preset: results/speed/report.md
       - Robust gaits, nominal vs perturbed worlds: results/robust/README.md
       - Robust gaits bred in Drake, crosschecked in MuJoCo: results/robust_drake/README.md
+      - "Notes: performance measurements (dated)": results/notes/performance.md
