@@ -39,6 +39,16 @@ def run_cli(args, cwd: Path, timeout: float = 300, env: dict | None = None):
     )
 
 
+def forget_hydra() -> None:
+    """Clear what a Hydra app leaves in its process (its global config search path and the
+    job's ``HydraConfig``), so the next test's code runs as in a fresh process."""
+    from hydra.core.global_hydra import GlobalHydra
+    from hydra.core.hydra_config import HydraConfig
+
+    GlobalHydra.instance().clear()
+    HydraConfig.instance().cfg = None
+
+
 @pytest.fixture
 def cli_here(monkeypatch):
     """The CLI in this process, for tests of what a command says and its exit status that are
@@ -76,6 +86,7 @@ def cli_here(monkeypatch):
                     status = 1
                 finally:
                     signal.signal(signal.SIGTERM, handler)
+                    forget_hydra()
         return subprocess.CompletedProcess(args, status, out.getvalue(), err.getvalue())
 
     return run

@@ -89,6 +89,7 @@ def test_truncated_files_are_named(user, tmp_path, cut, message):
         checkpoint.load(path)
 
 
+@pytest.mark.slow
 def test_concurrent_first_use_agrees_on_one_key(user, tmp_path):
     """Four processes creating the key at once all end up signing with the same key."""
     code = "from gaitbench import checkpoint; print(checkpoint.key_id(checkpoint.own_key()))"

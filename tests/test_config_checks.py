@@ -533,6 +533,7 @@ def sites(tmp_path_factory) -> dict[str, Path]:
     return found
 
 
+@pytest.mark.slow
 class TestThirdPartyPlugins:
     @pytest.mark.parametrize(
         "name,fragments,listed,absent",

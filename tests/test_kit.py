@@ -298,6 +298,7 @@ def test_help_offers_options_not_schemas(cli, tmp_path):
     assert "optimizer: " in out.stdout and "ga4" in out.stdout
 
 
+@pytest.mark.slow
 def test_plugins_check_is_clean_on_this_install(cli, tmp_path):
     out = cli(["plugins", "--check"], tmp_path, timeout=600)
     assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
@@ -377,6 +378,7 @@ TWIN = """\
 """
 
 
+@pytest.mark.slow
 def test_plugins_check_names_both_packages_of_a_clash_and_an_unmarked_hook(cli, tmp_path):
     sites = [
         install(package(tmp_path / f"src-{n}", n, TWIN), tmp_path / f"site-{n}") for n in ("a", "b")
@@ -392,6 +394,7 @@ def test_plugins_check_names_both_packages_of_a_clash_and_an_unmarked_hook(cli, 
     assert "ok   optimizer=twin" in out.stdout
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kind", ["optimizer", "fitness", "simulator", "gait_model"])
 def test_new_plugin_installs_lists_and_passes_its_own_tests(cli, tmp_path, kind):
     name = f"my_{kind}"

@@ -168,6 +168,7 @@ class TestEpisodes:
         assert episode.termination == "failed" and "NaN" in episode.failure
 
 
+@pytest.mark.slow
 class TestCrosscheck:
     def test_crosscheck_logs_the_transfer_gap_to_the_run(self, cli, tmp_path, store):
         """A real run, then ``crosscheck <run id> sim=mujoco`` logs metrics and a JSON."""

@@ -109,6 +109,7 @@ def third_party_site(tmp_path_factory) -> Path:
     return target
 
 
+@pytest.mark.slow
 class TestThirdPartyPlugin:
     def test_listed_with_its_distribution(self, cli, third_party_site, tmp_path):
         """`gaitbench plugins` lists the fitness function of the installed package and its name."""

@@ -6,9 +6,12 @@ import importlib.util
 import json
 from pathlib import Path
 
+import pytest
+
 SCRIPT = Path(__file__).parents[1] / "benchmarks" / "step_convergence.py"
 
 
+@pytest.mark.slow
 def test_a_stored_runs_best_gait_at_two_steps_in_its_held_out_worlds(cli, tmp_path, store):
     run = cli(
         [

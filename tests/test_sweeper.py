@@ -6,6 +6,7 @@ import pytest
 from omegaconf import OmegaConf
 
 
+@pytest.mark.slow
 def test_a_bad_later_job_stops_the_sweep_before_the_first_job(cli, quick, tmp_path, store):
     """Validation of the whole batch is kept: no job folder, exit status non-zero."""
     out = cli(

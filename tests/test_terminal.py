@@ -38,6 +38,7 @@ def test_the_summary_of_a_run(cli, quick, tmp_path, store):
     assert "true value (2 worlds at 1 ms)" in text and " as optimised at 8 ms" in text
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("verbose", [False, True])
 def test_mlflow_info_lines_only_with_sim_verbose(cli, tmp_path, store, verbose):
     """A sweep opens a fresh store (its first job is then refused, which keeps this short):

@@ -296,6 +296,7 @@ ROBUSTNESS_FILES = {
 }
 
 
+@pytest.mark.slow
 def test_robustness_command_maps_a_real_run(cli, tmp_path, store):
     """A real MuJoCo run, then ``robustness <run id>`` on a small grid: the CSV, both figures
     and the survival metrics are logged to the run, the nominal cell is the run's own episode,
