@@ -15,9 +15,9 @@ from omegaconf import MISSING, DictConfig
 
 from gaitbench.analysis.robustness import RobustnessConfig
 from gaitbench.checks import ranged
+from gaitbench.plugins import CONFIG_MODULE
 from gaitbench.world import HeldOutConfig, WorldConfig
 
-CONFIG_MODULE = "gaitbench_conf"
 CONFIG_NAME = "config"
 
 

@@ -20,9 +20,11 @@ from typing import Any
 import pluggy
 
 from gaitbench import __version__, hookspecs
-from gaitbench.config import CONFIG_MODULE
 
 ENTRY_POINT_GROUP = "gaitbench"
+#: The package of gaitbench's own config options (``conf/`` in the checkout): the options a
+#: plugin's may not shadow, and where Hydra composes from (:mod:`gaitbench.config`).
+CONFIG_MODULE = "gaitbench_conf"
 
 #: Registry kind -> the registration hook that fills it.
 KINDS: dict[str, str] = {

@@ -15,8 +15,10 @@ import pytest
 from gaitbench.analysis import benchmark as bm
 from gaitbench.analysis import report, section
 from gaitbench.analysis import stats as report_stats
+from gaitbench.analysis.data import collect
 from gaitbench.analysis.paper import PAPER_TABLE3
 from gaitbench.analysis.runs import problem_run
+from gaitbench.analysis.writer import write_report
 from gaitbench.results import schema
 from gaitbench.results.schema import RunRecord
 
@@ -92,7 +94,7 @@ def data(store):
     from gaitbench.results.store import command_store
 
     uri, _ = store
-    return report.collect(command_store(None, uri), "bench")
+    return collect(command_store(None, uri), "bench")
 
 
 @pytest.fixture(scope="module")
@@ -201,7 +203,7 @@ def test_verdict_claims_only_what_its_family_supports(bench):
 
 
 def test_report_shows_the_benchmark_section(data, tmp_path):
-    paths = report.write_report(data, tmp_path)
+    paths = write_report(data, tmp_path)
     markdown = paths["markdown"].read_text()
     assert markdown.index("## Benchmark: verdict") < markdown.index("## Table 3")
     ert = _table(markdown, "## Fixed target: ERT on paper")

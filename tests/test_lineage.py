@@ -305,7 +305,8 @@ def test_analysis_on_a_hand_made_table():
 
 def test_lineage_sections_in_the_report(runs, tmp_path):
     """The report of the runs above has the three sections with numbers from their files."""
-    from gaitbench.analysis.report import collect, write_report
+    from gaitbench.analysis.data import collect
+    from gaitbench.analysis.writer import write_report
 
     folder = Path(runs["ga4"][0].output_dir).parent
     data = collect(command_store("mlflow", f"sqlite:///{folder}/mlflow.db"), "gaitbench")

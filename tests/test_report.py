@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from gaitbench import versions
-from gaitbench.analysis.report import collect, write_report
+from gaitbench.analysis.data import collect
 from gaitbench.analysis.stats import (
     confidence_interval,
     ecdf,
@@ -28,6 +28,7 @@ from gaitbench.analysis.stats import (
     median_iqr,
     vargha_delaney_a,
 )
+from gaitbench.analysis.writer import write_report
 from gaitbench.commands import report
 from gaitbench.evaluation import Evaluation
 from gaitbench.results import schema

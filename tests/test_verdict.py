@@ -16,8 +16,10 @@ import pytest
 
 from gaitbench.analysis import benchmark as bm
 from gaitbench.analysis import report, section
+from gaitbench.analysis.data import collect
 from gaitbench.analysis.headline import headline
 from gaitbench.analysis.stats import share_interval
+from gaitbench.analysis.writer import write_report
 from gaitbench.commands import report as report_command
 from gaitbench.results import schema
 
@@ -47,7 +49,7 @@ def _table(markdown: str, heading: str) -> dict[str, list[str]]:
 def _data(uri: str, experiment: str) -> report.ReportData:
     from gaitbench.results.store import command_store
 
-    return report.collect(command_store(None, uri), experiment)
+    return collect(command_store(None, uri), experiment)
 
 
 @pytest.fixture(scope="module")
@@ -113,7 +115,7 @@ class TestOneRanking:
         headline, the bold row and the count of changes all read the faithful value."""
         uri, _ = store
         data = _data(uri, "faithful")
-        paths = report.write_report(data, tmp_path)
+        paths = write_report(data, tmp_path)
         markdown = paths["markdown"].read_text()
         assert (
             "Every ranking in this report is by the final re-evaluation's faithful value "
@@ -183,7 +185,7 @@ class TestProtocols:
 
     def test_two_gait_models_are_two_sections(self, store, tmp_path):
         uri, _ = store
-        markdown = report.write_report(_data(uri, "gaits"), tmp_path)["markdown"].read_text()
+        markdown = write_report(_data(uri, "gaits"), tmp_path)["markdown"].read_text()
         assert "**paper [gait model poly_tfs]**: problem `paper`, gait model `poly_tfs`" in markdown
         assert "**paper [gait model cpg]**: problem `paper`, gait model `cpg`" in markdown
         assert "The 2 protocols are never pooled" in markdown

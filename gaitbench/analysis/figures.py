@@ -21,7 +21,7 @@ from gaitbench.analysis.stats import (
 from gaitbench.results import schema
 
 if TYPE_CHECKING:
-    from gaitbench.analysis.report import ReportData
+    from gaitbench.analysis.data import ReportData
 
 #: The four curves of Fig. 5 (:data:`gaitbench.results.schema.CURVES`), with their styles.
 CURVES = {

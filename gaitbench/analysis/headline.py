@@ -21,7 +21,7 @@ from gaitbench.analysis.stats import confidence_interval, median_iqr
 from gaitbench.results import schema
 
 if TYPE_CHECKING:
-    from gaitbench.analysis.report import ReportData
+    from gaitbench.analysis.data import ReportData
     from gaitbench.analysis.section import Benchmark
 
 

@@ -31,7 +31,7 @@ from gaitbench.analysis.stats import confidence_interval, curve_interval, share_
 from gaitbench.lineage import CLONE, CROSSOVER, MUTATED, LineageTable
 
 if TYPE_CHECKING:
-    from gaitbench.analysis.report import ReportData
+    from gaitbench.analysis.data import ReportData
 
 #: Operator classes in the order tables list them; baselines' origins follow.
 OPERATORS = (CROSSOVER, MUTATED, CLONE, "de_trial", "sampled", "unknown")

@@ -1,40 +1,32 @@
-"""The comparison report: Table 3, Fig. 5 and Fig. 6 of Salehi et al. (2018), and what they omit.
+"""The comparison report's tables and prose: Table 3, Fig. 5 and Fig. 6 of Salehi et al. (2018),
+and what they omit.
 
-:class:`ReportData` is a sweep as a run store reads it back (``gaitbench.results.schema.Sweep``);
-this module turns it into the report's tables and prose, with the statistics of
-:mod:`.stats`, the figures of :mod:`.figures`, the paper's numbers of :mod:`.paper` and the
-benchmark section of :mod:`.section`; :mod:`.document` writes it as Markdown and HTML. The
-command (``python -m gaitbench report``) is :mod:`gaitbench.commands.report`. See docs/report.md.
+This module turns a :class:`~gaitbench.analysis.data.ReportData` into the report's tables and
+prose, with the statistics of :mod:`.stats`, the paper's numbers of :mod:`.paper` and the
+rankings of :mod:`.ranking`; :mod:`.writer` puts them together with the figures and the
+benchmark section, and :mod:`.document` writes the result as Markdown and HTML. The command
+(``python -m gaitbench report``) is :mod:`gaitbench.commands.report`. See docs/report.md.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from gaitbench import versions
+from gaitbench.analysis.data import ReportData, is_paper_protocol
 from gaitbench.analysis.document import (
     DASH,
     Block,
     Figure,
     Table,
     _fmt,
-    _html,
-    _markdown,
     _pm,
     _seconds,
-)
-from gaitbench.analysis.figures import (
-    plot_anytime,
-    plot_distributions,
-    plot_ecdf,
-    plot_fig5,
-    plot_fig6,
 )
 from gaitbench.analysis.paper import (
     PAPER_EPISODE_SECONDS,
@@ -49,12 +41,6 @@ from gaitbench.analysis.paper import (
 )
 from gaitbench.analysis.ranking import (
     AS_OPTIMISED,
-    Protocol,
-    labels,
-    order,
-    ranking_change,
-    ranking_key,
-    ranking_line,
     split,
 )
 from gaitbench.analysis.stats import (
@@ -66,119 +52,13 @@ from gaitbench.analysis.stats import (
     median_iqr,
 )
 from gaitbench.results import schema
-from gaitbench.results.schema import RunRecord, Sweep
-from gaitbench.results.store import RunStore
-
-if TYPE_CHECKING:
-    from gaitbench.analysis.section import Benchmark
+from gaitbench.results.schema import RunRecord
 
 #: Where the report goes inside the reported run's artifacts.
 ARTIFACT_PATH = schema.REPORT_DIR
-#: The paper's gait model (its Eq. 1 polynomials and TFS), the one its Webots numbers used.
-PAPER_GAIT = "poly_tfs"
 
 
-@dataclass
-class ReportData(Sweep):
-    """Everything the report shows: the sweep, read once from the run store."""
-
-    #: The value every ranking reads, fixed for the whole report (its protocol sections
-    #: included); None: chosen from the runs (gaitbench.analysis.ranking.ranking_key).
-    ranked_by: str | None = None
-
-    @classmethod
-    def of(cls, sweep: Sweep) -> ReportData:
-        return cls(**{f.name: getattr(sweep, f.name) for f in fields(Sweep)})
-
-    @property
-    def key(self) -> str:
-        return self.ranked_by or ranking_key(self.runs)
-
-    def groups(self) -> dict[str, list[RunRecord]]:
-        """Runs by optimiser, best mean ranked value first (ties: the paper's GA-1..GA-4, then
-        the rest alphabetically)."""
-        groups: dict[str, list[RunRecord]] = {}
-        for record in self.runs:
-            groups.setdefault(record.optimizer, []).append(record)
-        for records in groups.values():
-            records.sort(key=lambda r: (not r.seed.lstrip("-").isdigit(), _int_or(r.seed), r.seed))
-        named = dict(sorted(groups.items(), key=lambda item: (paper_key(item[0]) is None, item[0])))
-        means = {name: _mean(records, self.key) for name, records in named.items()}
-        return {name: named[name] for name in order(means)}
-
-    def sections(self) -> dict[str, ReportData]:
-        """The report's runs split by protocol (gaitbench.analysis.ranking.Protocol), each
-        section by its name, the paper's protocol first; one section for a single protocol."""
-        from dataclasses import replace
-
-        parts = split(self.runs)
-        names = labels(list(parts))
-        chosen = sorted(parts, key=lambda p: (not is_paper_protocol(p), names[p]))
-        return {names[p]: replace(self, runs=parts[p], ranked_by=self.key) for p in chosen}
-
-
-def _mean(records: Sequence[RunRecord], key: str) -> float:
-    values = np.array([r.metric(key) for r in records], dtype=float)
-    values = values[np.isfinite(values)]
-    return float(values.mean()) if values.size else math.nan
-
-
-def is_paper_protocol(protocol: Protocol) -> bool:
-    """The paper's protocol, the only one its Webots columns belong beside: the ``paper``
-    problem (or a run logged before problems, on Eq. 3), the paper's gait model (or none
-    recorded) and Eq. 3 fitness."""
-    from gaitbench.analysis.runs import PAPER_PROBLEM
-
-    problem = protocol.problem in (PAPER_PROBLEM, protocol.fitness)
-    return problem and protocol.gait in ("", PAPER_GAIT) and uses_eq3([protocol.fitness])
-
-
-def collect(store: RunStore, target: str) -> ReportData:
-    """The sweep ``target`` names (see :meth:`RunStore.sweep`), for the report."""
-    return ReportData.of(store.sweep(target))
-
-
-def collect_many(store: RunStore, targets: Sequence[str]) -> ReportData:
-    """Several sweeps of one store as one report's runs: runs with the same problem and seed
-    pair across sweeps (a later sweep adds optimisers to an earlier one's seeds). Raises
-    :class:`StoreError` if two sweeps hold the same (problem, optimiser, seed)."""
-    from dataclasses import replace
-
-    from gaitbench.analysis.runs import problem_name
-    from gaitbench.results.store import StoreError
-
-    parts = [collect(store, target) for target in targets]
-    if len(parts) == 1:
-        return parts[0]
-    seen: dict[tuple[str, str, str], str] = {}
-    for part in parts:
-        for record in part.runs:
-            key = (problem_name(record), record.optimizer, record.seed)
-            if key in seen:
-                raise StoreError(
-                    f"runs {seen[key]} and {record.run_id} are both {key[1]} seed {key[2]} on "
-                    f"{key[0]}: report those sweeps separately"
-                )
-            seen[key] = record.run_id
-    return replace(
-        parts[0],
-        target=" + ".join(targets),
-        parent_id=None,
-        runs=[r for part in parts for r in part.runs],
-        skipped=[s for part in parts for s in part.skipped],
-        sweep_seconds=sum(part.sweep_seconds for part in parts),
-        parents=[p.parent_id for p in parts if p.parent_id],
-    )
-
-
-def _int_or(text: str) -> int:
-    try:
-        return int(text)
-    except ValueError:
-        return 0
-
-
-def _distinct(values: Sequence[str]) -> str:
+def distinct(values: Sequence[str]) -> str:
     return ", ".join(dict.fromkeys(values))
 
 
@@ -221,8 +101,8 @@ def table3(data: ReportData, threshold: float = THRESHOLD, paper: bool = True) -
         rows.append(
             Table3Row(
                 optimizer=name,
-                pop_size=_distinct([r.pop_size for r in records]),
-                generations=_distinct([r.generations for r in records]),
+                pop_size=distinct([r.pop_size for r in records]),
+                generations=distinct([r.generations for r in records]),
                 repetitions=len(records),
                 mean=mean,
                 half_width=half,
@@ -477,10 +357,10 @@ def _final_table(data: ReportData) -> Table:
     fast_rank = {row[0]: rank for rank, row in enumerate(sorted(rows, key=lambda r: -r[2]), 1)}
     body = []
     for rank, (name, checked, _, _) in enumerate(rows, 1):
-        steps = _distinct(
+        steps = distinct(
             [f"{float(r.params.get('sim.time_step', 'nan')) * 1e3:g}" for r in checked]
         )
-        finals = _distinct([f"{r.metric(schema.FINAL_TIME_STEP) * 1e3:g}" for r in checked])
+        finals = distinct([f"{r.metric(schema.FINAL_TIME_STEP) * 1e3:g}" for r in checked])
         body.append(
             [
                 name,
@@ -588,7 +468,7 @@ def title(data: ReportData) -> str:
     from gaitbench.analysis.runs import problem_name
 
     experiment = data.experiment or f"experiment {data.experiment_id}"
-    problems = _distinct([problem_name(r) for r in data.runs])
+    problems = distinct([problem_name(r) for r in data.runs])
     start = min((r.start_ms for r in data.runs), default=0) / 1000
     day = datetime.fromtimestamp(start, UTC).strftime("%Y-%m-%d")
     return f"gaitbench report: {experiment}, problem {problems}, {day}"
@@ -599,16 +479,16 @@ def protocol_difference(data: ReportData) -> str | None:
     runs of Table 3 did not follow, as a sentence; None if they followed it."""
     runs = _paper_problem(data)
     groups = runs.groups()
-    pops = _distinct([r.pop_size for r in runs.runs])
-    generations = _distinct([r.generations for r in runs.runs])
-    seconds = _distinct(
+    pops = distinct([r.pop_size for r in runs.runs])
+    generations = distinct([r.generations for r in runs.runs])
+    seconds = distinct(
         [
             f"{float(r.params['sim.max_seconds']):g}"
             for r in runs.runs
             if "sim.max_seconds" in r.params
         ]
     )
-    repetitions = _distinct([str(len(records)) for records in groups.values()])
+    repetitions = distinct([str(len(records)) for records in groups.values()])
     ours = (pops, generations, seconds or str(PAPER_EPISODE_SECONDS), repetitions)
     paper = (
         str(PAPER_POP_SIZE),
@@ -660,79 +540,7 @@ def _same(ours: str, paper: str) -> bool:
         return False
 
 
-def _header_blocks(
-    data: ReportData, bench: Benchmark, verdict: str, sections: dict[str, ReportData]
-) -> list[Block]:
-    """Title, verdict, warnings, what the runs are, the one ranking and its protocols."""
-    fitnesses = sorted({r.fitness for r in data.runs})
-    if data.parent_id:
-        logged = f"parent run `{data.parent_id}`"
-    elif data.parents:
-        logged = "parent runs " + ", ".join(f"`{parent}`" for parent in data.parents)
-    else:
-        logged = "no run (experiment report)"
-    blocks: list[Block] = [("h1", title(data))]
-    if verdict:
-        blocks.append(("verdict", verdict))
-    difference = protocol_difference(data)
-    if difference:
-        blocks.append(("warning", difference[0].upper() + difference[1:]))
-    mixed = version_difference(data)
-    if mixed:
-        blocks.append(("warning", mixed))
-    blocks += [
-        (
-            "p",
-            f"Sweep `{data.target}`. Tracking URI `{data.location}`, experiment "
-            f"`{data.experiment_id}`, report "
-            f"logged to {logged}. {len(data.runs)} finished runs: "
-            + "; ".join(
-                (f"{name}: " if len(sections) > 1 else "")
-                + ", ".join(
-                    f"**{n}** seeds {', '.join(r.seed for r in rs)}"
-                    for n, rs in part.groups().items()
-                )
-                for name, part in sections.items()
-            )
-            + f". Fitness `{', '.join(fitnesses)}`, simulator "
-            f"`{_distinct([r.sim for r in data.runs])}`, commit "
-            f"`{_distinct([r.commit[:12] for r in data.runs])}`. "
-            f"Wall time of the sweep: {_seconds(data.sweep_seconds)}. {versions_line(data)}",
-        ),
-    ]
-    key = bench.key
-    change = ranking_change([section.groups() for section in sections.values()], key)
-    text = f"**Ranking:** {ranking_line(data.runs, key)} {change.sentence(key)}".strip()
-    if key != AS_OPTIMISED and bench.winners:
-        changed = sum(ranked != optimised for ranked, optimised in bench.winners.values())
-        text += (
-            f" The tested winner (paired Wilcoxon, Holm over every protocol's pairs, the same "
-            f"family for either value) changes on {changed} of {len(bench.winners)} protocols."
-        )
-    blocks.append(("p", text))
-    listed = "; ".join(
-        f"**{name}**: {split(section.runs).popitem()[0].describe()}"
-        for name, section in sections.items()
-    )
-    count = len(sections)
-    blocks.append(
-        (
-            "p",
-            f"**Protocols:** {listed}."
-            + (
-                f" The {count} protocols are never pooled: each table below is one protocol's."
-                if count > 1
-                else ""
-            ),
-        )
-    )
-    if data.skipped:
-        listed = ", ".join(f"`{run_id}` ({status})" for run_id, status in data.skipped)
-        blocks.append(("p", f"Left out because they did not finish: {listed}."))
-    return blocks
-
-
-def _section_blocks(
+def protocol_blocks(
     name: str,
     data: ReportData,
     figures: dict[str, Path],
@@ -889,59 +697,3 @@ def _section_blocks(
         ("table", _wall_table(data)),
     ]
     return blocks
-
-
-def _section_figures(data: ReportData, folder: Path, suffix: str) -> dict[str, Path]:
-    """One protocol's figures; ``suffix`` keeps the names of several sections apart."""
-    paper = is_paper_protocol(split(data.runs).popitem()[0])
-    figures = {
-        "fig5": plot_fig5(data, folder / f"fig5_convergence{suffix}.png"),
-        "fig6": plot_fig6(data, folder / f"fig6_best_fitness{suffix}.png", paper=paper),
-        "anytime": plot_anytime(data, folder / f"anytime{suffix}.png"),
-        "distributions": plot_distributions(data, folder / f"generation_distributions{suffix}.png"),
-    }
-    ecdf = plot_ecdf(data, folder / f"ecdf_goal{suffix}.png")
-    if ecdf is not None:
-        figures["ecdf"] = ecdf
-    return figures
-
-
-def _slug(name: str) -> str:
-    import re
-
-    return "_" + re.sub(r"[^\w.-]+", "_", name).strip("_")
-
-
-def write_report(data: ReportData, out_dir: Path, family: str = "all") -> dict[str, Path]:
-    """Write report.md, report.html and figures/*.png into ``out_dir``; return every path.
-    ``family``: the tests' family (gaitbench.analysis.benchmark.FAMILIES)."""
-    from dataclasses import replace
-
-    from gaitbench.analysis import lineage, section
-    from gaitbench.analysis.headline import headline, supported_winner
-
-    out_dir = Path(out_dir)
-    figures_dir = out_dir / "figures"
-    bench = section.analyse(data, family=family)
-    data = replace(data, ranked_by=bench.key)
-    sections = data.sections()
-    first = next(iter(sections.values()), data)
-    lineages = lineage.analyse(first, data)
-    figures = {**section.plot(bench, figures_dir), **lineage.plot(lineages, figures_dir)}
-    answer = headline(data, bench)
-    blocks = _header_blocks(data, bench, answer.sentence, sections)
-    blocks += section.blocks(bench, figures)
-    several = len(sections) > 1
-    for index, (name, part) in enumerate(sections.items()):
-        found = _section_figures(part, figures_dir, _slug(name) if index else "")
-        suffix = _slug(name) if index else ""
-        figures.update({f"{key}{suffix}": path for key, path in found.items()})
-        winner = supported_winner(bench, name, part)
-        after = lineage.blocks(lineages, figures) if not index else ()
-        blocks += _section_blocks(name, part, found, winner, after, heading=several)
-    markdown = out_dir / "report.md"
-    text = _markdown(blocks, out_dir)
-    markdown.write_text(text)
-    page = out_dir / "report.html"
-    page.write_text(_html(text, title(data), out_dir))
-    return {"markdown": markdown, "html": page, **figures}

@@ -65,7 +65,7 @@ def collect_sweep(
     """``(store, sweep)``: the store ``--tracker``/``--tracking-uri`` name (or ``store``) and the
     runs of ``args.targets`` read from it, or from the archive a target names; one line and
     exit 2 if either cannot be had."""
-    from gaitbench.analysis.report import collect_many
+    from gaitbench.analysis.data import collect_many
     from gaitbench.archive import ArchiveStore, Sources, is_archive
     from gaitbench.results.store import StoreError, command_store
 

@@ -1,7 +1,7 @@
 """``python -m gaitbench export <parent run id | experiment>``: a sweep in IOHprofiler format.
 
 Reads the runs back through the tracker's run store exactly as the report does
-(:func:`gaitbench.analysis.report.collect`), and writes them with
+(:func:`gaitbench.analysis.data.collect`), and writes them with
 :mod:`gaitbench.analysis.ioh_export` for IOHanalyzer and iohinspector.
 See docs/report.md, "Export for IOHanalyzer".
 """

@@ -52,8 +52,8 @@ def publish(client: Any, uri: str, parent_id: str, final: bool = False) -> str |
     from mlflow.entities import Metric, RunTag
 
     from gaitbench.analysis import section
+    from gaitbench.analysis.data import ReportData
     from gaitbench.analysis.headline import headline
-    from gaitbench.analysis.report import ReportData
     from gaitbench.results.store import StoreError
 
     try:
