@@ -33,11 +33,11 @@ def model():
 
 def layout_only(**overrides):
     """A model of another layout without fitting its reference (a zero chromosome stands in)."""
-    from gaitbench_plugins.poly_tfs.fit import _gene_count
+    from gaitbench_plugins.poly_tfs.equations import gene_count
     from gaitbench_plugins.poly_tfs.model import PolyTfsModel
 
     cfg = default_gait_config(**overrides)
-    return PolyTfsModel(cfg, reference=np.zeros(_gene_count(cfg)))
+    return PolyTfsModel(cfg, reference=np.zeros(gene_count(cfg)))
 
 
 def no_ramp_no_blend(**overrides):

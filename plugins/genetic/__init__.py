@@ -1,20 +1,17 @@
 """Built-in plugin: the paper's GA-1..GA-4 as pymoo operator compositions, and pymoo baselines.
 
-This module stays light (no pymoo at import time, as the plugin loader imports every plugin
-before any run): it holds the config schemas, their validation and the hook implementations.
-The factories import :mod:`.algorithms` when an optimiser is actually built.
+This module is the plugin: its hooks and factories, with the schemas and their check from
+:mod:`.config`. It stays light (no pymoo at import time, as the plugin loader imports every
+plugin before any run): the factories import :mod:`.algorithms` when an optimiser is built.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from omegaconf import DictConfig, OmegaConf
 
-from gaitbench.api import OptimizerConfig
 from gaitbench.hookspecs import hookimpl
 
 if TYPE_CHECKING:
@@ -22,147 +19,50 @@ if TYPE_CHECKING:
 
     from gaitbench.genome import GeneLayout
 
-#: Allowed values of the string-valued options of the genetic plugin.
-#: ``random_pairs``: each pair drawn independently (the paper's GA-1); ``random``: pymoo's
-#: permutation, each individual a parent exactly once (docs/optimizers.md).
-SELECTIONS = ("random_pairs", "random", "roulette")
-CROSSOVERS = ("random_parts", "plane_block")
-SURVIVALS = ("generational", "elitist")
-DRAWS = ("uniform", "gaussian")
-DUPLICATES = ("none", "pymoo", "mutate")
-GENE_KINDS = ("poly", "A", "B", "C")
+from gaitbench_plugins.genetic.config import (
+    BASELINES,
+    CROSSOVERS,
+    DRAWS,
+    DUPLICATES,
+    GENE_KINDS,
+    SELECTIONS,
+    SURVIVALS,
+    BaselineConfig,
+    CrossoverConfig,
+    GeneticConfig,
+    MutationConfig,
+    MutationScale,
+    check_optimizer_config,
+)
 
-#: Registered baseline plugin names -> what they build.
-BASELINES = {
-    "pymoo_ga": "pymoo's GA with its default operators",
-    "pymoo_de": "pymoo's differential evolution",
-    "pymoo_pso": "pymoo's particle swarm optimisation",
-    "pymoo_cmaes": "pymoo's CMA-ES (cma package), x0 and sigma from the initial population",
-    "random_search": "uniform random samples within the gene bounds",
-    "resample": "the null baseline: every generation drawn anew from the initial distribution",
-}
-
-
-@dataclass
-class CrossoverConfig:
-    """Which crossover, and how often it applies."""
-
-    name: str = "random_parts"
-    #: Share of selected pairs that are crossed (the rest pass as copies); the paper crosses all.
-    prob: float = 1.0
-    #: ``random_parts`` only: the chance that each gene is swapped between the two children.
-    swap_prob: float = 0.5
-
-
-@dataclass
-class MutationScale:
-    """Gaussian step per gene kind, as a fraction of that gene's bound width."""
-
-    poly: float = 0.1
-    A: float = 0.1
-    B: float = 0.1
-    C: float = 0.1
-
-
-@dataclass
-class MutationConfig:
-    """The paper's mutation: ``rate`` of the new population, one gene each."""
-
-    rate: float = 0.1
-    #: ``uniform``: redraw the gene within its bounds (paper); ``gaussian``: step, clipped.
-    draw: str = "uniform"
-    scale: MutationScale = field(default_factory=MutationScale)
-
-
-@dataclass
-class GeneticConfig(OptimizerConfig):
-    """Schema of ``conf/optimizer/ga{1..4}.yaml``: one GA is one choice of operators."""
-
-    plugin: str = "genetic"
-    name: str = "ga4"
-    pop_size: int = 20
-    #: Shorthand for ``budget.evaluations = pop_size x generations``; null: the budget decides.
-    generations: int | None = None
-    selection: str = "roulette"
-    crossover: CrossoverConfig = field(default_factory=CrossoverConfig)
-    survival: str = "elitist"
-    mutation: MutationConfig = field(default_factory=MutationConfig)
-    #: ``none`` keeps clones (paper), ``pymoo`` re-mates them away, ``mutate`` re-mutates them.
-    eliminate_duplicates: str = "none"
-
-
-@dataclass
-class BaselineConfig(OptimizerConfig):
-    """Schema of the baseline optimisers; ``options`` go to the pymoo constructor unchanged."""
-
-    plugin: str = "pymoo_ga"
-    name: str = "ga"
-    pop_size: int = 20
-    #: Shorthand for ``budget.evaluations = pop_size x generations``; null: the budget decides.
-    generations: int | None = None
-    options: dict[str, Any] = field(default_factory=dict)
-
-
-def _node(cfg: Any) -> DictConfig:
-    return cfg if isinstance(cfg, DictConfig) else OmegaConf.create(cfg)
-
-
-def _require(ok: bool, key: str, value: Any, allowed: str) -> None:
-    if not ok:
-        raise ValueError(f"optimizer.{key}={value!r} is out of range; allowed: {allowed}")
-
-
-def _choice(cfg: DictConfig, key: str, allowed: tuple[str, ...]) -> None:
-    value = OmegaConf.select(cfg, key)
-    _require(value in allowed, key, value, ", ".join(allowed))
-
-
-def _fraction(cfg: DictConfig, key: str) -> None:
-    value = OmegaConf.select(cfg, key)
-    ok = isinstance(value, (int, float)) and 0.0 <= value <= 1.0
-    _require(ok, key, value, "a number in [0, 1]")
-
-
-def check_optimizer_config(cfg: Any) -> None:
-    """Raise ValueError naming the key and its allowed values if ``cfg`` cannot be run.
-
-    Accepts a DictConfig, a dict or a schema dataclass. Hydra checks types; this checks ranges.
-    """
-    node = _node(cfg)
-    plugin = node.get("plugin")
-    plugins = ("genetic", *BASELINES)
-    _require(plugin in plugins, "plugin", plugin, ", ".join(plugins))
-    pop_size, generations = node.get("pop_size"), node.get("generations")
-    _require(isinstance(pop_size, int) and pop_size >= 2, "pop_size", pop_size, "an integer >= 2")
-    _require(
-        generations is None or (isinstance(generations, int) and generations >= 1),
-        "generations",
-        generations,
-        "an integer >= 1, or null (budget.evaluations decides)",
-    )
-    if plugin != "genetic":
-        options = node.get("options")
-        _require(isinstance(options, (DictConfig, dict)), "options", options, "a mapping")
-        return
-    _choice(node, "selection", SELECTIONS)
-    _choice(node, "crossover.name", CROSSOVERS)
-    _choice(node, "survival", SURVIVALS)
-    _choice(node, "mutation.draw", DRAWS)
-    _choice(node, "eliminate_duplicates", DUPLICATES)
-    for key in ("crossover.prob", "crossover.swap_prob", "mutation.rate"):
-        _fraction(node, key)
-    for kind in GENE_KINDS:
-        key = f"mutation.scale.{kind}"
-        value = OmegaConf.select(node, key)
-        ok = isinstance(value, (int, float)) and value >= 0.0
-        _require(ok, key, value, "a number >= 0 (fraction of the bound width)")
+__all__ = [
+    "BASELINES",
+    "CROSSOVERS",
+    "DRAWS",
+    "DUPLICATES",
+    "GENE_KINDS",
+    "SELECTIONS",
+    "SURVIVALS",
+    "BaselineConfig",
+    "CrossoverConfig",
+    "GeneticConfig",
+    "MutationConfig",
+    "MutationScale",
+    "check_optimizer_config",
+    "gaitbench_check_config",
+    "gaitbench_register_configs",
+    "gaitbench_register_optimizers",
+    "make_baseline",
+    "make_genetic",
+    "make_resample",
+]
 
 
 def make_genetic(
     cfg: Any, layout: GeneLayout, initial_population: np.ndarray, seed: int
 ) -> Algorithm:
     """Build GA-1..GA-4 (or any other composition of this plugin's operators)."""
-    from .algorithms import build_genetic
+    from gaitbench_plugins.genetic.algorithms import build_genetic
 
     return build_genetic(cfg, layout, initial_population, seed)
 
@@ -171,7 +71,7 @@ def make_baseline(
     cfg: Any, layout: GeneLayout, initial_population: np.ndarray, seed: int
 ) -> Algorithm:
     """Build the baseline named by ``cfg.plugin`` (one of :data:`BASELINES`)."""
-    from .algorithms import build_baseline
+    from gaitbench_plugins.genetic.algorithms import build_baseline
 
     return build_baseline(cfg, layout, initial_population, seed)
 
@@ -185,7 +85,7 @@ def make_resample(
 ) -> Algorithm:
     """The null baseline: what selection and variation must beat. ``sample`` draws from the
     problem's initial distribution (the core passes it to factories that ask for it)."""
-    from .algorithms import build_resample
+    from gaitbench_plugins.genetic.algorithms import build_resample
 
     return build_resample(cfg, layout, initial_population, seed, sample)
 

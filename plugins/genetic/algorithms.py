@@ -32,7 +32,8 @@ from pymoo.util.display.single import SingleObjectiveOutput
 from gaitbench import lineage
 from gaitbench.genome import GeneLayout
 
-from . import GENE_KINDS, check_optimizer_config
+from .budget import CutLastGeneration
+from .config import GENE_KINDS, check_optimizer_config
 from .operators import (
     GenerationalSurvival,
     PaperMating,
@@ -116,19 +117,6 @@ def compare_by_cv_and_fitness(pop, P, random_state=None, **kwargs):
     pickles the algorithm into a checkpoint after every generation.
     """
     return comp_by_cv_and_fitness(pop, P, random_state=random_state, **kwargs)
-
-
-class CutLastGeneration:
-    """Accepts the last generation cut short to fit the budget (``budget.evaluations`` that
-    ``pop_size`` does not divide): its evaluated individuals become ``pop`` and the update is
-    skipped, since nothing is asked after it. PSO's replacement and CMA-ES's update need a whole
-    generation and raised here (found by ``gaitbench.testing.check_optimizer``)."""
-
-    def _advance(self, infills=None, **kwargs):
-        if infills is not None and self.pop is not None and len(infills) < len(self.pop):
-            self.pop = infills
-            return None
-        return super()._advance(infills=infills, **kwargs)
 
 
 class CutPSO(CutLastGeneration, PSO):

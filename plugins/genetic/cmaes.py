@@ -18,7 +18,7 @@ from gaitbench import lineage
 from gaitbench.api import NotResumable
 from gaitbench.ask_tell import initial_distribution
 
-from .algorithms import CutLastGeneration
+from .budget import CutLastGeneration
 
 
 class GeneratorNormal:

@@ -14,13 +14,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from gaitbench_plugins.mlflow.tracker import (
+from gaitbench_plugins.mlflow.connection import (
     CHECKPOINT_TAG,
-    _client,
-    _sqlite_path,
     check_reachable,
+    connect,
     resolve_tracking_uri,
     runs_table_link,
+    sqlite_path,
 )
 
 from gaitbench.results import schema
@@ -73,12 +73,12 @@ class MlflowRunStore:
                 except ValueError as error:
                     raise StoreError(str(error)) from None
             elif uri.startswith("sqlite:///") and uri != "sqlite:///:memory:":
-                path = _sqlite_path(uri)
+                path = sqlite_path(uri)
                 if not path.is_file():
                     raise StoreError(
                         f"no MLflow store at {path} (set --tracking-uri or MLFLOW_TRACKING_URI)"
                     )
-            self._opened = _client(uri)
+            self._opened = connect(uri)
         return self._opened
 
     def _run(self, run_id: str) -> Any:
@@ -144,10 +144,10 @@ class MlflowRunStore:
             check_reachable(uri)
         except ValueError as error:
             raise StoreError(str(error)) from None
-        database = _sqlite_path(uri)
+        database = sqlite_path(uri)
         if database is not None and not database.is_file():
             return None
-        client = _client(uri)
+        client = connect(uri)
         try:
             run = client.get_run(run_id)
         except MlflowException:

@@ -13,10 +13,10 @@ import time
 from pathlib import Path
 from typing import Any
 
-from gaitbench_plugins.mlflow.tracker import (
+from gaitbench_plugins.mlflow.connection import (
     PARENT_ID_FILE,
-    _client,
     check_reachable,
+    connect,
     open_store,
     resolve_tracking_uri,
     runs_table_link,
@@ -121,7 +121,7 @@ def gaitbench_sweep_end(config: Any, stopped: str | None) -> None:
     if config.tracker.plugin != "mlflow" or not marker.is_file():
         return
     uri = resolve_tracking_uri(config.tracker.tracking_uri)
-    client = _client(uri)
+    client = connect(uri)
     parent_id = marker.read_text().strip()
     parent = client.get_run(parent_id)
     children = client.search_runs(

@@ -11,14 +11,20 @@ process (tests, sequential sweeps) never share hidden "active run" state.
 from __future__ import annotations
 
 import math
-import os
 import time
-import urllib.error
-import urllib.request
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from gaitbench_plugins.mlflow.connection import (
+    CHECKPOINT_TAG,
+    OUTPUT_DIR_TAG,
+    PARENT_ID_FILE,
+    check_reachable,
+    connect,
+    open_store,
+    resolve_tracking_uri,
+)
 from omegaconf import DictConfig, OmegaConf
 
 from gaitbench import __version__, versions
@@ -26,9 +32,6 @@ from gaitbench.checks import ranged
 from gaitbench.hookspecs import TrackerUnavailable, hookimpl
 from gaitbench.results import schema
 
-PARENT_ID_FILE = "mlflow_parent_run_id"
-CHECKPOINT_TAG = "gaitbench.checkpoint"
-OUTPUT_DIR_TAG = "gaitbench.output_dir"
 #: The run's id in ``RunInfo.state``, and so in its checkpoint (a resumed run goes on in it).
 STATE_RUN_ID = "mlflow_run_id"
 #: A finished job refreshes its sweep's parent run at most this often (s): the refresh reads
@@ -38,16 +41,6 @@ PUBLISH_EVERY = 30.0
 _published: dict[str, float] = {}
 #: The label of the run's id in the terminal summary.
 SUMMARY_LABEL = "MLflow run"
-#: MLflow's HTTP client retries for ~8 minutes by default. With these, a request to a server
-#: that stopped answering fails within 3 attempts x 5 s + 1 s + 2 s of backoff (+ jitter):
-#: under 20 s (docs/failures.md). Values set in the environment win.
-HTTP_LIMITS = {
-    "MLFLOW_HTTP_REQUEST_MAX_RETRIES": "2",
-    "MLFLOW_HTTP_REQUEST_BACKOFF_FACTOR": "1",
-    "MLFLOW_HTTP_REQUEST_TIMEOUT": "5",
-    # No "Downloading artifacts" bar per file the store reads back (the sweep's summary).
-    "MLFLOW_ENABLE_ARTIFACTS_PROGRESS_BAR": "false",
-}
 
 
 @dataclass
@@ -69,81 +62,6 @@ class MlflowTrackerConfig:
     #: of a short job's bookkeeping and the sweep's report draws the comparison; ``replay <run
     #: id>`` draws any run's on demand (docs/performance.md, "Per-job cost").
     figures: str = ranged("single_runs", choices=("always", "single_runs", "never"))
-
-
-def resolve_tracking_uri(uri: str | None) -> str:
-    """An absolute URI: relative sqlite paths are resolved against the launch directory."""
-    uri = uri or os.environ.get("MLFLOW_TRACKING_URI") or "sqlite:///mlflow.db"
-    if uri.startswith("sqlite:///") and not uri.startswith("sqlite:////"):
-        return "sqlite:///" + str(Path(uri[len("sqlite:///") :]).resolve())
-    return uri
-
-
-def check_reachable(uri: str) -> None:
-    """Fail in seconds, naming the URI, rather than after MLflow's minutes of retries."""
-    if uri.startswith(("http://", "https://")):
-        try:
-            urllib.request.urlopen(uri.rstrip("/") + "/health", timeout=5).close()
-        except (urllib.error.URLError, OSError) as error:
-            raise ValueError(f"tracker.tracking_uri={uri!r} is unreachable: {error}") from None
-    elif uri.startswith("sqlite:///"):
-        folder = Path(uri[len("sqlite:///") :]).parent
-        if not os.access(folder, os.W_OK):
-            raise ValueError(f"tracker.tracking_uri={uri!r}: folder {folder} is not writable")
-
-
-def _client(uri: str, verbose: bool | None = None):
-    """A client of the store at ``uri``. ``verbose`` (the ``sim.verbose`` of a run or a sweep,
-    whose client is its process's first) says whether MLflow's INFO lines reach the terminal
-    ("Creating initial MLflow database tables...", as a fresh store opens): they are MLflow's
-    business, not the user's; its warnings always do. ``$MLFLOW_LOGGING_LEVEL`` wins."""
-    import logging
-
-    for name, value in HTTP_LIMITS.items():
-        os.environ.setdefault(name, value)
-    from mlflow.tracking import MlflowClient
-
-    if verbose is not None and not os.environ.get("MLFLOW_LOGGING_LEVEL"):
-        logging.getLogger("mlflow").setLevel(logging.INFO if verbose else logging.WARNING)
-    return MlflowClient(tracking_uri=uri)
-
-
-def _sqlite_path(uri: str) -> Path | None:
-    return Path(uri[len("sqlite:///") :]) if uri.startswith("sqlite:///") else None
-
-
-def open_store(uri: str, experiment: str, verbose: bool | None = None):
-    """A client of the store and the experiment's id, creating both if they do not exist.
-
-    MLflow creates a sqlite store by running its schema migrations, which race when several
-    jobs start on a fresh file (``table alembic_version already exists``) and leave it broken;
-    so the first use of a sqlite store, and the experiment's creation, happen under a file
-    lock beside it.
-    """
-    from filelock import FileLock
-
-    database = _sqlite_path(uri)
-    if database is None:
-        client = _client(uri, verbose)
-        return client, experiment_id(client, experiment, uri)
-    with FileLock(f"{database}.lock", timeout=300):
-        client = _client(uri, verbose)
-        return client, experiment_id(client, experiment, uri)
-
-
-def experiment_id(client, name: str, uri: str) -> str:
-    """The experiment's id, creating it (artifacts beside a sqlite store) if needed."""
-    found = client.get_experiment_by_name(name)
-    if found is not None:
-        return found.experiment_id
-    location = None
-    database = _sqlite_path(uri)
-    if database is not None:
-        location = (database.parent / "mlartifacts").as_uri()
-    try:
-        return client.create_experiment(name, artifact_location=location)
-    except Exception:  # noqa: BLE001 - another job created it first (a tracking server)
-        return client.get_experiment_by_name(name).experiment_id
 
 
 def flatten(cfg: dict, prefix: str = "") -> dict[str, str]:
@@ -193,7 +111,7 @@ class MlflowTracker:
         check_reachable(self.uri)
         verbose = bool(run.cfg.sim.get("verbose", False))
         if STATE_RUN_ID in run.state:
-            self.client = _client(self.uri, verbose)
+            self.client = connect(self.uri, verbose)
             self.run_id = run.state[STATE_RUN_ID]
             resumed = self.client.get_run(self.run_id)
             if resumed.info.status == "FINISHED":
@@ -315,14 +233,6 @@ class MlflowTracker:
             publish(self.client, self.uri, self.parent_id)
         except Exception as error:  # noqa: BLE001 - any store or analysis error: one line
             print(f"sweep summary not updated on {self.parent_id}: {error}".splitlines()[0])
-
-
-def runs_table_link(uri: str, experiment: str) -> str:
-    """Where the classic runs table of this experiment is in `mlflow ui`."""
-    return (
-        f"Compare runs: mlflow ui --backend-store-uri {uri} --host 127.0.0.1 --port 5000\n"
-        f"  then open http://127.0.0.1:5000/#/experiments/{experiment}/runs"
-    )
 
 
 @hookimpl

@@ -10,73 +10,22 @@ from __future__ import annotations
 
 import functools
 import json
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from gaitbench_plugins.poly_tfs import PARAMETERISATIONS
+from gaitbench_plugins.poly_tfs.config import PARAMETERISATIONS
+from gaitbench_plugins.poly_tfs.equations import (
+    LEG,
+    MIRROR,
+    REFERENCE_PATH,
+    equations,
+    frequency_bands,
+)
 
-from gaitbench.genome import FRONTAL, SAGITTAL, GeneLayout
+from gaitbench.genome import GeneLayout
 from gaitbench.robot import JOINT_LOWER, JOINT_UPPER, LEG_JOINTS, WALK_READY
 from gaitbench.trajectory import JointTrajectory
-
-#: Per-leg joint order inside a step's role vector (support leg then swing leg).
-LEG = ("hip_yaw", "hip_roll", "hip_pitch", "knee", "ankle_pitch", "ankle_roll")
-#: Mirror of one leg's angles onto the other: roll and yaw flip, pitch joints keep their sign.
-MIRROR = np.array([-1.0, -1.0, 1.0, 1.0, 1.0, -1.0])
-
-REFERENCE_PATH = Path(__file__).with_name("reference.json")
-
-
-@dataclass(frozen=True)
-class Equation:
-    """One equation of the model and the role-vector slots (0-5 support, 6-11 swing) it drives."""
-
-    name: str
-    kind: str
-    plane: str
-    slots: tuple[int, ...]
-
-
-def _slot(role: str, joint: str) -> int:
-    return (0 if role == "support" else 6) + LEG.index(joint)
-
-
-def equations(share_yaw: bool = True, share_frontal: bool = False) -> tuple[Equation, ...]:
-    """The model's equations in chromosome order (Fig. 4: polynomials first, then TFS).
-
-    A shared equation (``both.<joint>``) drives the joint of both legs with the same angle
-    (about the same +axis), which is how hip sway moves both hip rolls in a step. Yaw is
-    grouped with the frontal plane: GA-3 swaps "all pitches" against everything else.
-    """
-    eqs = [Equation(f"support.{j}", "poly", SAGITTAL, (_slot("support", j),)) for j in LEG[2:5]]
-    eqs += [Equation(f"swing.{j}", "tfs", SAGITTAL, (_slot("swing", j),)) for j in LEG[2:5]]
-    frontal = [("hip_yaw", share_yaw), ("hip_roll", share_frontal), ("ankle_roll", share_frontal)]
-    for joint, shared in frontal:
-        if shared:
-            slots = (_slot("support", joint), _slot("swing", joint))
-            eqs.append(Equation(f"both.{joint}", "tfs", FRONTAL, slots))
-    for role in ("support", "swing"):
-        for joint, shared in frontal:
-            if not shared:
-                eqs.append(Equation(f"{role}.{joint}", "tfs", FRONTAL, (_slot(role, joint),)))
-    return tuple(eqs)
-
-
-def frequency_bands(terms: int, step_seconds: float) -> np.ndarray:
-    """B bands (terms, 2) in rad/s, as multiples of the step frequency w = 2 pi / T.
-
-    Term 1 lies in [0, 0.25] w (an offset and a slow trend, since Eq. 2 has no constant);
-    term i >= 2 in [0.3, 0.9] w shifted by 0.65 w per term, so the bands cover the cycle
-    frequency w/2, the step frequency w and the swing phase's 1.25 w. Disjoint bands stop
-    fits from choosing beating pairs of nearly equal frequencies.
-    """
-    w = 2 * np.pi / step_seconds
-    bands = [(0.0, 0.25)] + [
-        (0.3 + 0.65 * (i - 2), 0.9 + 0.65 * (i - 2)) for i in range(2, terms + 1)
-    ]
-    return np.array(bands) * w
 
 
 def _smoothstep(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -171,15 +120,16 @@ class PolyTfsModel:
 
     def _load_reference(self) -> np.ndarray:
         path = Path(self.cfg.reference) if self.cfg.reference else REFERENCE_PATH
-        data = _read_json(str(path))
+        data = read_json(str(path))
         if "names" in data and "values" in data:
             entry = data
         elif self.key in data.get("chromosomes", {}):
             entry = data["chromosomes"][self.key]
         else:
-            from gaitbench_plugins.poly_tfs.fit import fit_reference, samples_for
+            from gaitbench_plugins.poly_tfs.fitting import fit_reference, samples_for
 
-            entry = fit_reference(self.cfg, samples_for(self.step_seconds, data))
+            unfitted = PolyTfsModel(self.cfg, reference=np.zeros(len(self.names)))
+            entry = fit_reference(unfitted, samples_for(self.step_seconds, data))
         names, values = entry["names"], entry["values"]
         if len(names) != len(values):
             raise ValueError(
@@ -303,10 +253,44 @@ class PolyTfsModel:
         return _swap_mirror(role_q, odd), _swap_mirror(role_dq, odd)
 
     def plot_step(self, chromosome: np.ndarray, path: str | Path) -> Path:
-        """Save a Fig. 2-like figure of one step of ``chromosome`` against the reference samples."""
-        from gaitbench_plugins.poly_tfs.fit import plot_step
+        """Save a Fig. 2-like PNG of one step of ``chromosome``: every joint's curve against the
+        reference samples."""
+        import matplotlib
 
-        return plot_step(chromosome, path, model=self)
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        samples = json.loads(REFERENCE_PATH.read_text())["samples"]
+        tau_s = np.asarray(samples["times"])
+        angles = np.asarray(samples["angles"])
+        tau = np.linspace(0.0, self.step_seconds, 200)
+        curve, _ = self.step_angles(chromosome, tau)
+        fig, axes = plt.subplots(4, 3, figsize=(11, 10), sharex=True)
+        order = [
+            ("support", LEG[2:5]),
+            ("swing", LEG[2:5]),
+            ("support", (LEG[0], LEG[1], LEG[5])),
+            ("swing", (LEG[0], LEG[1], LEG[5])),
+        ]
+        for r, (role, joints) in enumerate(order):
+            for c, joint in enumerate(joints):
+                slot = (0 if role == "support" else 6) + LEG.index(joint)
+                ax = axes[r, c]
+                ax.plot(tau_s, angles[:, slot], "o", ms=4, label="reference samples")
+                ax.plot(tau, curve[:, slot], "-", label="model")
+                ax.set_title(f"{role} {joint.replace('_', ' ')}", fontsize=9)
+                ax.grid(alpha=0.3)
+        for ax in axes[-1]:
+            ax.set_xlabel("step time (s)")
+        for ax in axes[:, 0]:
+            ax.set_ylabel("angle (rad)")
+        axes[0, 0].legend(fontsize=7)
+        fig.suptitle(f"One step, left leg support ({self.key})")
+        fig.tight_layout()
+        path = Path(path)
+        fig.savefig(path, dpi=90)
+        plt.close(fig)
+        return path
 
 
 def _swap_mirror(role: np.ndarray, odd: np.ndarray) -> np.ndarray:
@@ -316,5 +300,6 @@ def _swap_mirror(role: np.ndarray, odd: np.ndarray) -> np.ndarray:
 
 
 @functools.lru_cache(maxsize=8)
-def _read_json(path: str) -> dict:
+def read_json(path: str) -> dict:
+    """A JSON file's content, read once per path (the reference chromosomes)."""
     return json.loads(Path(path).read_text())
