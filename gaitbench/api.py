@@ -6,8 +6,13 @@ records they exchange (:class:`Episode`, :class:`JointTrajectory`, :class:`GeneL
 option of a group must extend (the keys the core itself reads). ``docs/plugins.md`` explains
 the contracts; :mod:`gaitbench.testing` checks them.
 
-This module is imported while plugins load (before ``--help``), so it stays light: the run
-records come from :mod:`gaitbench.run` (which imports pymoo) only when first used.
+A simulator of the built-in robot subclasses :class:`Engine` (the shared episode: supervisor,
+stops, trajectory checks), its config extends :class:`SharedSimConfig` (a
+:class:`SimulatorConfig`), and its hooks call :func:`check_simulator_config` and
+:func:`upgrade_simulator_config` (docs/architecture.md, "Adding an engine").
+
+This module is imported while plugins load (before ``--help``), so it stays light: pymoo's
+``Algorithm`` is imported only when first used.
 """
 
 from __future__ import annotations
@@ -26,7 +31,21 @@ from gaitbench.genome import GeneLayout
 from gaitbench.hookspecs import TrackerUnavailable, hookimpl
 from gaitbench.records import Episode, Evaluation, GenerationSummary, RunInfo, RunResult
 from gaitbench.robot import LEG_JOINTS
+from gaitbench.simulation import (
+    Engine,
+    RobotState,
+    SharedSimConfig,
+    SimulatorConfig,
+    check_choices,
+    check_positive,
+    check_shared_sim_config,
+    check_simulator_config,
+    check_time_step,
+    stand_on_soles,
+    upgrade_simulator_config,
+)
 from gaitbench.trajectory import JointTrajectory
+from gaitbench.world import World
 
 if TYPE_CHECKING:
     from pymoo.core.algorithm import Algorithm
@@ -36,6 +55,7 @@ __all__ = [
     "LEG_JOINTS",
     "Algorithm",
     "ConfigRegister",
+    "Engine",
     "Episode",
     "Evaluation",
     "Evaluator",
@@ -55,8 +75,10 @@ __all__ = [
     "OptimizerFactory",
     "Register",
     "RunInfo",
+    "RobotState",
     "RunResult",
     "SamplingOptimizerFactory",
+    "SharedSimConfig",
     "Simulator",
     "SimulatorConfig",
     "SimulatorFactory",
@@ -64,7 +86,15 @@ __all__ = [
     "TrackerConfig",
     "TrackerFactory",
     "TrackerUnavailable",
+    "World",
+    "check_choices",
+    "check_positive",
+    "check_shared_sim_config",
+    "check_simulator_config",
+    "check_time_step",
     "hookimpl",
+    "stand_on_soles",
+    "upgrade_simulator_config",
 ]
 
 #: Chromosomes and populations: float64, one row per individual, one column per gene.
@@ -72,16 +102,6 @@ FloatArray: TypeAlias = npt.NDArray[np.float64]
 
 
 # --- base config dataclasses: the keys the core reads from every option of a group -----------
-
-
-@dataclass
-class SimulatorConfig:
-    """Base of every ``sim=`` option. The core reads ``max_seconds`` (the trajectory length)."""
-
-    #: The simulator's registered name (``register(name, factory)``): which code runs.
-    plugin: str = MISSING
-    #: An episode's time limit (s); the gait model is asked for a trajectory this long.
-    max_seconds: float = ranged(15.0, gt=0)
 
 
 @dataclass
@@ -283,11 +303,7 @@ class NotResumable(CheckpointError):
 
 
 def __getattr__(name: str) -> Any:
-    """The run records, imported from :mod:`gaitbench.run` on first use (it imports pymoo)."""
-    if name in ("RunInfo", "GenerationSummary", "RunResult"):
-        from gaitbench import run
-
-        return getattr(run, name)
+    """pymoo's ``Algorithm``, imported on first use (pymoo costs a second at start-up)."""
     if name == "Algorithm":
         from pymoo.core.algorithm import Algorithm
 

@@ -19,11 +19,10 @@ from dataclasses import dataclass
 from typing import Any, ClassVar, TypeVar
 
 import numpy as np
-from omegaconf import OmegaConf
+from omegaconf import MISSING, OmegaConf
 
 from gaitbench import robot
 from gaitbench.checks import ranged
-from gaitbench.hookspecs import hookimpl
 from gaitbench.records import Episode
 from gaitbench.robot import LEG_JOINTS, STANDING_TORSO_HEIGHT, WALK_READY
 from gaitbench.trajectory import JointTrajectory
@@ -41,16 +40,29 @@ MAX_TIME_STEP = 0.02
 
 
 @dataclass
-class SharedSimConfig:
-    """Episode and servo settings every simulator shares; each means the same in every engine.
+class SimulatorConfig:
+    """Base of every ``sim=`` option. The core reads ``max_seconds`` (the trajectory length)."""
 
-    Engine configs extend it (their own keys, ``plugin`` first, come before these).
+    #: The simulator's registered name (``register(name, factory)``): which code runs.
+    plugin: str = MISSING
+    #: An episode's time limit (s); the gait model is asked for a trajectory this long.
+    max_seconds: float = ranged(15.0, gt=0)
+
+
+@dataclass
+class SharedSimConfig(SimulatorConfig):
+    """Episode and servo settings every simulator of the built-in robot shares; each means the
+    same in every engine.
+
+    Engine configs extend it (their own keys, ``plugin`` first, come before these, and the
+    engine's config sets ``plugin`` to its name).
     """
 
     #: Coulomb friction of foot on ground (static = dynamic).
     friction: float = 1.0
     #: Forward base displacement (m) that ends the episode with "goal" (the paper's 1.70 m).
     goal_distance: float = 1.70
+    #: Checked with the other shared keys (:func:`check_shared_sim_config`), not by a range.
     max_seconds: float = 15.0
     #: The episode ends with "fell" when the torso origin drops below this height (m) ...
     fall_height: float = 0.20
@@ -412,62 +424,38 @@ def structured_config(schema: type, **overrides: Any) -> Any:
     return cfg
 
 
-def simulator_hooks(
+def check_simulator_config(
+    cfg: Any,
     name: str,
-    factory: Callable[..., Engine],
-    schema: type,
     check: Callable[[Any], None],
-    legacy: Mapping[str, Any],
     world_keys: tuple[str, ...] | Callable[[Any], tuple[str, ...]] = (),
-) -> dict[str, Callable[..., None]]:
-    """The hooks every simulator plugin implements alike, by hook name, for ``sim=<name>``.
-
-    They register ``factory`` as simulator ``name`` and ``schema`` as the config option
-    ``sim/<name>_schema``, run ``check`` on ``cfg.sim`` when ``sim.plugin`` is ``name`` and
-    refuse a ``world`` perturbation outside ``world_keys`` (those the engine applies,
-    :data:`gaitbench.world.WORLD_KEYS`, or a function of ``cfg.sim`` giving them), and give
-    a logged run of ``name`` the ``legacy`` values of the keys it predates (what it ran with).
-    A plugin module takes them as its own:
-    ``globals().update(simulator_hooks(...))``.
-    """
-    unknown = sorted(set(world_keys if isinstance(world_keys, tuple) else ()) - set(WORLD_KEYS))
+) -> None:
+    """What a simulator plugin's ``gaitbench_check_config`` does for ``sim=<name>``: nothing
+    when ``cfg.sim.plugin`` is another; else ``check(cfg.sim)``, then refuse a ``world``
+    perturbation outside ``world_keys`` (the keys the engine applies, of
+    :data:`gaitbench.world.WORLD_KEYS`, or a function of ``cfg.sim`` giving them) and, with a
+    ``final_time_step``, check the held-out worlds and ``cfg.sim`` at that step too."""
+    if cfg.sim.plugin != name:
+        return
+    applied = world_keys(cfg.sim) if callable(world_keys) else world_keys
+    unknown = sorted(set(applied) - set(WORLD_KEYS))
     if unknown:
         raise ValueError(f"simulator {name}: unknown world keys {unknown}")
+    check(cfg.sim)
+    check_world_support(cfg.get("world"), name, applied)
+    if cfg.sim.get("final_time_step") is not None:
+        check_held_out_support(cfg, name, applied)
+        try:
+            check(final_sim_config(cfg.sim))
+        except ValueError as error:
+            raise ValueError(
+                f"sim.final_time_step={cfg.sim.final_time_step}: at that step, {error}"
+            ) from None
 
-    @hookimpl
-    def gaitbench_register_simulators(register: Callable[..., None]) -> None:
-        register(name, factory)
 
-    @hookimpl
-    def gaitbench_register_configs(register: Callable[..., None]) -> None:
-        register("sim", f"{name}_schema", schema)
-
-    @hookimpl
-    def gaitbench_check_config(cfg: Any) -> None:
-        if cfg.sim.plugin != name:
-            return
-        check(cfg.sim)
-        applied = world_keys(cfg.sim) if callable(world_keys) else world_keys
-        check_world_support(cfg.get("world"), name, applied)
-        if cfg.sim.get("final_time_step") is not None:
-            check_held_out_support(cfg, name, applied)
-            try:
-                check(final_sim_config(cfg.sim))
-            except ValueError as error:
-                raise ValueError(
-                    f"sim.final_time_step={cfg.sim.final_time_step}: at that step, {error}"
-                ) from None
-
-    @hookimpl
-    def gaitbench_upgrade_run_config(cfg: Any) -> None:
-        if cfg.sim.plugin == name:
-            for key, value in legacy.items():
-                cfg.sim.setdefault(key, value)
-
-    hooks = (
-        gaitbench_register_simulators,
-        gaitbench_register_configs,
-        gaitbench_check_config,
-        gaitbench_upgrade_run_config,
-    )
-    return {hook.__name__: hook for hook in hooks}
+def upgrade_simulator_config(cfg: Any, name: str, legacy: Mapping[str, Any]) -> None:
+    """What a simulator plugin's ``gaitbench_upgrade_run_config`` does for ``sim=<name>``: give
+    a logged run the ``legacy`` values of the keys it predates (what it ran with)."""
+    if cfg.sim.plugin == name:
+        for key, value in legacy.items():
+            cfg.sim.setdefault(key, value)

@@ -278,7 +278,7 @@ def plugins() -> dict:
 
 
 class TestPluginHooks:
-    """simulator_hooks gives each engine plugin the same four hooks, gated by its name."""
+    """Each engine plugin's hooks, written out in its module, behave alike, gated by its name."""
 
     def test_each_registers_its_factory_and_schema(self, plugins):
         for name, plugin in plugins.items():

@@ -162,15 +162,15 @@ def test_bad_world_is_refused_naming_the_key(override, named):
 
 
 def test_engine_that_cannot_apply_a_key_refuses_it_at_start_up():
-    import types
-
+    from gaitbench.api import check_simulator_config, hookimpl
     from gaitbench.plugins import make_plugin_manager
-    from gaitbench.simulation import SharedSimConfig, simulator_hooks
 
-    plugin = types.ModuleType("rigid")  # a simulator plugin module that applies friction only
-    vars(plugin).update(
-        simulator_hooks("rigid", object, SharedSimConfig, lambda cfg: None, {}, ("friction",))
-    )
+    class Rigid:  # a simulator plugin that applies friction only
+        @hookimpl
+        def gaitbench_check_config(self, cfg):
+            check_simulator_config(cfg, "rigid", lambda sim: None, ("friction",))
+
+    plugin = Rigid()
     manager = make_plugin_manager()
     manager.register(plugin, name="rigid")
     cfg = compose(["world=perturbed", "sim.final_time_step=null"])  # no held-out worlds either

@@ -15,9 +15,9 @@ servo: pd_constraint        # pd_constraint | spring_damper (docs/simulator.md)
 integration_scheme: discrete  # discrete | cenic (docs/simulator.md)
 point_contact_stiffness: null    # N/m, each foot sphere on the ground; null: Drake's 5e5
 hunt_crossley_dissipation: null  # s/m; null: Drake's 50; CENIC only, SAP ignores it
+max_seconds: 15.0
 friction: 1.0
 goal_distance: 1.70         # m, the paper's sprint distance
-max_seconds: 15.0
 fall_height: 0.20           # m, torso origin (walk-ready: 0.317 m)
 fall_tilt_deg: 45.0
 kp: 20.0                    # N·m/rad

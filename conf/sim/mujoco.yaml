@@ -11,9 +11,9 @@ solref_timeconst: 0.005     # s; MuJoCo's default 0.02 falls
 solref_dampratio: 1.0
 cone: elliptic              # elliptic | pyramidal
 integrator: implicitfast    # implicitfast | implicit | euler
+max_seconds: 15.0
 friction: 1.0
 goal_distance: 1.70         # m, the paper's sprint distance
-max_seconds: 15.0
 fall_height: 0.20           # m, torso origin (walk-ready: 0.317 m)
 fall_tilt_deg: 45.0
 kp: 20.0                    # N·m/rad

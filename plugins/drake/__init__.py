@@ -1,149 +1,58 @@
 """Built-in plugin: the Drake simulator (``sim=drake``).
 
-This module stays light (no pydrake import) so that loading plugins, ``--help`` and
-config composition do not pay for Drake; :func:`make_simulator` imports it lazily.
+This module is the plugin: its hooks, each a visible ``@hookimpl`` function, and its two
+factories. It stays light (no pydrake import) so that loading plugins, ``--help`` and config
+composition do not pay for Drake: :func:`make_simulator` and :func:`make_recorder` import the
+engine when a worker or a replay first needs it. The schema and its check are in :mod:`.config`.
 """
 
 from __future__ import annotations
 
-import math
-from collections.abc import Callable
-from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-from gaitbench.checks import ranged
-from gaitbench.hookspecs import hookimpl
-from gaitbench.simulation import (
-    SharedSimConfig,
-    check_choices,
-    check_shared_sim_config,
-    check_time_step,
-    simulator_hooks,
-    structured_config,
+from gaitbench_plugins.drake.config import (
+    CONTACT_MODELS,
+    DISCRETE_SOLVERS,
+    INTEGRATION_SCHEMES,
+    LEGACY_VALUES,
+    SERVO_DISCRETIZATIONS,
+    SERVOS,
+    DrakeEngineConfig,
+    DrakeSimConfig,
+    check_sim_config,
+    check_symplectic_servo,
+    default_sim_config,
+    world_keys,
 )
-from gaitbench.world import WORLD_KEYS
+
+from gaitbench.api import (
+    ConfigRegister,
+    Register,
+    check_simulator_config,
+    hookimpl,
+    upgrade_simulator_config,
+)
 
 if TYPE_CHECKING:
+    from gaitbench_plugins.drake.recording import DrakeRecorder
     from gaitbench_plugins.drake.simulator import DrakeSimulator
 
-CONTACT_MODELS = ("point", "hydroelastic")
-DISCRETE_SOLVERS = ("sap",)
-SERVO_DISCRETIZATIONS = ("symplectic", "backward_euler")
-SERVOS = ("pd_constraint", "spring_damper")
-INTEGRATION_SCHEMES = ("discrete", "cenic")
-#: What runs logged before these keys existed (the servo armature and step) simulated with.
-LEGACY_VALUES = {
-    "armature": 0.0,
-    "servo_discretization": "backward_euler",
-    "servo": "pd_constraint",
-    "integration_scheme": "discrete",
-    "point_contact_stiffness": None,
-    "hunt_crossley_dissipation": None,
-}
-
-
-@dataclass
-class DrakeEngineConfig:
-    """Drake's own settings, apart from the shared ones so that they come first in the config."""
-
-    plugin: str = "drake"
-    #: Discrete plant period (s).
-    time_step: float = 0.008
-    #: "point" (4 corner spheres per foot on a half-space) or "hydroelastic" (with fallback).
-    contact_model: str = "point"
-    discrete_solver: str = "sap"
-    #: MultibodyPlantConfig.sap_near_rigid_threshold; 0 keeps large steps from softening contact.
-    near_rigid_threshold: float = 0.0
-    #: How the servo law is stepped. "symplectic": SAP gets kd - kp * time_step and targets one
-    #: step ahead, so its implicit PD is the continuous law with position at the step's start
-    #: and velocity at its end (MuJoCo's implicitfast does the same). "backward_euler": Drake's
-    #: PD as is, which adds kp * time_step of numerical damping (+32 % at 8 ms).
-    servo_discretization: str = "symplectic"
-    #: Drake's own info and warning lines ("Meshcat listening for connections at ...", "Rigid
-    #: (non-deformable) half spaces are not currently supported for deformable contact"); off,
-    #: only its errors reach the terminal. Changes nothing simulated.
-    verbose: bool = False
-    #: How the servo enters the solve. "pd_constraint": Drake's built-in PD, 12 constraints in
-    #: every SAP solve. "spring_damper": the spring kp (q_d - q) + kd' v_d on the actuation
-    #: input (clamped to the effort limit) and the damping as joint damping, which SAP steps
-    #: implicitly; unsaturated the same step, with no PD constraints (docs/simulator.md).
-    servo: str = "pd_constraint"
-    #: "discrete": the plant steps itself (SAP, ``time_step``). "cenic": a continuous plant
-    #: under Drake's CENIC integrator at a fixed step of ``time_step`` (no error control).
-    integration_scheme: str = "discrete"
-    #: Stiffness (N/m) of each foot sphere's point contact with the ground; null: SceneGraph's
-    #: default, 1e6 N/m per geometry, so 5e5 N/m for the pair. The discrete plant (SAP) and
-    #: CENIC both use it.
-    point_contact_stiffness: float | None = ranged(None, gt=0)
-    #: Hunt-Crossley dissipation (s/m) of that contact; null: SceneGraph's default, 50 s/m.
-    #: CENIC uses it; SAP does not (it damps contact by its relaxation time, 0.1 s), so it
-    #: leaves discrete episodes unchanged (docs/simulator.md, "Contact").
-    hunt_crossley_dissipation: float | None = ranged(None, ge=0)
-
-
-@dataclass
-class DrakeSimConfig(SharedSimConfig, DrakeEngineConfig):
-    """Settings of the Drake simulator; the defaults were chosen by measurement (docs/simulator.md).
-
-    ``time_step`` 8 ms (SAP, ``near_rigid_threshold`` 0, symplectic servo, armature): the
-    reference walk's distance is within 0.005 % of a 0.5 ms run, and against a 4x smaller step
-    it agrees on fall/no-fall for 20 of 21 gaits; no step from 4 to 16 ms did better. The servo
-    gains are Drake's built-in PD. Dataclass fields follow the bases from right to left:
-    Drake's keys, then the shared ones, the order of conf/sim/drake.yaml.
-
-    ``final_time_step`` 1 ms: on optimised gaits the first step whose mean over held-out worlds
-    is within the noise of 0.5 ms for the median gait, at 8x an 8 ms episode's cost
-    (docs/simulator.md, "The true value"), so every run's true value is scored there.
-    """
-
-    final_time_step: float | None = 0.001
-
-
-def check_sim_config(cfg: Any) -> None:
-    """Reject settings that would make episodes meaningless, naming the key and what is allowed."""
-    check_shared_sim_config(cfg)
-    check_time_step(cfg)
-    if not 0.0 <= float(cfg.near_rigid_threshold) <= 1.0:
-        raise ValueError(
-            f"sim.near_rigid_threshold must be in [0, 1], got {cfg.near_rigid_threshold}"
-        )
-    check_choices(
-        cfg,
-        {
-            "contact_model": CONTACT_MODELS,
-            "discrete_solver": DISCRETE_SOLVERS,
-            "servo_discretization": SERVO_DISCRETIZATIONS,
-            "servo": SERVOS,
-            "integration_scheme": INTEGRATION_SCHEMES,
-        },
-    )
-    if cfg.servo_discretization == "symplectic":
-        check_symplectic_servo(cfg)
-
-
-def check_symplectic_servo(cfg: Any) -> None:
-    """The symplectic servo needs a non-negative stepped damping and a stable position term."""
-    time_step, kp, kd = float(cfg.time_step), float(cfg.kp), float(cfg.kd)
-    if kd < kp * time_step:
-        raise ValueError(
-            f"sim.kd must be >= sim.kp * sim.time_step = {kp * time_step:g} with "
-            f"sim.servo_discretization=symplectic, got {kd}; lower sim.time_step or use "
-            "sim.servo_discretization=backward_euler"
-        )
-    # Semi-implicit Euler on the servo spring is stable below 2 / omega; the joint's own
-    # inertia only raises the bound, so armature alone gives a safe limit.
-    stable_step = 2.0 * math.sqrt(float(cfg.armature) / kp)
-    if not time_step < stable_step:
-        raise ValueError(
-            f"sim.time_step must be < 2 * sqrt(sim.armature / sim.kp) = {stable_step:g} s with "
-            f"sim.servo_discretization=symplectic, got {time_step}; raise sim.armature or use "
-            "sim.servo_discretization=backward_euler"
-        )
-
-
-def default_sim_config(**overrides: Any) -> Any:
-    """Drake's defaults as a typed DictConfig, for scripts and tests without Hydra."""
-    return structured_config(DrakeSimConfig, **overrides)
+__all__ = [
+    "CONTACT_MODELS",
+    "DISCRETE_SOLVERS",
+    "INTEGRATION_SCHEMES",
+    "LEGACY_VALUES",
+    "SERVOS",
+    "SERVO_DISCRETIZATIONS",
+    "DrakeEngineConfig",
+    "DrakeSimConfig",
+    "check_sim_config",
+    "check_symplectic_servo",
+    "default_sim_config",
+    "make_recorder",
+    "make_simulator",
+    "world_keys",
+]
 
 
 def make_simulator(sim_cfg: Any, meshcat: Any = None, log_states: bool = False) -> DrakeSimulator:
@@ -152,46 +61,40 @@ def make_simulator(sim_cfg: Any, meshcat: Any = None, log_states: bool = False) 
     ``meshcat`` and ``log_states`` are for replays only (``gaitbench replay``): they add a
     visualizer and a log of the robot's state to the diagram.
     """
-    import logging
+    from gaitbench_plugins.drake.simulator import drake_simulator
 
-    from gaitbench_plugins.drake.simulator import DrakeSimulator
-
-    # pydrake routes Drake's log through this Python logger and follows its level.
-    logging.getLogger("drake").setLevel(
-        logging.INFO if sim_cfg.get("verbose", False) else logging.ERROR
-    )
-    return DrakeSimulator(sim_cfg, meshcat=meshcat, log_states=log_states)
+    return drake_simulator(sim_cfg, meshcat=meshcat, log_states=log_states)
 
 
-def world_keys(sim_cfg: Any) -> tuple[str, ...]:
-    """The world keys Drake applies: all, but with ``sim.servo=spring_damper`` not the servo's
-    (its spring gain is fixed in the diagram and its damping in the joints when built)."""
-    if sim_cfg.servo == "spring_damper":
-        return tuple(k for k in WORLD_KEYS if k not in ("kp_scale", "kd_scale", "effort_scale"))
-    return WORLD_KEYS
+def make_recorder(sim_cfg: Any, page: bool) -> DrakeRecorder:
+    """A Drake simulator that also records (``gaitbench replay``): plugins/drake/recording.py."""
+    from gaitbench_plugins.drake.recording import DrakeRecorder
 
-
-# The hooks gaitbench_register_simulators, gaitbench_register_configs, gaitbench_check_config
-# and gaitbench_upgrade_run_config, as every simulator plugin has them.
-globals().update(
-    simulator_hooks(
-        "drake",
-        make_simulator,
-        DrakeSimConfig,
-        check_sim_config,
-        LEGACY_VALUES,
-        world_keys=world_keys,
-    )
-)
+    return DrakeRecorder(sim_cfg, page)
 
 
 @hookimpl
-def gaitbench_register_recorders(register: Callable[..., None]) -> None:
-    """Drake can replay an episode (``gaitbench replay``): plugins/drake/recording.py."""
+def gaitbench_register_simulators(register: Register) -> None:
+    register("drake", make_simulator)
 
-    def make_recorder(sim_cfg: Any, page: bool) -> Any:
-        from gaitbench_plugins.drake.recording import DrakeRecorder
 
-        return DrakeRecorder(sim_cfg, page)
-
+@hookimpl
+def gaitbench_register_recorders(register: Register) -> None:
     register("drake", make_recorder)
+
+
+@hookimpl
+def gaitbench_register_configs(register: ConfigRegister) -> None:
+    register("sim", "drake_schema", DrakeSimConfig)
+
+
+@hookimpl
+def gaitbench_check_config(cfg: Any) -> None:
+    """Check ``cfg.sim`` (and the worlds it is asked to apply) when ``sim=drake``."""
+    check_simulator_config(cfg, "drake", check_sim_config, world_keys)
+
+
+@hookimpl
+def gaitbench_upgrade_run_config(cfg: Any) -> None:
+    """Give a logged Drake run the values of the keys it predates (:data:`LEGACY_VALUES`)."""
+    upgrade_simulator_config(cfg, "drake", LEGACY_VALUES)

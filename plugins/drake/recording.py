@@ -59,14 +59,14 @@ class DrakeRecorder:
     """A Drake simulator that logs the robot's states and, with ``page``, records Meshcat."""
 
     def __init__(self, sim_cfg: Any, page: bool) -> None:
-        from gaitbench_plugins.drake import make_simulator
+        from gaitbench_plugins.drake.simulator import drake_simulator
 
         self.meshcat = None
         if page:
             from pydrake.geometry import Meshcat, MeshcatParams
 
             self.meshcat = Meshcat(MeshcatParams(host="localhost"))  # bound to loopback
-        self.simulator = make_simulator(sim_cfg, meshcat=self.meshcat, log_states=True)
+        self.simulator = drake_simulator(sim_cfg, meshcat=self.meshcat, log_states=True)
 
     def run_episode(self, trajectory: JointTrajectory):
         visualizer = self.simulator.visualizer

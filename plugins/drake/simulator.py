@@ -13,7 +13,7 @@ import xml.etree.ElementTree as ElementTree
 from typing import Any
 
 import numpy as np
-from gaitbench_plugins.drake import check_sim_config
+from gaitbench_plugins.drake.config import check_sim_config
 from pydrake.geometry import (
     AddContactMaterial,
     AddRigidHydroelasticProperties,
@@ -445,3 +445,14 @@ class DrakeSimulator(Engine):
         X_WB = self.torso.EvalPoseInWorld(self.plant_context)
         joints = self.plant.GetPositions(self.plant_context)[self.joint_position_indices]
         return RobotState(X_WB.translation(), X_WB.rotation().matrix(), joints)
+
+
+def drake_simulator(sim_cfg: Any, meshcat: Any = None, log_states: bool = False) -> DrakeSimulator:
+    """Drake's log at ``sim.verbose``'s level, then the diagram (:class:`DrakeSimulator`)."""
+    import logging
+
+    # pydrake routes Drake's log through this Python logger and follows its level.
+    logging.getLogger("drake").setLevel(
+        logging.INFO if sim_cfg.get("verbose", False) else logging.ERROR
+    )
+    return DrakeSimulator(sim_cfg, meshcat=meshcat, log_states=log_states)

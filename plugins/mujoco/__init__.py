@@ -1,92 +1,49 @@
 """Built-in plugin: the MuJoCo simulator (``sim=mujoco``), the same robot as ``sim=drake``.
 
+This module is the plugin: its hooks, each a visible ``@hookimpl`` function, and the factory.
 Light on purpose (no mujoco import): :func:`make_simulator` imports ``simulator.py``, which
-generates the MuJoCo model from the Drake plugin's URDF. See docs/mujoco.md.
+generates the MuJoCo model from the robot's URDF; the schema and its check are in
+:mod:`.config`. See docs/mujoco.md.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-from gaitbench.simulation import (
-    SharedSimConfig,
-    check_choices,
-    check_positive,
-    check_shared_sim_config,
-    check_time_step,
-    simulator_hooks,
-    structured_config,
+from gaitbench_plugins.mujoco.config import (
+    BARE_SERVO_MAX_STEP,
+    CONES,
+    INTEGRATORS,
+    LEGACY_VALUES,
+    MujocoEngineConfig,
+    MujocoSimConfig,
+    check_sim_config,
+    default_sim_config,
+)
+
+from gaitbench.api import (
+    ConfigRegister,
+    Register,
+    check_simulator_config,
+    hookimpl,
+    upgrade_simulator_config,
 )
 from gaitbench.world import WORLD_KEYS
 
 if TYPE_CHECKING:
     from gaitbench_plugins.mujoco.simulator import MujocoSimulator
 
-INTEGRATORS = ("implicitfast", "implicit", "euler")
-CONES = ("pyramidal", "elliptic")
-#: What runs logged before these keys existed (the servo armature) simulated with.
-LEGACY_VALUES = {"armature": 0.0}
-#: Without the servo armature MuJoCo's explicit servo spring on the light distal links is
-#: unstable beyond this step (s): the reference walk falls at 2 ms (docs/mujoco.md).
-BARE_SERVO_MAX_STEP = 0.001
-
-
-@dataclass
-class MujocoEngineConfig:
-    """MuJoCo's own settings, apart from the shared ones so that they come first in the config."""
-
-    plugin: str = "mujoco"
-    #: Integration step (s). MuJoCo's PD is explicit in position: stable only while the step is
-    #: below 2 sqrt(joint inertia / kp), which the servo armature alone puts at 26 ms.
-    time_step: float = 0.002
-    #: Contact softness: time constant (s) and damping ratio of MuJoCo's ``solref``.
-    solref_timeconst: float = 0.005
-    solref_dampratio: float = 1.0
-    #: Friction cone: "pyramidal" (MuJoCo's default) or "elliptic" (Drake's exact cone).
-    cone: str = "elliptic"
-    #: "implicitfast" treats the servo damping implicitly (stable stiff kd), "implicit", "euler".
-    integrator: str = "implicitfast"
-
-
-@dataclass
-class MujocoSimConfig(SharedSimConfig, MujocoEngineConfig):
-    """Settings of the MuJoCo simulator; the shared keys mean the same as in DrakeSimConfig.
-
-    The contact time constant of 5 ms (MuJoCo's default is 20 ms) is what keeps the feet from
-    sinking and the robot from falling (docs/mujoco.md has the measurements). ``friction`` is
-    sliding only: no torsional or rolling friction. Dataclass fields follow the bases from right
-    to left: MuJoCo's keys, then the shared ones, the order of conf/sim/mujoco.yaml.
-
-    ``final_time_step`` 2 ms, MuJoCo's own step: the true value is scored there
-    (docs/simulator.md, "The true value").
-    """
-
-    final_time_step: float | None = 0.002
-
-
-def check_sim_config(cfg: Any) -> None:
-    """Reject settings that would make episodes meaningless, naming the key and what is allowed."""
-    check_shared_sim_config(cfg)
-    check_time_step(cfg)
-    check_positive(cfg, ("solref_timeconst", "solref_dampratio"))
-    # MuJoCo silently raises a time constant below two steps to two steps: refuse instead.
-    if float(cfg.solref_timeconst) < 2 * float(cfg.time_step):
-        raise ValueError(
-            f"sim.solref_timeconst must be >= 2 * sim.time_step = {2 * float(cfg.time_step)} s, "
-            f"got {cfg.solref_timeconst}"
-        )
-    check_choices(cfg, {"integrator": INTEGRATORS, "cone": CONES})
-    if float(cfg.armature) == 0.0 and float(cfg.time_step) > BARE_SERVO_MAX_STEP:
-        raise ValueError(
-            f"sim.time_step must be <= {BARE_SERVO_MAX_STEP} s with sim.armature=0 (the bare "
-            f"servo is unstable at larger steps), got {cfg.time_step}"
-        )
-
-
-def default_sim_config(**overrides: Any) -> Any:
-    """MuJoCo's defaults as a typed DictConfig, for scripts and tests without Hydra."""
-    return structured_config(MujocoSimConfig, **overrides)
+__all__ = [
+    "BARE_SERVO_MAX_STEP",
+    "CONES",
+    "INTEGRATORS",
+    "LEGACY_VALUES",
+    "MujocoEngineConfig",
+    "MujocoSimConfig",
+    "check_sim_config",
+    "default_sim_config",
+    "make_simulator",
+]
 
 
 def make_simulator(sim_cfg: Any) -> MujocoSimulator:
@@ -96,15 +53,23 @@ def make_simulator(sim_cfg: Any) -> MujocoSimulator:
     return MujocoSimulator(sim_cfg)
 
 
-# The hooks gaitbench_register_simulators, gaitbench_register_configs, gaitbench_check_config
-# and gaitbench_upgrade_run_config, as every simulator plugin has them.
-globals().update(
-    simulator_hooks(
-        "mujoco",
-        make_simulator,
-        MujocoSimConfig,
-        check_sim_config,
-        LEGACY_VALUES,
-        world_keys=WORLD_KEYS,
-    )
-)
+@hookimpl
+def gaitbench_register_simulators(register: Register) -> None:
+    register("mujoco", make_simulator)
+
+
+@hookimpl
+def gaitbench_register_configs(register: ConfigRegister) -> None:
+    register("sim", "mujoco_schema", MujocoSimConfig)
+
+
+@hookimpl
+def gaitbench_check_config(cfg: Any) -> None:
+    """Check ``cfg.sim`` when ``sim=mujoco``; MuJoCo applies every world key."""
+    check_simulator_config(cfg, "mujoco", check_sim_config, WORLD_KEYS)
+
+
+@hookimpl
+def gaitbench_upgrade_run_config(cfg: Any) -> None:
+    """Give a logged MuJoCo run the values of the keys it predates (:data:`LEGACY_VALUES`)."""
+    upgrade_simulator_config(cfg, "mujoco", LEGACY_VALUES)

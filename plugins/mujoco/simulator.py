@@ -13,7 +13,7 @@ from typing import Any
 
 import mujoco
 import numpy as np
-from gaitbench_plugins.mujoco import check_sim_config
+from gaitbench_plugins.mujoco.config import check_sim_config
 
 from gaitbench.robot import FEET, LEG_JOINTS, TORSO, urdf
 from gaitbench.simulation import Engine, RobotState, stand_on_soles
