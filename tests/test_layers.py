@@ -1,0 +1,113 @@
+"""The import graph of gaitbench, its plugins and the library plugins in extras/ has no cycle.
+
+The graph is grimp's (the library under ``lint-imports``), so it holds every import a module
+makes: at module level, inside functions (the lazy imports that keep pydrake, mlflow and pymoo
+out of start-up) and under ``if TYPE_CHECKING:``. A cycle is a missing layer: a shared record
+or constant that belongs lower, or a package ``__init__`` that defines a schema its submodules
+import while it imports them (docs/architecture.md, "Layers").
+"""
+
+from __future__ import annotations
+
+import grimp
+import pytest
+
+#: Every top-level package whose modules must not import each other in a circle.
+PACKAGES = (
+    "gaitbench",
+    "gaitbench_plugins",
+    "gaitbench_cma",
+    "gaitbench_nevergrad",
+    "gaitbench_optuna",
+)
+
+
+def cycles(graph: grimp.ImportGraph, packages: tuple[str, ...]) -> list[list[str]]:
+    """Each group of modules of ``packages`` that reach each other by imports (a strongly
+    connected component of two or more, by Tarjan's algorithm), as one cycle through them."""
+    modules = sorted(m for m in graph.modules if m.split(".")[0] in packages)
+    inside = set(modules)
+    edges = {m: sorted(graph.find_modules_directly_imported_by(m) & inside) for m in modules}
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    found: list[list[str]] = []
+
+    def visit(module: str) -> None:
+        index[module] = low[module] = len(index)
+        stack.append(module)
+        on_stack.add(module)
+        for imported in edges[module]:
+            if imported not in index:
+                visit(imported)
+                low[module] = min(low[module], low[imported])
+            elif imported in on_stack:
+                low[module] = min(low[module], index[imported])
+        if low[module] == index[module]:
+            component = []
+            while True:
+                member = stack.pop()
+                on_stack.discard(member)
+                component.append(member)
+                if member == module:
+                    break
+            if len(component) > 1:
+                found.append(cycle_through(graph, sorted(component)))
+
+    for module in modules:
+        if module not in index:
+            visit(module)
+    return found
+
+
+def cycle_through(graph: grimp.ImportGraph, component: list[str]) -> list[str]:
+    """One cycle within ``component``: its first module, the shortest chain to a module that
+    imports it back, and that module's import."""
+    start = component[0]
+    back = sorted(m for m in graph.find_modules_that_directly_import(start) if m in component)
+    chains = [graph.find_shortest_chain(importer=start, imported=m) or () for m in back]
+    chain = min((c for c in chains if c), key=len)
+    return [*chain, start]
+
+
+def describe(graph: grimp.ImportGraph, cycle: list[str]) -> str:
+    """``a -> b -> a``, with the line of each import."""
+    steps = []
+    for importer, imported in zip(cycle, cycle[1:], strict=False):
+        details = graph.get_import_details(importer=importer, imported=imported)
+        where = f" (line {details[0]['line_number']})" if details else ""
+        steps.append(f"{importer} imports {imported}{where}")
+    return " -> ".join(cycle) + ": " + "; ".join(steps)
+
+
+@pytest.fixture(scope="module")
+def graph() -> grimp.ImportGraph:
+    return grimp.build_graph(*PACKAGES, cache_dir=None)
+
+
+class TestNoImportCycles:
+    def test_no_module_imports_itself_through_others(self, graph):
+        """No module of the core, the plugins or extras/ reaches itself by imports."""
+        found = [describe(graph, cycle) for cycle in cycles(graph, PACKAGES)]
+        assert not found, "import cycles:\n" + "\n".join(found)
+
+    def test_the_graph_holds_lazy_imports(self, graph):
+        """An import inside a function is in the graph: the Drake plugin module imports its
+        simulator (pydrake) only in its factory."""
+        assert graph.direct_import_exists(
+            importer="gaitbench_plugins.drake", imported="gaitbench_plugins.drake.simulator"
+        )
+
+    def test_a_cycle_is_found_and_named(self):
+        """A three-module cycle, one of its imports lazy, is reported with each import's line."""
+        graph = grimp.ImportGraph()
+        for module in ("pkg", "pkg.a", "pkg.b", "pkg.c", "pkg.leaf"):
+            graph.add_module(module)
+        graph.add_import(importer="pkg.a", imported="pkg.b", line_number=3, line_contents="")
+        graph.add_import(importer="pkg.b", imported="pkg.c", line_number=4, line_contents="")
+        graph.add_import(importer="pkg.c", imported="pkg.a", line_number=40, line_contents="")
+        graph.add_import(importer="pkg.a", imported="pkg.leaf", line_number=5, line_contents="")
+        (cycle,) = cycles(graph, ("pkg",))
+        assert cycle == ["pkg.a", "pkg.b", "pkg.c", "pkg.a"]
+        assert describe(graph, cycle).endswith("pkg.c imports pkg.a (line 40)")
