@@ -51,9 +51,10 @@ def _plugin_problems() -> str | None:
 
 @hydra.main(config_path=f"pkg://{CONFIG_MODULE}", config_name=CONFIG_NAME, version_base="1.3")
 def _hydra_main(cfg: DictConfig) -> float:
+    from gaitbench.config import ConfigError
     from gaitbench.hookspecs import TrackerUnavailable
     from gaitbench.progress import ProgressReporter
-    from gaitbench.run import ConfigError, RunFailed, run
+    from gaitbench.run import RunFailed, run
 
     try:
         result = run(cfg, extra_plugins=[ProgressReporter()])

@@ -1,4 +1,5 @@
-"""Hydra composition: the top-level schema, and composing the app's config in code.
+"""Hydra composition: the top-level schema, composing the app's config in code, and checking a
+composed config before anything runs (:func:`check_config`, :class:`ConfigError`).
 
 Each plugin group's options are YAML files in ``conf/<group>/`` that extend a
 schema dataclass the plugin registers (``gaitbench_register_configs``), so Hydra
@@ -8,15 +9,25 @@ list of the valid ones (``optimizer=ga9``).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
 from omegaconf import MISSING, DictConfig
 
-from gaitbench.analysis.robustness import RobustnessConfig
-from gaitbench.checks import ranged
+from gaitbench import plugins, robustness
+from gaitbench.checks import check_section, ranged
 from gaitbench.plugins import CONFIG_MODULE
-from gaitbench.world import HeldOutConfig, WorldConfig
+from gaitbench.robustness import RobustnessConfig
+from gaitbench.world import (
+    HeldOutConfig,
+    WorldConfig,
+    check_held_out,
+    check_world,
+    held_out_section,
+    world_section,
+)
 
 CONFIG_NAME = "config"
 
@@ -70,6 +81,71 @@ class GaitbenchConfig:
     #: A run in which more than this share of the evaluations failed (or every one did) ends
     #: FAILED: its "best" would mean nothing.
     max_failed_share: float = ranged(0.5, gt=0, le=1)
+
+
+class ConfigError(ValueError):
+    """A user error in the config: reported without a traceback, exit status 2."""
+
+
+def evaluation_budget(cfg: DictConfig) -> int:
+    """Evaluations the run may ask for: ``pop_size x optimizer.generations`` when that is
+    set (the paper's way of stating it), else ``budget.evaluations``."""
+    generations = cfg.optimizer.get("generations")
+    if generations is not None:
+        return int(cfg.optimizer.pop_size) * int(generations)
+    if cfg.budget.evaluations is None:
+        raise ConfigError("budget.evaluations=None: set it, or optimizer.generations")
+    return int(cfg.budget.evaluations)
+
+
+def check_budget(cfg: DictConfig) -> None:
+    budget = evaluation_budget(cfg)
+    if budget < 1:
+        raise ConfigError(f"budget.evaluations={budget} is out of range; allowed: an integer >= 1")
+    target = cfg.budget.target
+    if target is not None and not np.isfinite(float(target)):
+        raise ConfigError(f"budget.target={target} is out of range; allowed: a finite number")
+    targets = list(cfg.problem.targets)
+    if not all(np.isfinite(float(t)) for t in targets) or targets != sorted(set(targets)):
+        raise ConfigError(
+            f"problem.targets={targets} is out of range; allowed: finite, increasing numbers"
+        )
+
+
+def check_config(cfg: DictConfig) -> None:
+    """Every plugin validates its part of the config; the first problem is a ConfigError.
+
+    First the installation (no plugin left out), then the plugin names, then every key against
+    its schema's declared range (:func:`gaitbench.checks.check_section`), then the plugins'
+    own cross-key checks.
+    """
+    problems = plugins.problems()
+    if problems:
+        raise ConfigError("; ".join(problems))
+    registry = plugins.registry()
+    for kind, key in (
+        ("simulator", "sim"),
+        ("gait_model", "gait"),
+        ("fitness", "fitness"),
+        ("optimizer", "optimizer"),
+        ("evaluator", "evaluator"),
+        ("tracker", "tracker"),
+    ):
+        try:
+            registry.get(kind, cfg[key].plugin)
+        except plugins.PluginError as error:
+            raise ConfigError(f"{key}.plugin: {error}") from None
+    try:
+        check_section("", cfg)
+        check_world(world_section(cfg), float(cfg.sim.max_seconds))
+        check_held_out(held_out_section(cfg))
+        if cfg.get("robustness") is not None:  # the push's end matters only if it runs
+            episode = float(cfg.sim.max_seconds) if cfg.robustness.at_end else math.inf
+            robustness.check_grid(robustness.grid_of(cfg.robustness), episode)
+        plugins.plugin_manager().hook.gaitbench_check_config(cfg=cfg)
+    except ValueError as error:
+        raise ConfigError(str(error)) from None
+    check_budget(cfg)
 
 
 #: Schema nodes (``genetic_schema``, ...) are stored beside the options that extend them; they

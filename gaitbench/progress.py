@@ -27,7 +27,7 @@ class ProgressReporter:
 
     @hookimpl
     def gaitbench_run_start(self, run) -> None:
-        from gaitbench.run import evaluation_budget
+        from gaitbench.config import evaluation_budget
 
         budget = evaluation_budget(run.cfg)
         self.progress = Progress(
@@ -93,7 +93,7 @@ class ProgressReporter:
 def budget_row(cfg) -> tuple[str, str]:
     """The summary's line on the budget and where it came from: ``optimizer.generations``,
     when set, replaces ``budget.evaluations`` (docs/config-checks.md), and the line says so."""
-    from gaitbench.run import evaluation_budget
+    from gaitbench.config import evaluation_budget
 
     budget, generations = evaluation_budget(cfg), cfg.optimizer.get("generations")
     if generations is None:

@@ -9,7 +9,6 @@ duplicate cache, honest counting), tracking hooks and checkpoints.
 from __future__ import annotations
 
 import inspect
-import math
 import secrets
 import time
 from collections import Counter
@@ -22,9 +21,8 @@ from omegaconf import DictConfig, OmegaConf
 from pymoo.core.problem import Problem
 
 from gaitbench import checkpoint as checkpoints
-from gaitbench import lineage, plugins, versions
-from gaitbench.analysis import robustness
-from gaitbench.checks import check_section
+from gaitbench import lineage, plugins, robustness, versions
+from gaitbench.config import ConfigError, check_config, evaluation_budget
 from gaitbench.evaluation import combine
 from gaitbench.final import true_values
 from gaitbench.genome import GeneLayout
@@ -34,16 +32,9 @@ from gaitbench.results.schema import CHECKPOINT, ROBUSTNESS_DIR
 from gaitbench.results.store import StoreError, open_store
 from gaitbench.world import (
     World,
-    check_held_out,
-    check_world,
     draw_worlds,
-    held_out_section,
     world_section,
 )
-
-
-class ConfigError(ValueError):
-    """A user error in the config: reported without a traceback, exit status 2."""
 
 
 class RunFailed(RuntimeError):
@@ -69,67 +60,6 @@ def distinct_share(chromosomes: np.ndarray) -> float:
     if chromosomes.ndim != 2 or len(chromosomes) == 0:
         raise ValueError(f"distinct_share needs a non-empty 2-D array, got {chromosomes.shape}")
     return len(np.unique(chromosomes, axis=0)) / len(chromosomes)
-
-
-def evaluation_budget(cfg: DictConfig) -> int:
-    """Evaluations the run may ask for: ``pop_size x optimizer.generations`` when that is
-    set (the paper's way of stating it), else ``budget.evaluations``."""
-    generations = cfg.optimizer.get("generations")
-    if generations is not None:
-        return int(cfg.optimizer.pop_size) * int(generations)
-    if cfg.budget.evaluations is None:
-        raise ConfigError("budget.evaluations=None: set it, or optimizer.generations")
-    return int(cfg.budget.evaluations)
-
-
-def check_budget(cfg: DictConfig) -> None:
-    budget = evaluation_budget(cfg)
-    if budget < 1:
-        raise ConfigError(f"budget.evaluations={budget} is out of range; allowed: an integer >= 1")
-    target = cfg.budget.target
-    if target is not None and not np.isfinite(float(target)):
-        raise ConfigError(f"budget.target={target} is out of range; allowed: a finite number")
-    targets = list(cfg.problem.targets)
-    if not all(np.isfinite(float(t)) for t in targets) or targets != sorted(set(targets)):
-        raise ConfigError(
-            f"problem.targets={targets} is out of range; allowed: finite, increasing numbers"
-        )
-
-
-def check_config(cfg: DictConfig) -> None:
-    """Every plugin validates its part of the config; the first problem is a ConfigError.
-
-    First the installation (no plugin left out), then the plugin names, then every key against
-    its schema's declared range (:func:`gaitbench.checks.check_section`), then the plugins'
-    own cross-key checks.
-    """
-    problems = plugins.problems()
-    if problems:
-        raise ConfigError("; ".join(problems))
-    registry = plugins.registry()
-    for kind, key in (
-        ("simulator", "sim"),
-        ("gait_model", "gait"),
-        ("fitness", "fitness"),
-        ("optimizer", "optimizer"),
-        ("evaluator", "evaluator"),
-        ("tracker", "tracker"),
-    ):
-        try:
-            registry.get(kind, cfg[key].plugin)
-        except plugins.PluginError as error:
-            raise ConfigError(f"{key}.plugin: {error}") from None
-    try:
-        check_section("", cfg)
-        check_world(world_section(cfg), float(cfg.sim.max_seconds))
-        check_held_out(held_out_section(cfg))
-        if cfg.get("robustness") is not None:  # the push's end matters only if it runs
-            episode = float(cfg.sim.max_seconds) if cfg.robustness.at_end else math.inf
-            robustness.check_grid(robustness.grid_of(cfg.robustness), episode)
-        plugins.plugin_manager().hook.gaitbench_check_config(cfg=cfg)
-    except ValueError as error:
-        raise ConfigError(str(error)) from None
-    check_budget(cfg)
 
 
 def failure_verdict(evaluations: list[Evaluation], max_failed_share: float) -> str | None:

@@ -9,8 +9,17 @@ import while it imports them (docs/architecture.md, "Layers").
 
 from __future__ import annotations
 
+import pkgutil
+import tomllib
+from pathlib import Path
+
 import grimp
 import pytest
+
+import gaitbench
+import gaitbench.results
+
+ROOT = Path(__file__).parents[1]
 
 #: Every top-level package whose modules must not import each other in a circle.
 PACKAGES = (
@@ -111,3 +120,22 @@ class TestNoImportCycles:
         (cycle,) = cycles(graph, ("pkg",))
         assert cycle == ["pkg.a", "pkg.b", "pkg.c", "pkg.a"]
         assert describe(graph, cycle).endswith("pkg.c imports pkg.a (line 40)")
+
+
+class TestTheCoresLayers:
+    def test_every_core_module_has_a_layer(self):
+        """A module added to gaitbench/ must take its place in the layers contract
+        (pyproject.toml), or ``lint-imports`` would never check its imports."""
+        config = tomllib.loads((ROOT / "pyproject.toml").read_text())
+        (layers,) = [
+            c["layers"]
+            for c in config["tool"]["importlinter"]["contracts"]
+            if c["name"] == "The core's layers"
+        ]
+        placed = {name.strip() for layer in layers for name in layer.split("|")}
+        modules = {f"gaitbench.{m.name}" for m in pkgutil.iter_modules(gaitbench.__path__)}
+        modules.remove("gaitbench.results")  # a package whose modules have layers of their own
+        modules |= {
+            f"gaitbench.results.{m.name}" for m in pkgutil.iter_modules(gaitbench.results.__path__)
+        }
+        assert sorted(modules - placed) == []

@@ -22,7 +22,7 @@ def test_the_leaf_contract_forbids_every_other_core_module():
     (leaf,) = [
         c
         for c in config["tool"]["importlinter"]["contracts"]
-        if c["source_modules"] == ["gaitbench.records"]
+        if c.get("source_modules") == ["gaitbench.records"]
     ]
     core = {
         f"gaitbench.{m.name}"

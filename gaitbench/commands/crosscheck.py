@@ -111,8 +111,8 @@ def chromosome(best: dict, names: tuple[str, ...] | list[str]) -> np.ndarray:
 
 def crosscheck(run_cfg: DictConfig, best: dict, overrides: list[str]) -> dict[str, Any]:
     """Evaluate ``best`` under the run's config and under the other simulator's."""
+    from gaitbench.config import ConfigError, check_config
     from gaitbench.evaluation import EvaluationPipeline
-    from gaitbench.run import ConfigError, check_config
 
     own = run_cfg.sim.plugin
     other_cfg = _with_sim(run_cfg, other_sim_config(run_cfg, overrides))

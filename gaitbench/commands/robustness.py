@@ -3,7 +3,7 @@
 Reads the run's ``config.yaml`` and ``best_chromosome.json`` through the run store (as
 ``crosscheck`` does), simulates the best gait and the gait model's reference walk in every
 world of a deterministic grid (friction x lateral push, payload and slope sweeps;
-:mod:`gaitbench.analysis.robustness`) with the run's simulator, spread over the evaluator's
+:mod:`gaitbench.robustness`) with the run's simulator, spread over the evaluator's
 workers, and logs ``robustness/robustness.csv``, ``robustness_map.png`` and
 ``robustness_sweeps.png`` to the run, with the metrics ``robustness_survival_<gait>`` (share
 of the map's episodes survived). See docs/worlds.md.
@@ -53,7 +53,7 @@ def _floats(text: str) -> tuple[float, ...]:
 
 
 def _parser() -> ArgumentParser:
-    from gaitbench.analysis.robustness import Grid
+    from gaitbench.robustness import Grid
 
     grid = Grid()
     parser = ArgumentParser(
@@ -86,9 +86,9 @@ def _parser() -> ArgumentParser:
 def evaluate_grid(run_cfg, best: dict, grid, evaluator_name: str, workers: int) -> list[dict]:
     """The rows of every gait (best, and the reference if the gait model has one) x world."""
     from gaitbench import plugins
-    from gaitbench.analysis.robustness import check_grid, gaits_of, simulate
     from gaitbench.commands.crosscheck import chromosome
-    from gaitbench.run import ConfigError, check_config
+    from gaitbench.config import ConfigError, check_config
+    from gaitbench.robustness import check_grid, gaits_of, simulate
 
     try:
         check_config(run_cfg)
@@ -107,9 +107,9 @@ def evaluate_grid(run_cfg, best: dict, grid, evaluator_name: str, workers: int) 
 
 def main(argv: list[str] | None = None, store: RunStore | None = None) -> None:
     """``python -m gaitbench robustness``: exit 2 with one line on a user error."""
-    from gaitbench.analysis.robustness import Grid, check_grid, title, write
     from gaitbench.commands.crosscheck import CrosscheckError
     from gaitbench.results.store import StoreError, command_store, load_best
+    from gaitbench.robustness import Grid, check_grid, title, write
 
     args = _parser().parse_args(argv)
     grid = Grid(

@@ -152,7 +152,8 @@ def main(argv: list[str] | None = None) -> None:
 
 def _verify(archive: Any, run_id: str, folder: Path) -> bool:
     """Re-run one archived run and print how it compares; True if it differs."""
-    from gaitbench.run import ConfigError, RunFailed
+    from gaitbench.config import ConfigError
+    from gaitbench.run import RunFailed
 
     record = archive.records()[run_id]
     try:

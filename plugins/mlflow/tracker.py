@@ -28,7 +28,7 @@ from gaitbench_plugins.mlflow.connection import (
 from omegaconf import DictConfig, OmegaConf
 
 from gaitbench import __version__, versions
-from gaitbench.checks import ranged
+from gaitbench.api import TrackerConfig
 from gaitbench.hookspecs import TrackerUnavailable, hookimpl
 from gaitbench.results import schema
 
@@ -44,24 +44,16 @@ SUMMARY_LABEL = "MLflow run"
 
 
 @dataclass
-class MlflowTrackerConfig:
-    """Where runs go. ``tracking_uri: null`` means ``$MLFLOW_TRACKING_URI`` or ./mlflow.db."""
+class MlflowTrackerConfig(TrackerConfig):
+    """Where runs go. ``tracking_uri: null`` means ``$MLFLOW_TRACKING_URI`` or ./mlflow.db.
+
+    Which pictures a run draws (``log_replay``, ``replay_html``, ``figures``) are the base's:
+    the core's run files draw them, the tracker sends them."""
 
     plugin: str = "mlflow"
     tracking_uri: str | None = None
     experiment: str = "gaitbench"
     run_name: str | None = None
-    #: Replay the best individual at the end and log its filmstrip and torso path under
-    #: ``replay/`` (~100 kB, about a second; docs/replay.md); needs a simulator that records.
-    log_replay: bool = True
-    #: Also log the Meshcat page, replay.html: 3.2 MB per run, nearly all of it the same
-    #: library code; ``python -m gaitbench replay <run id>`` renders it on demand instead.
-    replay_html: bool = False
-    #: Which runs draw their pictures (convergence.png, best_step.png, the replay's):
-    #: ``single_runs`` skips them in the jobs of a multirun, where they cost more than the rest
-    #: of a short job's bookkeeping and the sweep's report draws the comparison; ``replay <run
-    #: id>`` draws any run's on demand (docs/performance.md, "Per-job cost").
-    figures: str = ranged("single_runs", choices=("always", "single_runs", "never"))
 
 
 def flatten(cfg: dict, prefix: str = "") -> dict[str, str]:
