@@ -9,6 +9,7 @@ import while it imports them (docs/architecture.md, "Layers").
 
 from __future__ import annotations
 
+import ast
 import pkgutil
 import tomllib
 from pathlib import Path
@@ -20,6 +21,23 @@ import gaitbench
 import gaitbench.results
 
 ROOT = Path(__file__).parents[1]
+#: Where the core, the plugins and the library plugins live in the checkout.
+SOURCES = (
+    "gaitbench",
+    "plugins",
+    "extras/gaitbench-cma/gaitbench_cma",
+    "extras/gaitbench-nevergrad/gaitbench_nevergrad",
+    "extras/gaitbench-optuna/gaitbench_optuna",
+)
+#: Private names still imported across modules, each by the module named: the benchmark
+#: section keeps the old names of the report's helpers (their public names are ``fmt_number``,
+#: ``new_figure``, ``save_figure``), and the headline shares the benchmark's ``_names``.
+KNOWN_PRIVATE_IMPORTS = {
+    ("gaitbench/analysis/section.py", "gaitbench.analysis.document", "_fmt"),
+    ("gaitbench/analysis/section.py", "gaitbench.analysis.figures", "_new_figure"),
+    ("gaitbench/analysis/section.py", "gaitbench.analysis.figures", "_save"),
+    ("gaitbench/analysis/headline.py", "gaitbench.analysis.benchmark", "_names"),
+}
 
 #: Every top-level package whose modules must not import each other in a circle.
 PACKAGES = (
@@ -139,3 +157,37 @@ class TestTheCoresLayers:
             f"gaitbench.results.{m.name}" for m in pkgutil.iter_modules(gaitbench.results.__path__)
         }
         assert sorted(modules - placed) == []
+
+
+def private_imports() -> set[tuple[str, str, str]]:
+    """Every ``from <our module> import _name``: (importing file, module, name)."""
+    ours = (
+        "gaitbench",
+        "gaitbench_plugins",
+        "gaitbench_cma",
+        "gaitbench_nevergrad",
+        "gaitbench_optuna",
+    )
+    found = set()
+    for source in SOURCES:
+        for path in sorted((ROOT / source).rglob("*.py")):
+            for node in ast.walk(ast.parse(path.read_text())):
+                if not isinstance(node, ast.ImportFrom):
+                    continue
+                module = "." * node.level + (node.module or "")
+                if not (node.level or module.split(".")[0] in ours):
+                    continue
+                for alias in node.names:
+                    if alias.name.startswith("_") and not alias.name.startswith("__"):
+                        found.add((path.relative_to(ROOT).as_posix(), module, alias.name))
+    return found
+
+
+class TestNoPrivateImports:
+    def test_no_module_imports_another_ones_private_name(self):
+        """A name shared between modules is public, or it lives with its one user."""
+        assert sorted(private_imports() - KNOWN_PRIVATE_IMPORTS) == []
+
+    def test_the_known_ones_are_still_there(self):
+        """Each known private import is still made: one that went is struck off the list."""
+        assert sorted(KNOWN_PRIVATE_IMPORTS - private_imports()) == []

@@ -35,26 +35,26 @@ class Figure:
 Block = tuple[str, Any]
 
 
-def _fmt(value: float | None, digits: int = 6) -> str:
+def fmt_number(value: float | None, digits: int = 6) -> str:
     if value is None or not np.isfinite(value):
         return DASH
     return f"{value:.{digits}f}"
 
 
-def _pm(mean: float, half: float, digits: int = 3) -> str:
+def plus_minus(mean: float, half: float, digits: int = 3) -> str:
     if not np.isfinite(half):
-        return _fmt(mean, digits)
-    return f"{_fmt(mean, digits)} ± {_fmt(half, digits)}"
+        return fmt_number(mean, digits)
+    return f"{fmt_number(mean, digits)} ± {fmt_number(half, digits)}"
 
 
-def _seconds(value: float) -> str:
+def duration(value: float) -> str:
     if not np.isfinite(value):
         return DASH
     hours, rest = divmod(value, 3600)
     return f"{value:.1f} s ({int(hours)} h {rest / 60:.1f} min)" if hours else f"{value:.1f} s"
 
 
-def _markdown(blocks: Sequence[Block], out_dir: Path) -> str:
+def to_markdown(blocks: Sequence[Block], out_dir: Path) -> str:
     lines = []
     for kind, content in blocks:
         if kind == "h1":
@@ -115,10 +115,14 @@ class _Embed(Extension):
         md.treeprocessors.register(_EmbeddedImages(md, self.folder), "embed_images", 0)
 
 
-def _html(text: str, title: str, folder: Path) -> str:
+def to_html(text: str, title: str, folder: Path) -> str:
     """The Markdown ``text`` (figures relative to ``folder``) as one self-contained page."""
     body = Markdown(extensions=["tables", _Embed(folder)]).convert(text)
     return (
         f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{html.escape(title)}"
         f"</title><style>{_STYLE}</style></head><body>\n{body}\n</body></html>\n"
     )
+
+
+#: The old private name, still imported by :mod:`.section`; use :func:`fmt_number`.
+_fmt = fmt_number

@@ -11,12 +11,12 @@ import numpy as np
 
 from gaitbench.analysis.paper import PAPER_TABLE3, THRESHOLD, paper_key, uses_eq3
 from gaitbench.analysis.stats import (
-    _anytime_matrix,
-    _generation_fitness,
-    _matrix,
+    anytime_matrix,
     confidence_interval,
     curve_interval,
     ecdf,
+    generation_fitness,
+    metric_matrix,
 )
 from gaitbench.results import schema
 
@@ -44,7 +44,7 @@ def optimizer_style(i: int) -> dict[str, Any]:
     return {"color": f"C{i % 10}", "linestyle": LINE_STYLES[i % len(LINE_STYLES)]}
 
 
-def _new_figure(
+def new_figure(
     ncols: int = 1, nrows: int = 1, width: float = 6.4, height: float = 4.0, sharey: bool = False
 ):
     """A pyplot-free Figure: no GUI backend, no global state between figures."""
@@ -54,13 +54,13 @@ def _new_figure(
     return fig, fig.subplots(nrows, ncols, squeeze=False, sharey=sharey)
 
 
-def _save(fig: Any, path: Path) -> Path:
+def save_figure(fig: Any, path: Path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
     return path
 
 
-def _band(
+def draw_band(
     ax: Any,
     x: np.ndarray,
     mean: np.ndarray,
@@ -95,10 +95,10 @@ def plot_fig5(data: ReportData, path: Path) -> Path:
     groups = data.groups()
     ncols = min(len(groups), 4)
     nrows = math.ceil(len(groups) / ncols)
-    fig, axes = _new_figure(ncols, nrows, width=4.2, height=3.4, sharey=True)
+    fig, axes = new_figure(ncols, nrows, width=4.2, height=3.4, sharey=True)
     for ax, (name, records) in zip(axes.flat, groups.items(), strict=False):
         for key, (label, color, style) in CURVES.items():
-            mean, half = curve_interval(_matrix(records, key))
+            mean, half = curve_interval(metric_matrix(records, key))
             x = np.arange(1, mean.size + 1)
             lw = 4.0 if key == schema.BEST else 1.4
             # Best so far wide and light, beneath: the max often coincides with it.
@@ -108,7 +108,7 @@ def plot_fig5(data: ReportData, path: Path) -> Path:
                 "linestyle": style,
                 "zorder": 1 + (not below),
             }
-            _band(ax, x, mean, half, len(records), linewidth=lw, label=label, **look)
+            draw_band(ax, x, mean, half, len(records), linewidth=lw, label=label, **look)
         if uses_eq3([r.fitness for r in data.runs]):
             ax.axhline(THRESHOLD, color="grey", linewidth=0.8, linestyle="-.")
         ax.set_title(f"{name} (n = {len(records)})")
@@ -119,7 +119,7 @@ def plot_fig5(data: ReportData, path: Path) -> Path:
     for ax in list(axes.flat)[len(groups) :]:
         ax.set_visible(False)
     axes.flat[0].legend(fontsize="small")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def plot_fig6(data: ReportData, path: Path, paper: bool = True) -> Path:
@@ -129,7 +129,7 @@ def plot_fig6(data: ReportData, path: Path, paper: bool = True) -> Path:
     its protocol (``paper``)."""
     groups = data.groups()
     key = data.key
-    fig, axes = _new_figure(width=max(5.0, 1.1 * len(groups) + 2))
+    fig, axes = new_figure(width=max(5.0, 1.1 * len(groups) + 2))
     ax = axes[0, 0]
     paper_shown = False
     for i, (name, records) in enumerate(groups.items()):
@@ -174,27 +174,27 @@ def plot_fig6(data: ReportData, path: Path, paper: bool = True) -> Path:
     ax.grid(axis="y", alpha=0.3)
     if paper_shown or key != schema.FINAL_BEST:
         ax.legend(fontsize="small")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def plot_anytime(data: ReportData, path: Path) -> Path:
     """Best-so-far fitness against evaluations spent: fair across population sizes."""
     from matplotlib.ticker import MaxNLocator
 
-    fig, axes = _new_figure(width=7.0)
+    fig, axes = new_figure(width=7.0)
     ax = axes[0, 0]
     for i, (name, records) in enumerate(data.groups().items()):
-        grid, matrix = _anytime_matrix(records)
+        grid, matrix = anytime_matrix(records)
         if grid.size:
             mean, half = curve_interval(matrix)
             style = optimizer_style(i)
-            _band(ax, grid, mean, half, len(records), steps=True, label=name, lw=2, **style)
+            draw_band(ax, grid, mean, half, len(records), steps=True, label=name, lw=2, **style)
     ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_xlabel("evaluations")
     ax.set_ylabel("best fitness so far")
     ax.grid(alpha=0.3)
     ax.legend(fontsize="small")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def _budget(data: ReportData) -> int:
@@ -211,7 +211,7 @@ def plot_ecdf(data: ReportData, path: Path) -> Path | None:
     if not np.isfinite([h for values in hits.values() for h in values]).any():
         return None
     grid = np.arange(0, _budget(data) + 1)
-    fig, axes = _new_figure(width=7.0)
+    fig, axes = new_figure(width=7.0)
     ax = axes[0, 0]
     for i, (name, values) in enumerate(hits.items()):
         ax.step(grid, ecdf(values, grid), where="post", label=name, lw=2, **optimizer_style(i))
@@ -220,17 +220,17 @@ def plot_ecdf(data: ReportData, path: Path) -> Path | None:
     ax.set_ylim(-0.03, 1.03)
     ax.grid(alpha=0.3)
     ax.legend(fontsize="small")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def plot_distributions(data: ReportData, path: Path) -> Path:
     """Generation-1 fitness (the shared initial spread) beside the last generation's."""
     groups = data.groups()
-    fig, axes = _new_figure(width=max(6.0, 1.4 * len(groups) + 2))
+    fig, axes = new_figure(width=max(6.0, 1.4 * len(groups) + 2))
     ax = axes[0, 0]
     for i, records in enumerate(groups.values()):
         for offset, last, color in ((-0.2, False, "tab:grey"), (0.2, True, "tab:blue")):
-            values = _generation_fitness(records, last)
+            values = generation_fitness(records, last)
             if values.size:
                 box = ax.boxplot([values], positions=[i + offset], widths=0.35, patch_artist=True)
                 box["boxes"][0].set_facecolor(color)
@@ -239,4 +239,10 @@ def plot_distributions(data: ReportData, path: Path) -> Path:
     ax.set_ylabel("fitness of the chromosomes evaluated")
     ax.set_title("grey: generation 1 (initial population), blue: last generation")
     ax.grid(axis="y", alpha=0.3)
-    return _save(fig, path)
+    return save_figure(fig, path)
+
+
+#: The old private names, still imported by :mod:`.section`; use :func:`new_figure` and
+#: :func:`save_figure`.
+_new_figure = new_figure
+_save = save_figure

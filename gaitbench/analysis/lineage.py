@@ -25,8 +25,8 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from gaitbench.analysis.document import Block, Figure, Table, _pm
-from gaitbench.analysis.figures import _band, _new_figure, _save, optimizer_style
+from gaitbench.analysis.document import Block, Figure, Table, plus_minus
+from gaitbench.analysis.figures import draw_band, new_figure, optimizer_style, save_figure
 from gaitbench.analysis.stats import confidence_interval, curve_interval, share_interval
 from gaitbench.lineage import CLONE, CROSSOVER, MUTATED, LineageTable
 
@@ -332,7 +332,7 @@ def plot_diversity(section: LineageSection, path: Path) -> Path:
     """Two panels: mean pairwise distance and distinct share per generation, per optimiser."""
     from matplotlib.ticker import MaxNLocator
 
-    fig, axes = _new_figure(2, 1, width=5.2, height=3.6)
+    fig, axes = new_figure(2, 1, width=5.2, height=3.6)
     axis_labels = ("mean pairwise distance (bound widths)", "distinct share of the population")
     for column, axis_label in enumerate(axis_labels):
         ax = axes[0, column]
@@ -340,7 +340,7 @@ def plot_diversity(section: LineageSection, path: Path) -> Path:
             mean, half = curve_interval(matrices[column])
             x = np.arange(1, mean.size + 1)
             legend = f"{name} (n = {len(matrices[0])})"
-            _band(
+            draw_band(
                 ax,
                 x,
                 mean,
@@ -356,7 +356,7 @@ def plot_diversity(section: LineageSection, path: Path) -> Path:
         ax.xaxis.set_major_locator(MaxNLocator(integer=True))
         ax.grid(alpha=0.3)
     axes[0, 0].legend(fontsize="small")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def _share(interval: tuple[float, float, float]) -> str:
@@ -396,7 +396,7 @@ def credit_table(section: LineageSection) -> Table:
 def drift_table(section: LineageSection) -> Table:
     groups = list(dict.fromkeys(g for d in section.drift.values() for g in d))
     rows = [
-        [name] + [_pm(*confidence_interval(d.get(g, [])), digits=3) for g in groups]
+        [name] + [plus_minus(*confidence_interval(d.get(g, [])), digits=3) for g in groups]
         for name, d in section.drift.items()
     ]
     return Table(["Optimiser", *groups], rows)

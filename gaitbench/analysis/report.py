@@ -24,9 +24,9 @@ from gaitbench.analysis.document import (
     Block,
     Figure,
     Table,
-    _fmt,
-    _pm,
-    _seconds,
+    duration,
+    fmt_number,
+    plus_minus,
 )
 from gaitbench.analysis.paper import (
     PAPER_EPISODE_SECONDS,
@@ -44,12 +44,12 @@ from gaitbench.analysis.ranking import (
     split,
 )
 from gaitbench.analysis.stats import (
-    _generation_fitness,
-    _matrix,
     confidence_interval,
     curve_interval,
     first_generation_reaching,
+    generation_fitness,
     median_iqr,
+    metric_matrix,
 )
 from gaitbench.results import schema
 from gaitbench.results.schema import RunRecord
@@ -95,7 +95,7 @@ def table3(data: ReportData, threshold: float = THRESHOLD, paper: bool = True) -
         finals = [r.metric(data.key) for r in records]
         mean, half = confidence_interval(finals)
         median, q1, q3 = median_iqr(finals)
-        mean_curve, _ = curve_interval(_matrix(records, schema.BEST))
+        mean_curve, _ = curve_interval(metric_matrix(records, schema.BEST))
         mean_curves.append(mean_curve)
         key = paper_key(name)
         rows.append(
@@ -143,7 +143,7 @@ def _table3_block(data: ReportData, winner: str | None, paper: bool) -> Table:
         "Median",
         "IQR (Q1–Q3)",
         f"First gen. ≥ {THRESHOLD}",
-        f"First gen. ≥ {THRESHOLD} × best mean (= {_fmt(relative_threshold(rows), 3)})",
+        f"First gen. ≥ {THRESHOLD} × best mean (= {fmt_number(relative_threshold(rows), 3)})",
     ]
     if data.key != AS_OPTIMISED:
         header.append(f"As optimised, `{AS_OPTIMISED}` (mean)")
@@ -152,7 +152,9 @@ def _table3_block(data: ReportData, winner: str | None, paper: bool) -> Table:
     cells = []
     for row in rows:
         interval = (
-            f"[{_fmt(row.mean - row.half_width, 3)}, {_fmt(row.mean + row.half_width, 3)}]"
+            "["
+            + f"{fmt_number(row.mean - row.half_width, 3)}, "
+            + f"{fmt_number(row.mean + row.half_width, 3)}]"
             if np.isfinite(row.half_width)
             else DASH
         )
@@ -163,20 +165,20 @@ def _table3_block(data: ReportData, winner: str | None, paper: bool) -> Table:
                 row.pop_size,
                 row.generations,
                 str(row.repetitions),
-                _fmt(row.mean, 4),
-                _fmt(row.half_width, 4),
+                fmt_number(row.mean, 4),
+                fmt_number(row.half_width, 4),
                 interval,
-                _fmt(row.median, 4),
-                f"{_fmt(row.q1, 3)}–{_fmt(row.q3, 3)}",
+                fmt_number(row.median, 4),
+                f"{fmt_number(row.q1, 3)}–{fmt_number(row.q3, 3)}",
                 str(row.reaching) if row.reaching else DASH,
                 str(row.reaching_share) if row.reaching_share else DASH,
             ]
         )
         if data.key != AS_OPTIMISED:
-            cells[-1].append(_fmt(row.as_optimised, 4))
+            cells[-1].append(fmt_number(row.as_optimised, 4))
         if paper:
             cells[-1] += [
-                _fmt(paper_fitness) if row.paper else "n/a",
+                fmt_number(paper_fitness) if row.paper else "n/a",
                 (str(paper_generation) if paper_generation else DASH) if row.paper else "n/a",
             ]
     names = [row.optimizer for row in rows]
@@ -192,8 +194,8 @@ def _goal_table(data: ReportData) -> Table:
             [
                 name,
                 f"{int(reached.sum())}/{len(records)}",
-                _fmt(float(np.median(hits[reached])), 1) if reached.any() else DASH,
-                _fmt(float(hits[reached].min()), 0) if reached.any() else DASH,
+                fmt_number(float(np.median(hits[reached])), 1) if reached.any() else DASH,
+                fmt_number(float(hits[reached].min()), 0) if reached.any() else DASH,
             ]
         )
     header = [
@@ -208,7 +210,7 @@ def _goal_table(data: ReportData) -> Table:
 def _distribution_table(data: ReportData) -> Table:
     rows = []
     for name, records in data.groups().items():
-        first, last = _generation_fitness(records, False), _generation_fitness(records, True)
+        first, last = generation_fitness(records, False), generation_fitness(records, True)
         goals = [
             sum(row["termination"] == "goal" for row in r.evaluations if row["generation"] == 1)
             for r in records
@@ -217,12 +219,12 @@ def _distribution_table(data: ReportData) -> Table:
             [
                 name,
                 str(first.size),
-                _fmt(float(np.median(first)), 3) if first.size else DASH,
-                _fmt(float(first.max()), 3) if first.size else DASH,
+                fmt_number(float(np.median(first)), 3) if first.size else DASH,
+                fmt_number(float(first.max()), 3) if first.size else DASH,
                 f"{sum(goals)}/{first.size}" if first.size else DASH,
                 str(last.size),
-                _fmt(float(np.median(last)), 3) if last.size else DASH,
-                _fmt(float(last.max()), 3) if last.size else DASH,
+                fmt_number(float(np.median(last)), 3) if last.size else DASH,
+                fmt_number(float(last.max()), 3) if last.size else DASH,
             ]
         )
     header = [
@@ -248,13 +250,13 @@ def _best_gait_table(data: ReportData) -> Table:
             [
                 name,
                 best.seed,
-                _fmt(best.metric(data.key)),
-                _fmt(best.metric(schema.DISTANCE), 3),
-                _fmt(best.metric(schema.SPEED), 3),
-                _fmt(best.metric(schema.LATERAL_DRIFT), 3),
-                _fmt(best.metric(schema.GOAL_TIME), 2),
-                _pm(*distance),
-                _pm(*speed),
+                fmt_number(best.metric(data.key)),
+                fmt_number(best.metric(schema.DISTANCE), 3),
+                fmt_number(best.metric(schema.SPEED), 3),
+                fmt_number(best.metric(schema.LATERAL_DRIFT), 3),
+                fmt_number(best.metric(schema.GOAL_TIME), 2),
+                plus_minus(*distance),
+                plus_minus(*speed),
             ]
         )
     header = [
@@ -279,10 +281,10 @@ def _speed_table(data: ReportData) -> Table:
         rows.append(
             [
                 name,
-                _fmt(fastest.metric(schema.SPEED), 3),
+                fmt_number(fastest.metric(schema.SPEED), 3),
                 fastest.seed,
-                _fmt(fastest.metric(schema.DISTANCE), 3),
-                _pm(*confidence_interval(speeds)),
+                fmt_number(fastest.metric(schema.DISTANCE), 3),
+                plus_minus(*confidence_interval(speeds)),
             ]
         )
     return Table(
@@ -319,9 +321,9 @@ def _crosscheck_table(data: ReportData) -> Table:
                 name,
                 f"{len(checked)}/{len(records)}",
                 ", ".join(sorted({sim for _, sim in checked})),
-                _pm(*confidence_interval(own)),
-                _pm(*confidence_interval(other)),
-                _pm(*confidence_interval(gaps)),
+                plus_minus(*confidence_interval(own)),
+                plus_minus(*confidence_interval(other)),
+                plus_minus(*confidence_interval(gaps)),
                 f"{stays_up}/{len(checked)}",
             ]
         )
@@ -366,11 +368,11 @@ def _final_table(data: ReportData) -> Table:
                 name,
                 f"{len(checked)}/{len(data.groups()[name])}",
                 f"{steps} / {finals}",
-                _pm(*confidence_interval([r.metric(schema.FINAL_BEST) for r in checked])),
-                _pm(
+                plus_minus(*confidence_interval([r.metric(schema.FINAL_BEST) for r in checked])),
+                plus_minus(
                     *confidence_interval([r.metric(schema.FAITHFUL_BEST_FITNESS) for r in checked])
                 ),
-                _pm(*confidence_interval([r.metric(schema.FAITHFUL_GAP) for r in checked])),
+                plus_minus(*confidence_interval([r.metric(schema.FAITHFUL_GAP) for r in checked])),
                 str(fast_rank[name]),
                 str(rank),
             ]
@@ -406,18 +408,22 @@ def _wall_table(data: ReportData) -> Table:
     rows = []
 
     def total(records: list[RunRecord], key: str, digits: int) -> str:
-        return _fmt(float(np.nansum([r.metric(key) for r in records])), digits)
+        return fmt_number(float(np.nansum([r.metric(key) for r in records])), digits)
 
     for name, records in data.groups().items():
         wall = [r.metric(schema.RUN_SECONDS) for r in records]
         rows.append(
             [
                 name,
-                _fmt(float(np.nansum(wall)), 1),
-                _pm(*confidence_interval(wall), digits=1),
-                _fmt(float(np.nansum([r.metric(schema.EPISODE_SECONDS) for r in records])), 1),
-                _fmt(float(np.nansum([r.metric(schema.EPISODES_SIMULATED) for r in records])), 0),
-                _fmt(
+                fmt_number(float(np.nansum(wall)), 1),
+                plus_minus(*confidence_interval(wall), digits=1),
+                fmt_number(
+                    float(np.nansum([r.metric(schema.EPISODE_SECONDS) for r in records])), 1
+                ),
+                fmt_number(
+                    float(np.nansum([r.metric(schema.EPISODES_SIMULATED) for r in records])), 0
+                ),
+                fmt_number(
                     float(np.nansum([r.metric(schema.EVALUATIONS_REQUESTED) for r in records])), 0
                 ),
             ]
@@ -691,7 +697,7 @@ def protocol_blocks(
         ("h2", f"Wall time{of}"),
         (
             "p",
-            f"Whole sweep: {_seconds(data.sweep_seconds)} (the parent run's start to end, "
+            f"Whole sweep: {duration(data.sweep_seconds)} (the parent run's start to end, "
             "or the first job's start to the last one's end); per optimiser:",
         ),
         ("table", _wall_table(data)),

@@ -132,20 +132,20 @@ def step_values(steps: np.ndarray, values: np.ndarray, grid: np.ndarray) -> np.n
 # --- per-run series -------------------------------------------------------------------------
 
 
-def _matrix(records: Sequence[RunRecord], key: str) -> np.ndarray:
+def metric_matrix(records: Sequence[RunRecord], key: str) -> np.ndarray:
     """Repetitions x generations, cut to the shortest repetition so every column is complete."""
     curves = [r.curves.get(key, np.zeros(0)) for r in records]
     length = min((c.size for c in curves), default=0)
     return np.array([c[:length] for c in curves]).reshape(len(curves), length)
 
 
-def _anytime_matrix(records: Sequence[RunRecord]) -> tuple[np.ndarray, np.ndarray]:
+def anytime_matrix(records: Sequence[RunRecord]) -> tuple[np.ndarray, np.ndarray]:
     """Best so far on the union of the repetitions' evaluation counts (step-wise held)."""
     grid = np.unique(np.concatenate([r.anytime[0] for r in records] or [np.zeros(0)]))
     return grid, np.array([step_values(*r.anytime, grid) for r in records])
 
 
-def _generation_fitness(records: Sequence[RunRecord], last: bool) -> np.ndarray:
+def generation_fitness(records: Sequence[RunRecord], last: bool) -> np.ndarray:
     """Fitness of every chromosome evaluated in generation 1 (or each run's last), pooled."""
     pooled = []
     for record in records:

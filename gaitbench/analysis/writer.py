@@ -12,7 +12,7 @@ from pathlib import Path
 
 from gaitbench.analysis import lineage, section
 from gaitbench.analysis.data import ReportData, is_paper_protocol
-from gaitbench.analysis.document import Block, _html, _markdown, _seconds
+from gaitbench.analysis.document import Block, duration, to_html, to_markdown
 from gaitbench.analysis.figures import (
     plot_anytime,
     plot_distributions,
@@ -70,7 +70,7 @@ def _header_blocks(
             + f". Fitness `{', '.join(fitnesses)}`, simulator "
             f"`{distinct([r.sim for r in data.runs])}`, commit "
             f"`{distinct([r.commit[:12] for r in data.runs])}`. "
-            f"Wall time of the sweep: {_seconds(data.sweep_seconds)}. {versions_line(data)}",
+            f"Wall time of the sweep: {duration(data.sweep_seconds)}. {versions_line(data)}",
         ),
     ]
     key = bench.key
@@ -147,8 +147,8 @@ def write_report(data: ReportData, out_dir: Path, family: str = "all") -> dict[s
         after = lineage.blocks(lineages, figures) if not index else ()
         blocks += protocol_blocks(name, part, found, winner, after, heading=several)
     markdown = out_dir / "report.md"
-    text = _markdown(blocks, out_dir)
+    text = to_markdown(blocks, out_dir)
     markdown.write_text(text)
     page = out_dir / "report.html"
-    page.write_text(_html(text, title(data), out_dir))
+    page.write_text(to_html(text, title(data), out_dir))
     return {"markdown": markdown, "html": page, **figures}
