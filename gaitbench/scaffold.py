@@ -150,10 +150,14 @@ def gaitbench_register_configs(register: ConfigRegister) -> None:
 import numpy as np
 from gaitbench.api import (
     ConfigRegister,
-    Episode,
+    Engine,
+    FloatArray,
     JointTrajectory,
     Register,
-    SimulatorConfig,
+    RobotState,
+    SharedSimConfig,
+    check_shared_sim_config,
+    check_simulator_config,
     hookimpl,
 )
 from gaitbench.checks import ranged
@@ -161,48 +165,71 @@ from omegaconf import DictConfig
 
 
 @dataclass
-class $Class(SimulatorConfig):
-    """``sim=$name``: ``max_seconds`` (read by the core) and this simulator's own keys."""
+class $Class(SharedSimConfig):
+    """``sim=$name``: the keys every engine of the robot shares (episode length, goal, fall
+    thresholds, servo gains, mass scale...) come with the base; this engine's own follow."""
 
     plugin: str = "$name"
-    max_seconds: float = ranged(15.0, gt=0)
-    goal_distance: float = ranged(1.70, gt=0)
-    #: Metres per second per radian of mean hip pitch: the toy model's only physics.
+    #: Metres per second per radian of mean hip pitch: the toy engine's only physics.
     speed_per_radian: float = ranged(0.5, gt=0)
 
 
-class ToySimulator:
-    """Moves the base forward at a speed set by the mean commanded hip pitch: replace with a
-    real engine (build it once here, reset it in every run_episode)."""
+class ToyEngine(Engine):
+    """A kinematic toy: the torso glides forward at a speed set by the mean commanded hip pitch
+    and the legs follow their targets exactly. :class:`gaitbench.api.Engine` runs the episode
+    around these six methods (the stops, the fall, the goal, the time limit, a failed episode
+    on NaN): replace each with your engine's (build once here, reset in ``reset``)."""
 
-    def __init__(self, cfg: DictConfig) -> None:
-        self.max_seconds = float(cfg.max_seconds)
-        self.goal = float(cfg.goal_distance)
-        self.gain = float(cfg.speed_per_radian)
+    name = "$name"
+    #: What the engine raises for a gait it cannot simulate: a failed episode, not a crash.
+    errors = (FloatingPointError,)
 
-    def run_episode(self, trajectory: JointTrajectory) -> Episode:
+    def build(self) -> None:
+        """The model, once per process: here its one parameter."""
+        self.gain = float(self.cfg.speed_per_radian)
+        self.speed, self.t, self.x = 0.0, 0.0, 0.0
+        self.times: FloatArray = np.zeros(1)
+        self.targets: FloatArray = np.zeros((1, 12))
+        self.joints: FloatArray = np.zeros(12)
+
+    def load(self, trajectory: JointTrajectory, stops: FloatArray) -> FloatArray:
+        """Hand the servos the targets (joints in LEG_JOINTS order); return them at the stops."""
+        self.times, self.targets = trajectory.times, trajectory.positions
         hip = trajectory.positions[:, trajectory.joints.index("l_hip_pitch")]
-        speed = self.gain * abs(float(np.mean(hip))) + 0.05
-        seconds = min(self.max_seconds, self.goal / speed)
-        times = np.append(np.arange(0.0, seconds, trajectory.cycle_seconds), seconds)
-        times = np.unique(times)
-        x = speed * times
-        path = np.column_stack([times, x, np.zeros_like(x), np.full_like(x, 0.3)])
-        reached = seconds < self.max_seconds
-        return Episode(
-            interval_xy=np.column_stack([x, np.zeros_like(x)]),
-            interval_times=times,
-            base_path=path,
-            termination="goal" if reached else "timeout",
-            sim_seconds=float(seconds),
-            wall_seconds=0.0,
-            goal_time=float(seconds) if reached else None,
-        )
+        self.speed = self.gain * abs(float(np.mean(hip))) + 0.05
+        return self.targets_at(stops)
+
+    def targets_at(self, times: FloatArray) -> FloatArray:
+        columns = [np.interp(times, self.times, joint) for joint in self.targets.T]
+        return np.asarray(np.column_stack(columns), dtype=np.float64)
+
+    def reset(self, leg_positions: FloatArray) -> None:
+        """The state at t = 0: the legs set, the robot standing at the origin."""
+        self.t, self.x = 0.0, 0.0
+        self.joints = np.asarray(leg_positions, dtype=np.float64)
+
+    def advance_to(self, t: float) -> None:
+        self.x += self.speed * (t - self.t)
+        self.t = t
+        self.joints = self.targets_at(np.array([t]))[0]
+
+    def state_is_finite(self) -> bool:
+        return bool(np.isfinite(self.x) and np.all(np.isfinite(self.joints)))
+
+    def read_state(self) -> RobotState:
+        """Torso position and orientation (upright, 0.3 m up) and the leg joint angles."""
+        base = np.array([self.x, 0.0, 0.3])
+        return RobotState(base=base, orientation=np.eye(3), joints=self.joints)
 
 
-def make_$name(sim_cfg: DictConfig) -> ToySimulator:
+def check_$name(sim_cfg: DictConfig) -> None:
+    """The rules across this engine's keys, after the shared ones; raise ValueError naming them."""
+    check_shared_sim_config(sim_cfg)
+
+
+def make_$name(sim_cfg: DictConfig) -> ToyEngine:
     """The factory: called once per worker process."""
-    return ToySimulator(sim_cfg)
+    return ToyEngine(sim_cfg)
 
 
 @hookimpl
@@ -213,6 +240,13 @@ def gaitbench_register_simulators(register: Register) -> None:
 @hookimpl
 def gaitbench_register_configs(register: ConfigRegister) -> None:
     register("sim", "$name", $Class)
+
+
+@hookimpl
+def gaitbench_check_config(cfg: DictConfig) -> None:
+    """Check ``cfg.sim`` when ``sim=$name``; the toy applies no world perturbation (name the
+    keys of gaitbench.world.WORLD_KEYS your engine applies as the last argument)."""
+    check_simulator_config(cfg, "$name", check_$name)
 ''',
     "gait_model": '''
 import numpy as np
