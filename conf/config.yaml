@@ -21,12 +21,18 @@ defaults:
 seed: 0
 
 hydra:
-  # --help: Hydra's own template, with the groups listed by gaitbench (gaitbench/config.py) so
-  # that the schema nodes the options extend (*_schema) are not offered as options.
+  # --help: Hydra's own template, with the sub-commands (gaitbench/cli.py) and the groups listed
+  # by gaitbench (gaitbench/config.py), so that the schema nodes the options extend (*_schema)
+  # are not offered as options.
   help:
     app_name: gaitbench
     template: |
       ${hydra.help.header}
+      == Commands ==
+      python -m gaitbench <command> --help for a command's own options
+
+      ${gaitbench_commands:}
+
       == Configuration groups ==
       Compose your configuration from those groups (group=option)
 

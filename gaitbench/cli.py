@@ -16,7 +16,7 @@ import signal
 import sys
 
 import hydra
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 
 from gaitbench.config import CONFIG_MODULE, CONFIG_NAME, register_schemas
 
@@ -34,6 +34,27 @@ SUBCOMMANDS = {
     "archive": "gaitbench.commands.archive",
     "verify": "gaitbench.commands.verify",
 }
+
+#: Every sub-command with the one line ``--help`` lists it with (no command module is imported
+#: for it: ``--help`` stays fast).
+COMMANDS = {
+    "report": "compare the optimisers of a sweep: Table 3, Fig. 5, Fig. 6, report.md and .html",
+    "replay": "re-simulate a run's best gait: an HTML animation and pictures",
+    "crosscheck": "re-evaluate a run's best gait in the other simulator and log the gap",
+    "export": "write a sweep's runs in the IOHprofiler format (IOHanalyzer, iohinspector)",
+    "robustness": "a run's best gait over friction x push, payload and slope: map, sweeps, CSV",
+    "archive": "write sweeps as Parquet tables with a manifest of sha256 checksums",
+    "verify": "re-run an archive's runs and compare them with the record, bit for bit",
+    "plugins": "list every plugin and what it provides (--check: clashes and contracts too)",
+    "new-plugin": "write an installable plugin package (optimizer, fitness, simulator, gait_model)",
+}
+
+
+def commands_listing() -> str:
+    """``--help``'s sub-command lines: the ``${gaitbench_commands:}`` resolver of
+    ``hydra.help.template`` (conf/config.yaml)."""
+    width = max(map(len, COMMANDS))
+    return "\n".join(f"{name:<{width}}  {line}" for name, line in COMMANDS.items())
 
 
 def _user_error(message: str, status: int = 2) -> None:
@@ -132,6 +153,7 @@ def main() -> None:
     signal.signal(signal.SIGTERM, _raise_interrupt)
     os.environ[LAUNCH_ID_ENV] = secrets.token_hex(3)
     register_schemas()
+    OmegaConf.register_new_resolver("gaitbench_commands", commands_listing, replace=True)
     from gaitbench.sweep import ending_stopped_sweeps
 
     with ending_stopped_sweeps():

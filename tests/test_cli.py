@@ -4,6 +4,7 @@ import importlib.metadata
 import json
 import platform
 import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -22,6 +23,39 @@ class TestComposition:
         assert out.returncode == 0, out.stderr
         for group in ("sim", "gait", "optimizer", "fitness", "tracker", "evaluator", "experiment"):
             assert f"{group}:" in out.stdout
+
+    def test_help_lists_the_sub_commands_one_line_each(self, cli, tmp_path):
+        """`--help` names every sub-command with its line, in the order the CLI keeps them."""
+        from gaitbench.cli import COMMANDS, SUBCOMMANDS
+
+        out = cli(["--help"], tmp_path)
+        assert out.returncode == 0, out.stderr
+        assert set(SUBCOMMANDS) | {"plugins", "new-plugin"} == set(COMMANDS)
+        listed = [line.split()[0] for line in out.stdout.splitlines() if line.split()[:1]]
+        assert [name for name in listed if name in COMMANDS] == list(COMMANDS)
+        for name, summary in COMMANDS.items():
+            assert any(
+                line.startswith(name) and line.endswith(summary) for line in out.stdout.splitlines()
+            ), name
+
+    def test_help_imports_no_heavy_module(self, tmp_path):
+        """`--help` loads every plugin but no engine, tracker, optimiser library or command."""
+        code = (
+            "import atexit, sys\n"
+            "heavy = {'pymoo', 'mlflow', 'pydrake', 'mujoco', 'matplotlib', 'scipy', 'ray', "
+            "'pandas', 'cma', 'nevergrad', 'optuna'}\n"
+            "atexit.register(lambda: print(sorted(heavy & {m.split('.')[0] for m in sys.modules}"
+            " | {m for m in sys.modules if m.startswith(('gaitbench.commands.', "
+            "'gaitbench.analysis'))})))\n"
+            "sys.argv = ['gaitbench', '--help']\n"
+            "from gaitbench.cli import main\n"
+            "main()\n"
+        )
+        out = subprocess.run(
+            [sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True
+        )
+        assert out.returncode == 0, out.stderr
+        assert out.stdout.splitlines()[-1] == "[]"
 
     def test_cfg_job_prints_the_composed_config(self, cli, tmp_path):
         """`--cfg job` prints the defaults: Drake, poly_tfs, GA-4, Eq. 3 forward-signed."""

@@ -7,11 +7,11 @@ optimiser is built.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from omegaconf import DictConfig
 
 from gaitbench.api import (
-    Algorithm,
     ConfigRegister,
     FloatArray,
     GeneLayout,
@@ -20,6 +20,9 @@ from gaitbench.api import (
     hookimpl,
 )
 from gaitbench.checks import ranged
+
+if TYPE_CHECKING:
+    from gaitbench.api import Algorithm  # pymoo: imported only when an optimiser is built
 
 
 @dataclass

@@ -8,12 +8,11 @@ from __future__ import annotations
 
 import difflib
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from omegaconf import DictConfig
 
 from gaitbench.api import (
-    Algorithm,
     ConfigRegister,
     FloatArray,
     GeneLayout,
@@ -21,6 +20,9 @@ from gaitbench.api import (
     Register,
     hookimpl,
 )
+
+if TYPE_CHECKING:
+    from gaitbench.api import Algorithm  # pymoo: imported only when an optimiser is built
 
 
 @dataclass

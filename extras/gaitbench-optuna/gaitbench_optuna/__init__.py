@@ -6,11 +6,11 @@ Light on purpose: optuna is imported when an optimiser is built.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from omegaconf import DictConfig
 
 from gaitbench.api import (
-    Algorithm,
     ConfigRegister,
     FloatArray,
     GeneLayout,
@@ -19,6 +19,10 @@ from gaitbench.api import (
     hookimpl,
 )
 from gaitbench.checks import ranged
+
+if TYPE_CHECKING:
+    from gaitbench.api import Algorithm  # pymoo: imported only when an optimiser is built
+
 
 SAMPLERS = ("tpe", "cmaes")
 
