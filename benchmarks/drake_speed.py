@@ -7,7 +7,7 @@ UpdateTrajectory) and the resident memory of the process. Episode timings are me
 bests over ``--repeats``; CPU time is reported beside wall time because other processes on a
 shared 2-core machine slow the wall clock.
 
-``--compare`` instead measures today's default and each speed candidate of issue 20
+``--compare`` instead measures today's default and each per-core speed candidate
 (``servo=spring_damper``, ``integration_scheme=cenic``) side by side in this one process: the
 reference walk's CPU time per candidate, the candidates taken in turn within every repeat so
 that they share the VM's phase; ``--candidate key=value,key=value`` adds one (e.g. CENIC with
@@ -39,7 +39,7 @@ from gaitbench.robot import WALK_READY
 from gaitbench.trajectory import JointTrajectory
 
 SECONDS = 15.0
-#: Issue 20's per-core candidates beside today's default, as sim overrides.
+#: Drake's per-core speed candidates beside today's default, as sim overrides.
 CANDIDATES = {
     "default (pd_constraint, discrete SAP)": {},
     "servo=spring_damper": {"servo": "spring_damper"},

@@ -111,8 +111,9 @@ def summary(rows: list[tuple], label: str) -> str:
 
 
 def verdict(rows: list[tuple]) -> str:
-    """Issue 20's criterion on the reference and the gaits that are not sensitive: fall/no-fall
-    agrees on >= 95 %, walkers' distance is within 2 % on >= 80 % and within 5 % on all."""
+    """The faithful-step criterion (docs/simulator.md) on the reference and the gaits that are
+    not sensitive: fall/no-fall agrees on >= 95 %, walkers' distance is within 2 % on >= 80 %
+    and within 5 % on all."""
     agree = sum(row[0] for row in rows)
     errors = np.abs([row[2] for row in rows if row[1]])
     within2 = int(np.sum(errors <= DISTANCE_TOLERANCE))

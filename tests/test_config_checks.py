@@ -1,6 +1,6 @@
 """Bad input is refused in one line before anything runs; a run whose evaluations fail says so.
 
-Issue 14: every key of every config section has a range check or a schema type check (the
+Every key of every config section has a range check or a schema type check (the
 table below proves it key by key), unknown keys added with ``+`` are refused, broken plugin
 installations are named without a traceback, and a run that only produced failed evaluations
 ends FAILED with exit status 1.

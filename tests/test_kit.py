@@ -1,4 +1,4 @@
-"""Issue 18, the plugin authors' kit: gaitbench.api, the gaitbench.testing contracts (which the
+"""The plugin authors' kit: gaitbench.api, the gaitbench.testing contracts (which the
 built-ins pass and broken plugins fail, naming the rule), ``plugins --check``, ``new-plugin``
 and ``--help``."""
 

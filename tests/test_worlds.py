@@ -1,4 +1,4 @@
-"""Perturbed worlds (issue 17): both engines apply every world key in the expected direction,
+"""Perturbed worlds: both engines apply every world key in the expected direction,
 the nominal world is the episode of before, K-world runs spread over the process evaluator's
 workers, and a K-world run resumes bit-identically.
 

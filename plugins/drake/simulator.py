@@ -252,7 +252,8 @@ class DrakeSimulator(Engine):
         self.push_port_fixed = True
 
     def _use_cenic(self) -> None:
-        """CENIC at a fixed step of ``time_step``, with the solver tolerances of issue 20.
+        """CENIC at a fixed step of ``time_step``, with the solver tolerances the faithful-step
+        criterion was measured with (docs/simulator.md).
 
         ``pydrake.multibody.cenic`` registers the integrator's Python type, so that the
         simulator hands back a CenicIntegrator with ``SetSolverParameters``.
