@@ -47,8 +47,8 @@ from pydrake.systems.primitives import (
 )
 from pydrake.trajectories import BsplineTrajectory
 
+from gaitbench.api import Engine, RobotState, stand_on_soles
 from gaitbench.robot import DRAKE_NAMESPACE, FEET, LEG_JOINTS, TORSO, WALK_READY, urdf
-from gaitbench.simulation import Engine, RobotState, stand_on_soles
 from gaitbench.trajectory import JointTrajectory
 from gaitbench.world import World
 

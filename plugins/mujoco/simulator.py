@@ -15,8 +15,8 @@ import mujoco
 import numpy as np
 from gaitbench_plugins.mujoco.config import check_sim_config
 
+from gaitbench.api import Engine, RobotState, stand_on_soles
 from gaitbench.robot import FEET, LEG_JOINTS, TORSO, urdf
-from gaitbench.simulation import Engine, RobotState, stand_on_soles
 from gaitbench.trajectory import JointTrajectory
 
 INTEGRATORS = {
