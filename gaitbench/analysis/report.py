@@ -1,40 +1,32 @@
-"""The comparison report: Table 3, Fig. 5 and Fig. 6 of Salehi et al. (2018), and what they omit.
+"""The comparison report's tables and prose: Table 3, Fig. 5 and Fig. 6 of Salehi et al. (2018),
+and what they omit.
 
-:class:`ReportData` is a sweep as a run store reads it back (``gaitbench.results.schema.Sweep``);
-this module turns it into the report's tables and prose, with the statistics of
-:mod:`.stats`, the figures of :mod:`.figures`, the paper's numbers of :mod:`.paper` and the
-benchmark section of :mod:`.section`; :mod:`.document` writes it as Markdown and HTML. The
-command (``python -m gaitbench report``) is :mod:`gaitbench.commands.report`. See docs/report.md.
+This module turns a :class:`~gaitbench.analysis.data.ReportData` into the report's tables and
+prose, with the statistics of :mod:`.stats`, the paper's numbers of :mod:`.paper` and the
+rankings of :mod:`.ranking`; :mod:`.writer` puts them together with the figures and the
+benchmark section, and :mod:`.document` writes the result as Markdown and HTML. The command
+(``python -m gaitbench report``) is :mod:`gaitbench.commands.report`. See docs/report.md.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from gaitbench import versions
+from gaitbench.analysis.data import ReportData, is_paper_protocol
 from gaitbench.analysis.document import (
     DASH,
     Block,
     Figure,
     Table,
-    _fmt,
-    _html,
-    _markdown,
-    _pm,
-    _seconds,
-)
-from gaitbench.analysis.figures import (
-    plot_anytime,
-    plot_distributions,
-    plot_ecdf,
-    plot_fig5,
-    plot_fig6,
+    duration,
+    fmt_number,
+    plus_minus,
 )
 from gaitbench.analysis.paper import (
     PAPER_EPISODE_SECONDS,
@@ -49,136 +41,24 @@ from gaitbench.analysis.paper import (
 )
 from gaitbench.analysis.ranking import (
     AS_OPTIMISED,
-    Protocol,
-    labels,
-    order,
-    ranking_change,
-    ranking_key,
-    ranking_line,
     split,
 )
 from gaitbench.analysis.stats import (
-    _generation_fitness,
-    _matrix,
     confidence_interval,
     curve_interval,
     first_generation_reaching,
+    generation_fitness,
     median_iqr,
+    metric_matrix,
 )
 from gaitbench.results import schema
-from gaitbench.results.schema import RunRecord, Sweep
-from gaitbench.results.store import RunStore
-
-if TYPE_CHECKING:
-    from gaitbench.analysis.section import Benchmark
+from gaitbench.results.schema import RunRecord
 
 #: Where the report goes inside the reported run's artifacts.
 ARTIFACT_PATH = schema.REPORT_DIR
-#: The paper's gait model (its Eq. 1 polynomials and TFS), the one its Webots numbers used.
-PAPER_GAIT = "poly_tfs"
 
 
-@dataclass
-class ReportData(Sweep):
-    """Everything the report shows: the sweep, read once from the run store."""
-
-    #: The value every ranking reads, fixed for the whole report (its protocol sections
-    #: included); None: chosen from the runs (gaitbench.analysis.ranking.ranking_key).
-    ranked_by: str | None = None
-
-    @classmethod
-    def of(cls, sweep: Sweep) -> ReportData:
-        return cls(**{f.name: getattr(sweep, f.name) for f in fields(Sweep)})
-
-    @property
-    def key(self) -> str:
-        return self.ranked_by or ranking_key(self.runs)
-
-    def groups(self) -> dict[str, list[RunRecord]]:
-        """Runs by optimiser, best mean ranked value first (ties: the paper's GA-1..GA-4, then
-        the rest alphabetically)."""
-        groups: dict[str, list[RunRecord]] = {}
-        for record in self.runs:
-            groups.setdefault(record.optimizer, []).append(record)
-        for records in groups.values():
-            records.sort(key=lambda r: (not r.seed.lstrip("-").isdigit(), _int_or(r.seed), r.seed))
-        named = dict(sorted(groups.items(), key=lambda item: (paper_key(item[0]) is None, item[0])))
-        means = {name: _mean(records, self.key) for name, records in named.items()}
-        return {name: named[name] for name in order(means)}
-
-    def sections(self) -> dict[str, ReportData]:
-        """The report's runs split by protocol (gaitbench.analysis.ranking.Protocol), each
-        section by its name, the paper's protocol first; one section for a single protocol."""
-        from dataclasses import replace
-
-        parts = split(self.runs)
-        names = labels(list(parts))
-        chosen = sorted(parts, key=lambda p: (not is_paper_protocol(p), names[p]))
-        return {names[p]: replace(self, runs=parts[p], ranked_by=self.key) for p in chosen}
-
-
-def _mean(records: Sequence[RunRecord], key: str) -> float:
-    values = np.array([r.metric(key) for r in records], dtype=float)
-    values = values[np.isfinite(values)]
-    return float(values.mean()) if values.size else math.nan
-
-
-def is_paper_protocol(protocol: Protocol) -> bool:
-    """The paper's protocol, the only one its Webots columns belong beside: the ``paper``
-    problem (or a run logged before problems, on Eq. 3), the paper's gait model (or none
-    recorded) and Eq. 3 fitness."""
-    from gaitbench.analysis.runs import PAPER_PROBLEM
-
-    problem = protocol.problem in (PAPER_PROBLEM, protocol.fitness)
-    return problem and protocol.gait in ("", PAPER_GAIT) and uses_eq3([protocol.fitness])
-
-
-def collect(store: RunStore, target: str) -> ReportData:
-    """The sweep ``target`` names (see :meth:`RunStore.sweep`), for the report."""
-    return ReportData.of(store.sweep(target))
-
-
-def collect_many(store: RunStore, targets: Sequence[str]) -> ReportData:
-    """Several sweeps of one store as one report's runs: runs with the same problem and seed
-    pair across sweeps (a later sweep adds optimisers to an earlier one's seeds). Raises
-    :class:`StoreError` if two sweeps hold the same (problem, optimiser, seed)."""
-    from dataclasses import replace
-
-    from gaitbench.analysis.runs import problem_name
-    from gaitbench.results.store import StoreError
-
-    parts = [collect(store, target) for target in targets]
-    if len(parts) == 1:
-        return parts[0]
-    seen: dict[tuple[str, str, str], str] = {}
-    for part in parts:
-        for record in part.runs:
-            key = (problem_name(record), record.optimizer, record.seed)
-            if key in seen:
-                raise StoreError(
-                    f"runs {seen[key]} and {record.run_id} are both {key[1]} seed {key[2]} on "
-                    f"{key[0]}: report those sweeps separately"
-                )
-            seen[key] = record.run_id
-    return replace(
-        parts[0],
-        target=" + ".join(targets),
-        parent_id=None,
-        runs=[r for part in parts for r in part.runs],
-        skipped=[s for part in parts for s in part.skipped],
-        sweep_seconds=sum(part.sweep_seconds for part in parts),
-        parents=[p.parent_id for p in parts if p.parent_id],
-    )
-
-
-def _int_or(text: str) -> int:
-    try:
-        return int(text)
-    except ValueError:
-        return 0
-
-
-def _distinct(values: Sequence[str]) -> str:
+def distinct(values: Sequence[str]) -> str:
     return ", ".join(dict.fromkeys(values))
 
 
@@ -215,14 +95,14 @@ def table3(data: ReportData, threshold: float = THRESHOLD, paper: bool = True) -
         finals = [r.metric(data.key) for r in records]
         mean, half = confidence_interval(finals)
         median, q1, q3 = median_iqr(finals)
-        mean_curve, _ = curve_interval(_matrix(records, schema.BEST))
+        mean_curve, _ = curve_interval(metric_matrix(records, schema.BEST))
         mean_curves.append(mean_curve)
         key = paper_key(name)
         rows.append(
             Table3Row(
                 optimizer=name,
-                pop_size=_distinct([r.pop_size for r in records]),
-                generations=_distinct([r.generations for r in records]),
+                pop_size=distinct([r.pop_size for r in records]),
+                generations=distinct([r.generations for r in records]),
                 repetitions=len(records),
                 mean=mean,
                 half_width=half,
@@ -263,7 +143,7 @@ def _table3_block(data: ReportData, winner: str | None, paper: bool) -> Table:
         "Median",
         "IQR (Q1–Q3)",
         f"First gen. ≥ {THRESHOLD}",
-        f"First gen. ≥ {THRESHOLD} × best mean (= {_fmt(relative_threshold(rows), 3)})",
+        f"First gen. ≥ {THRESHOLD} × best mean (= {fmt_number(relative_threshold(rows), 3)})",
     ]
     if data.key != AS_OPTIMISED:
         header.append(f"As optimised, `{AS_OPTIMISED}` (mean)")
@@ -272,7 +152,9 @@ def _table3_block(data: ReportData, winner: str | None, paper: bool) -> Table:
     cells = []
     for row in rows:
         interval = (
-            f"[{_fmt(row.mean - row.half_width, 3)}, {_fmt(row.mean + row.half_width, 3)}]"
+            "["
+            + f"{fmt_number(row.mean - row.half_width, 3)}, "
+            + f"{fmt_number(row.mean + row.half_width, 3)}]"
             if np.isfinite(row.half_width)
             else DASH
         )
@@ -283,20 +165,20 @@ def _table3_block(data: ReportData, winner: str | None, paper: bool) -> Table:
                 row.pop_size,
                 row.generations,
                 str(row.repetitions),
-                _fmt(row.mean, 4),
-                _fmt(row.half_width, 4),
+                fmt_number(row.mean, 4),
+                fmt_number(row.half_width, 4),
                 interval,
-                _fmt(row.median, 4),
-                f"{_fmt(row.q1, 3)}–{_fmt(row.q3, 3)}",
+                fmt_number(row.median, 4),
+                f"{fmt_number(row.q1, 3)}–{fmt_number(row.q3, 3)}",
                 str(row.reaching) if row.reaching else DASH,
                 str(row.reaching_share) if row.reaching_share else DASH,
             ]
         )
         if data.key != AS_OPTIMISED:
-            cells[-1].append(_fmt(row.as_optimised, 4))
+            cells[-1].append(fmt_number(row.as_optimised, 4))
         if paper:
             cells[-1] += [
-                _fmt(paper_fitness) if row.paper else "n/a",
+                fmt_number(paper_fitness) if row.paper else "n/a",
                 (str(paper_generation) if paper_generation else DASH) if row.paper else "n/a",
             ]
     names = [row.optimizer for row in rows]
@@ -312,8 +194,8 @@ def _goal_table(data: ReportData) -> Table:
             [
                 name,
                 f"{int(reached.sum())}/{len(records)}",
-                _fmt(float(np.median(hits[reached])), 1) if reached.any() else DASH,
-                _fmt(float(hits[reached].min()), 0) if reached.any() else DASH,
+                fmt_number(float(np.median(hits[reached])), 1) if reached.any() else DASH,
+                fmt_number(float(hits[reached].min()), 0) if reached.any() else DASH,
             ]
         )
     header = [
@@ -328,7 +210,7 @@ def _goal_table(data: ReportData) -> Table:
 def _distribution_table(data: ReportData) -> Table:
     rows = []
     for name, records in data.groups().items():
-        first, last = _generation_fitness(records, False), _generation_fitness(records, True)
+        first, last = generation_fitness(records, False), generation_fitness(records, True)
         goals = [
             sum(row["termination"] == "goal" for row in r.evaluations if row["generation"] == 1)
             for r in records
@@ -337,12 +219,12 @@ def _distribution_table(data: ReportData) -> Table:
             [
                 name,
                 str(first.size),
-                _fmt(float(np.median(first)), 3) if first.size else DASH,
-                _fmt(float(first.max()), 3) if first.size else DASH,
+                fmt_number(float(np.median(first)), 3) if first.size else DASH,
+                fmt_number(float(first.max()), 3) if first.size else DASH,
                 f"{sum(goals)}/{first.size}" if first.size else DASH,
                 str(last.size),
-                _fmt(float(np.median(last)), 3) if last.size else DASH,
-                _fmt(float(last.max()), 3) if last.size else DASH,
+                fmt_number(float(np.median(last)), 3) if last.size else DASH,
+                fmt_number(float(last.max()), 3) if last.size else DASH,
             ]
         )
     header = [
@@ -368,13 +250,13 @@ def _best_gait_table(data: ReportData) -> Table:
             [
                 name,
                 best.seed,
-                _fmt(best.metric(data.key)),
-                _fmt(best.metric(schema.DISTANCE), 3),
-                _fmt(best.metric(schema.SPEED), 3),
-                _fmt(best.metric(schema.LATERAL_DRIFT), 3),
-                _fmt(best.metric(schema.GOAL_TIME), 2),
-                _pm(*distance),
-                _pm(*speed),
+                fmt_number(best.metric(data.key)),
+                fmt_number(best.metric(schema.DISTANCE), 3),
+                fmt_number(best.metric(schema.SPEED), 3),
+                fmt_number(best.metric(schema.LATERAL_DRIFT), 3),
+                fmt_number(best.metric(schema.GOAL_TIME), 2),
+                plus_minus(*distance),
+                plus_minus(*speed),
             ]
         )
     header = [
@@ -399,10 +281,10 @@ def _speed_table(data: ReportData) -> Table:
         rows.append(
             [
                 name,
-                _fmt(fastest.metric(schema.SPEED), 3),
+                fmt_number(fastest.metric(schema.SPEED), 3),
                 fastest.seed,
-                _fmt(fastest.metric(schema.DISTANCE), 3),
-                _pm(*confidence_interval(speeds)),
+                fmt_number(fastest.metric(schema.DISTANCE), 3),
+                plus_minus(*confidence_interval(speeds)),
             ]
         )
     return Table(
@@ -439,9 +321,9 @@ def _crosscheck_table(data: ReportData) -> Table:
                 name,
                 f"{len(checked)}/{len(records)}",
                 ", ".join(sorted({sim for _, sim in checked})),
-                _pm(*confidence_interval(own)),
-                _pm(*confidence_interval(other)),
-                _pm(*confidence_interval(gaps)),
+                plus_minus(*confidence_interval(own)),
+                plus_minus(*confidence_interval(other)),
+                plus_minus(*confidence_interval(gaps)),
                 f"{stays_up}/{len(checked)}",
             ]
         )
@@ -477,20 +359,20 @@ def _final_table(data: ReportData) -> Table:
     fast_rank = {row[0]: rank for rank, row in enumerate(sorted(rows, key=lambda r: -r[2]), 1)}
     body = []
     for rank, (name, checked, _, _) in enumerate(rows, 1):
-        steps = _distinct(
+        steps = distinct(
             [f"{float(r.params.get('sim.time_step', 'nan')) * 1e3:g}" for r in checked]
         )
-        finals = _distinct([f"{r.metric(schema.FINAL_TIME_STEP) * 1e3:g}" for r in checked])
+        finals = distinct([f"{r.metric(schema.FINAL_TIME_STEP) * 1e3:g}" for r in checked])
         body.append(
             [
                 name,
                 f"{len(checked)}/{len(data.groups()[name])}",
                 f"{steps} / {finals}",
-                _pm(*confidence_interval([r.metric(schema.FINAL_BEST) for r in checked])),
-                _pm(
+                plus_minus(*confidence_interval([r.metric(schema.FINAL_BEST) for r in checked])),
+                plus_minus(
                     *confidence_interval([r.metric(schema.FAITHFUL_BEST_FITNESS) for r in checked])
                 ),
-                _pm(*confidence_interval([r.metric(schema.FAITHFUL_GAP) for r in checked])),
+                plus_minus(*confidence_interval([r.metric(schema.FAITHFUL_GAP) for r in checked])),
                 str(fast_rank[name]),
                 str(rank),
             ]
@@ -526,18 +408,22 @@ def _wall_table(data: ReportData) -> Table:
     rows = []
 
     def total(records: list[RunRecord], key: str, digits: int) -> str:
-        return _fmt(float(np.nansum([r.metric(key) for r in records])), digits)
+        return fmt_number(float(np.nansum([r.metric(key) for r in records])), digits)
 
     for name, records in data.groups().items():
         wall = [r.metric(schema.RUN_SECONDS) for r in records]
         rows.append(
             [
                 name,
-                _fmt(float(np.nansum(wall)), 1),
-                _pm(*confidence_interval(wall), digits=1),
-                _fmt(float(np.nansum([r.metric(schema.EPISODE_SECONDS) for r in records])), 1),
-                _fmt(float(np.nansum([r.metric(schema.EPISODES_SIMULATED) for r in records])), 0),
-                _fmt(
+                fmt_number(float(np.nansum(wall)), 1),
+                plus_minus(*confidence_interval(wall), digits=1),
+                fmt_number(
+                    float(np.nansum([r.metric(schema.EPISODE_SECONDS) for r in records])), 1
+                ),
+                fmt_number(
+                    float(np.nansum([r.metric(schema.EPISODES_SIMULATED) for r in records])), 0
+                ),
+                fmt_number(
                     float(np.nansum([r.metric(schema.EVALUATIONS_REQUESTED) for r in records])), 0
                 ),
             ]
@@ -588,7 +474,7 @@ def title(data: ReportData) -> str:
     from gaitbench.analysis.runs import problem_name
 
     experiment = data.experiment or f"experiment {data.experiment_id}"
-    problems = _distinct([problem_name(r) for r in data.runs])
+    problems = distinct([problem_name(r) for r in data.runs])
     start = min((r.start_ms for r in data.runs), default=0) / 1000
     day = datetime.fromtimestamp(start, UTC).strftime("%Y-%m-%d")
     return f"gaitbench report: {experiment}, problem {problems}, {day}"
@@ -599,16 +485,16 @@ def protocol_difference(data: ReportData) -> str | None:
     runs of Table 3 did not follow, as a sentence; None if they followed it."""
     runs = _paper_problem(data)
     groups = runs.groups()
-    pops = _distinct([r.pop_size for r in runs.runs])
-    generations = _distinct([r.generations for r in runs.runs])
-    seconds = _distinct(
+    pops = distinct([r.pop_size for r in runs.runs])
+    generations = distinct([r.generations for r in runs.runs])
+    seconds = distinct(
         [
             f"{float(r.params['sim.max_seconds']):g}"
             for r in runs.runs
             if "sim.max_seconds" in r.params
         ]
     )
-    repetitions = _distinct([str(len(records)) for records in groups.values()])
+    repetitions = distinct([str(len(records)) for records in groups.values()])
     ours = (pops, generations, seconds or str(PAPER_EPISODE_SECONDS), repetitions)
     paper = (
         str(PAPER_POP_SIZE),
@@ -660,79 +546,7 @@ def _same(ours: str, paper: str) -> bool:
         return False
 
 
-def _header_blocks(
-    data: ReportData, bench: Benchmark, verdict: str, sections: dict[str, ReportData]
-) -> list[Block]:
-    """Title, verdict, warnings, what the runs are, the one ranking and its protocols."""
-    fitnesses = sorted({r.fitness for r in data.runs})
-    if data.parent_id:
-        logged = f"parent run `{data.parent_id}`"
-    elif data.parents:
-        logged = "parent runs " + ", ".join(f"`{parent}`" for parent in data.parents)
-    else:
-        logged = "no run (experiment report)"
-    blocks: list[Block] = [("h1", title(data))]
-    if verdict:
-        blocks.append(("verdict", verdict))
-    difference = protocol_difference(data)
-    if difference:
-        blocks.append(("warning", difference[0].upper() + difference[1:]))
-    mixed = version_difference(data)
-    if mixed:
-        blocks.append(("warning", mixed))
-    blocks += [
-        (
-            "p",
-            f"Sweep `{data.target}`. Tracking URI `{data.location}`, experiment "
-            f"`{data.experiment_id}`, report "
-            f"logged to {logged}. {len(data.runs)} finished runs: "
-            + "; ".join(
-                (f"{name}: " if len(sections) > 1 else "")
-                + ", ".join(
-                    f"**{n}** seeds {', '.join(r.seed for r in rs)}"
-                    for n, rs in part.groups().items()
-                )
-                for name, part in sections.items()
-            )
-            + f". Fitness `{', '.join(fitnesses)}`, simulator "
-            f"`{_distinct([r.sim for r in data.runs])}`, commit "
-            f"`{_distinct([r.commit[:12] for r in data.runs])}`. "
-            f"Wall time of the sweep: {_seconds(data.sweep_seconds)}. {versions_line(data)}",
-        ),
-    ]
-    key = bench.key
-    change = ranking_change([section.groups() for section in sections.values()], key)
-    text = f"**Ranking:** {ranking_line(data.runs, key)} {change.sentence(key)}".strip()
-    if key != AS_OPTIMISED and bench.winners:
-        changed = sum(ranked != optimised for ranked, optimised in bench.winners.values())
-        text += (
-            f" The tested winner (paired Wilcoxon, Holm over every protocol's pairs, the same "
-            f"family for either value) changes on {changed} of {len(bench.winners)} protocols."
-        )
-    blocks.append(("p", text))
-    listed = "; ".join(
-        f"**{name}**: {split(section.runs).popitem()[0].describe()}"
-        for name, section in sections.items()
-    )
-    count = len(sections)
-    blocks.append(
-        (
-            "p",
-            f"**Protocols:** {listed}."
-            + (
-                f" The {count} protocols are never pooled: each table below is one protocol's."
-                if count > 1
-                else ""
-            ),
-        )
-    )
-    if data.skipped:
-        listed = ", ".join(f"`{run_id}` ({status})" for run_id, status in data.skipped)
-        blocks.append(("p", f"Left out because they did not finish: {listed}."))
-    return blocks
-
-
-def _section_blocks(
+def protocol_blocks(
     name: str,
     data: ReportData,
     figures: dict[str, Path],
@@ -883,65 +697,9 @@ def _section_blocks(
         ("h2", f"Wall time{of}"),
         (
             "p",
-            f"Whole sweep: {_seconds(data.sweep_seconds)} (the parent run's start to end, "
+            f"Whole sweep: {duration(data.sweep_seconds)} (the parent run's start to end, "
             "or the first job's start to the last one's end); per optimiser:",
         ),
         ("table", _wall_table(data)),
     ]
     return blocks
-
-
-def _section_figures(data: ReportData, folder: Path, suffix: str) -> dict[str, Path]:
-    """One protocol's figures; ``suffix`` keeps the names of several sections apart."""
-    paper = is_paper_protocol(split(data.runs).popitem()[0])
-    figures = {
-        "fig5": plot_fig5(data, folder / f"fig5_convergence{suffix}.png"),
-        "fig6": plot_fig6(data, folder / f"fig6_best_fitness{suffix}.png", paper=paper),
-        "anytime": plot_anytime(data, folder / f"anytime{suffix}.png"),
-        "distributions": plot_distributions(data, folder / f"generation_distributions{suffix}.png"),
-    }
-    ecdf = plot_ecdf(data, folder / f"ecdf_goal{suffix}.png")
-    if ecdf is not None:
-        figures["ecdf"] = ecdf
-    return figures
-
-
-def _slug(name: str) -> str:
-    import re
-
-    return "_" + re.sub(r"[^\w.-]+", "_", name).strip("_")
-
-
-def write_report(data: ReportData, out_dir: Path, family: str = "all") -> dict[str, Path]:
-    """Write report.md, report.html and figures/*.png into ``out_dir``; return every path.
-    ``family``: the tests' family (gaitbench.analysis.benchmark.FAMILIES)."""
-    from dataclasses import replace
-
-    from gaitbench.analysis import lineage, section
-    from gaitbench.analysis.headline import headline, supported_winner
-
-    out_dir = Path(out_dir)
-    figures_dir = out_dir / "figures"
-    bench = section.analyse(data, family=family)
-    data = replace(data, ranked_by=bench.key)
-    sections = data.sections()
-    first = next(iter(sections.values()), data)
-    lineages = lineage.analyse(first, data)
-    figures = {**section.plot(bench, figures_dir), **lineage.plot(lineages, figures_dir)}
-    answer = headline(data, bench)
-    blocks = _header_blocks(data, bench, answer.sentence, sections)
-    blocks += section.blocks(bench, figures)
-    several = len(sections) > 1
-    for index, (name, part) in enumerate(sections.items()):
-        found = _section_figures(part, figures_dir, _slug(name) if index else "")
-        suffix = _slug(name) if index else ""
-        figures.update({f"{key}{suffix}": path for key, path in found.items()})
-        winner = supported_winner(bench, name, part)
-        after = lineage.blocks(lineages, figures) if not index else ()
-        blocks += _section_blocks(name, part, found, winner, after, heading=several)
-    markdown = out_dir / "report.md"
-    text = _markdown(blocks, out_dir)
-    markdown.write_text(text)
-    page = out_dir / "report.html"
-    page.write_text(_html(text, title(data), out_dir))
-    return {"markdown": markdown, "html": page, **figures}

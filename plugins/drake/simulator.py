@@ -13,7 +13,7 @@ import xml.etree.ElementTree as ElementTree
 from typing import Any
 
 import numpy as np
-from gaitbench_plugins.drake import check_sim_config
+from gaitbench_plugins.drake.config import check_sim_config
 from pydrake.geometry import (
     AddContactMaterial,
     AddRigidHydroelasticProperties,
@@ -47,8 +47,8 @@ from pydrake.systems.primitives import (
 )
 from pydrake.trajectories import BsplineTrajectory
 
+from gaitbench.api import Engine, RobotState, stand_on_soles
 from gaitbench.robot import DRAKE_NAMESPACE, FEET, LEG_JOINTS, TORSO, WALK_READY, urdf
-from gaitbench.simulation import Engine, RobotState, stand_on_soles
 from gaitbench.trajectory import JointTrajectory
 from gaitbench.world import World
 
@@ -252,7 +252,8 @@ class DrakeSimulator(Engine):
         self.push_port_fixed = True
 
     def _use_cenic(self) -> None:
-        """CENIC at a fixed step of ``time_step``, with the solver tolerances of issue 20.
+        """CENIC at a fixed step of ``time_step``, with the solver tolerances the faithful-step
+        criterion was measured with (docs/simulator.md).
 
         ``pydrake.multibody.cenic`` registers the integrator's Python type, so that the
         simulator hands back a CenicIntegrator with ``SetSolverParameters``.
@@ -445,3 +446,14 @@ class DrakeSimulator(Engine):
         X_WB = self.torso.EvalPoseInWorld(self.plant_context)
         joints = self.plant.GetPositions(self.plant_context)[self.joint_position_indices]
         return RobotState(X_WB.translation(), X_WB.rotation().matrix(), joints)
+
+
+def drake_simulator(sim_cfg: Any, meshcat: Any = None, log_states: bool = False) -> DrakeSimulator:
+    """Drake's log at ``sim.verbose``'s level, then the diagram (:class:`DrakeSimulator`)."""
+    import logging
+
+    # pydrake routes Drake's log through this Python logger and follows its level.
+    logging.getLogger("drake").setLevel(
+        logging.INFO if sim_cfg.get("verbose", False) else logging.ERROR
+    )
+    return DrakeSimulator(sim_cfg, meshcat=meshcat, log_states=log_states)

@@ -13,10 +13,10 @@ import time
 from pathlib import Path
 from typing import Any
 
-from gaitbench_plugins.mlflow.tracker import (
+from gaitbench_plugins.mlflow.connection import (
     PARENT_ID_FILE,
-    _client,
     check_reachable,
+    connect,
     open_store,
     resolve_tracking_uri,
     runs_table_link,
@@ -53,8 +53,8 @@ def publish(client: Any, uri: str, parent_id: str, final: bool = False) -> Any:
     from mlflow.entities import Metric, RunTag
 
     from gaitbench.analysis import section
+    from gaitbench.analysis.data import ReportData
     from gaitbench.analysis.headline import headline
-    from gaitbench.analysis.report import ReportData
     from gaitbench.results.store import StoreError
 
     try:
@@ -126,7 +126,7 @@ def gaitbench_sweep_end(config: Any, stopped: str | None) -> None:
     if config.tracker.plugin != "mlflow" or not marker.is_file():
         return
     uri = resolve_tracking_uri(config.tracker.tracking_uri)
-    client = _client(uri)
+    client = connect(uri)
     parent_id = marker.read_text().strip()
     parent = client.get_run(parent_id)
     children = client.search_runs(

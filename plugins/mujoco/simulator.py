@@ -13,10 +13,10 @@ from typing import Any
 
 import mujoco
 import numpy as np
-from gaitbench_plugins.mujoco import check_sim_config
+from gaitbench_plugins.mujoco.config import check_sim_config
 
+from gaitbench.api import Engine, RobotState, stand_on_soles
 from gaitbench.robot import FEET, LEG_JOINTS, TORSO, urdf
-from gaitbench.simulation import Engine, RobotState, stand_on_soles
 from gaitbench.trajectory import JointTrajectory
 
 INTEGRATORS = {
