@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-import math
-from typing import Any
-
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
@@ -149,40 +146,3 @@ def final_rows(check, run_step: float) -> list[tuple[str, str]]:
     if len(check.true) > 1:
         rows.insert(1, (f"best of top {len(check.true)}", f"{check.best_true.fitness:.4f}"))
     return rows
-
-
-def answer_table(answer: Any) -> Table:
-    """The sweep's answer per optimiser (a :class:`gaitbench.analysis.headline.Headline`), best
-    mean first: the ranked value's mean ± its Eq. 4 95 % interval, the mean as optimised
-    beside it, the seeds that reached the goal, and the winner the family's tests support."""
-    from gaitbench.analysis.ranking import AS_OPTIMISED, RANKING_NOUNS
-
-    stats: dict[str, dict[str, float]] = {}
-    for name, value in answer.metrics.items():
-        _, optimizer, statistic = name.split("/", 2)
-        stats.setdefault(optimizer, {})[statistic] = value
-    ranked = sorted(stats, key=lambda o: -stats[o].get("final_best_fitness_mean", -math.inf))
-    beside = answer.key != AS_OPTIMISED
-    columns = ["optimiser", "seeds", f"{RANKING_NOUNS[answer.key]} ± 95 % CI"]
-    columns += ["as optimised"] if beside else []
-    table = Table(*columns, "reached the goal", title=f"Problem {answer.problem}")
-    for optimizer in ranked:
-        row = stats[optimizer]
-        seeds = int(row.get("seeds", 0))
-        mean = row.get("final_best_fitness_mean", math.nan)
-        high = row.get("final_best_fitness_ci_high", math.nan)
-        cells = [
-            optimizer + (" (winner)" if optimizer == answer.winner else ""),
-            str(seeds),
-            f"{mean:.3f} ± {(high - mean):.3f}",
-        ]
-        cells += [f"{row.get('as_optimised_mean', math.nan):.3f}"] if beside else []
-        success = row.get("success_rate", math.nan)
-        cells.append(f"{round(success * seeds)} of {seeds}" if math.isfinite(success) else "–")
-        table.add_row(*cells)
-    table.caption = (
-        f"{answer.winner} wins: the paired tests separate it from every other optimiser"
-        if answer.winner
-        else "No winner is detectable: the paired tests separate no optimiser from every other"
-    )
-    return table

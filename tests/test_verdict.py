@@ -18,11 +18,10 @@ from rich.console import Console
 from gaitbench.analysis import benchmark as bm
 from gaitbench.analysis import report, section
 from gaitbench.analysis.data import collect
-from gaitbench.analysis.headline import headline
+from gaitbench.analysis.headline import answer_table, headline
 from gaitbench.analysis.stats import share_interval
 from gaitbench.analysis.writer import write_report
 from gaitbench.commands import report as report_command
-from gaitbench.progress import answer_table
 from gaitbench.results import schema
 
 SEEDS = range(6)

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -191,3 +191,40 @@ def headline(data: ReportData, bench: Benchmark | None = None) -> Headline:
         )
         winner = None
     return Headline(sentence, leader, winner, problem, metrics, verdict, key)
+
+
+def answer_table(answer: Headline) -> Any:
+    """The sweep's answer per optimiser, for the terminal, best mean first: the ranked value's
+    mean ± its Eq. 4 95 % interval, the mean as optimised beside it, the seeds that reached
+    the goal, and the winner the family's tests support."""
+    from rich.table import Table
+
+    stats: dict[str, dict[str, float]] = {}
+    for name, value in answer.metrics.items():
+        _, optimizer, statistic = name.split("/", 2)
+        stats.setdefault(optimizer, {})[statistic] = value
+    ranked = sorted(stats, key=lambda o: -stats[o].get("final_best_fitness_mean", -math.inf))
+    beside = answer.key != AS_OPTIMISED
+    columns = ["optimiser", "seeds", f"{RANKING_NOUNS[answer.key]} ± 95 % CI"]
+    columns += ["as optimised"] if beside else []
+    table = Table(*columns, "reached the goal", title=f"Problem {answer.problem}")
+    for optimizer in ranked:
+        row = stats[optimizer]
+        seeds = int(row.get("seeds", 0))
+        mean = row.get("final_best_fitness_mean", math.nan)
+        high = row.get("final_best_fitness_ci_high", math.nan)
+        cells = [
+            optimizer + (" (winner)" if optimizer == answer.winner else ""),
+            str(seeds),
+            f"{mean:.3f} ± {(high - mean):.3f}",
+        ]
+        cells += [f"{row.get('as_optimised_mean', math.nan):.3f}"] if beside else []
+        success = row.get("success_rate", math.nan)
+        cells.append(f"{round(success * seeds)} of {seeds}" if math.isfinite(success) else "–")
+        table.add_row(*cells)
+    table.caption = (
+        f"{answer.winner} wins: the paired tests separate it from every other optimiser"
+        if answer.winner
+        else "No winner is detectable: the paired tests separate no optimiser from every other"
+    )
+    return table

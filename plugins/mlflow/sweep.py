@@ -139,7 +139,7 @@ def gaitbench_sweep_end(config: Any, stopped: str | None) -> None:
         if answer is not None:
             from rich.console import Console
 
-            from gaitbench.progress import answer_table
+            from gaitbench.analysis.headline import answer_table
 
             Console().print(answer_table(answer))
             print(answer.sentence.replace("**", ""))
