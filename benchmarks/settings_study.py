@@ -67,6 +67,8 @@ CANDIDATES: dict[str, tuple[str, list[str]]] = {
 DEFAULT = "d8"
 OPTIMIZERS = ["ga2", "ga4", "de", "resample"]
 PROBLEM = "paper"
+#: Each job's CPU seconds (CpuClock), in the store's folder.
+CPU_FILE = "cpu.jsonl"
 #: The yardstick's step (s): sim.final_time_step's Drake default.
 YARDSTICK_STEP = 0.001
 
@@ -86,9 +88,38 @@ def seeds_of(text: str) -> list[int]:
 # --- (a) the sweeps ---------------------------------------------------------------------------
 
 
+class CpuClock:
+    """A Hydra callback (``hydra.callbacks``) appending each job's CPU seconds
+    (``time.process_time``: the job's process, all its threads) and wall seconds to ``out``,
+    keyed by the job's output folder (the run's ``gaitbench.output_dir`` tag). With the basic
+    launcher and the serial evaluator the whole job, its optimisation and its true value, runs
+    in that one process; the run loop's wall time is logged by the run itself."""
+
+    def __init__(self, out: str) -> None:
+        self.out = out
+        self.started = (0.0, 0.0)
+
+    def on_job_start(self, config, **kwargs) -> None:
+        self.started = (time.process_time(), time.perf_counter())
+
+    def on_job_end(self, config, job_return, **kwargs) -> None:
+        cpu, wall = self.started
+        row = {
+            "experiment": str(config.tracker.experiment),
+            "seed": int(config.seed),
+            "optimizer": str(config.optimizer.get("name", config.optimizer.plugin)),
+            "output_dir": str(config.hydra.runtime.output_dir),
+            "cpu_seconds": round(time.process_time() - cpu, 3),
+            "wall_seconds": round(time.perf_counter() - wall, 3),
+            "status": str(getattr(job_return, "status", "")),
+        }
+        with open(self.out, "a") as file:
+            file.write(json.dumps(row) + "\n")
+
+
 def sweep_command(name: str, seeds: list[int], uri: str, optimizers: list[str]) -> list[str]:
     """The real CLI's multirun of one candidate: seed-major (every optimiser of a seed before
-    the next seed), skipping the jobs its experiment already finished."""
+    the next seed); ``run`` adds ``skip_finished`` with the candidate's earlier sweeps."""
     _, overrides = CANDIDATES[name]
     return [
         sys.executable,
@@ -102,16 +133,29 @@ def sweep_command(name: str, seeds: list[int], uri: str, optimizers: list[str]) 
         f"tracker.tracking_uri={uri}",
         f"tracker.experiment={experiment(name)}",
         "tracker.log_replay=false",
-        f"hydra.sweeper.skip_finished=[{experiment(name)}]",
+        "+hydra.callbacks.cpu_clock._target_=settings_study.CpuClock",
+        f"+hydra.callbacks.cpu_clock.out={Path(uri[len('sqlite:///') :]).parent / CPU_FILE}",
         *overrides,
     ]
 
 
-def has_runs(uri: str, name: str) -> bool:
+def parents(uri: str, name: str) -> list[str]:
+    """The candidate's sweeps (parent run ids) with at least one finished job run: what
+    ``skip_finished``, ``archive`` and the scoring take (an experiment of sweeps is not a
+    target itself; a sweep with no finished job is refused by the store)."""
     import mlflow
 
     client = mlflow.tracking.MlflowClient(uri)
-    return client.get_experiment_by_name(experiment(name)) is not None
+    found = client.get_experiment_by_name(experiment(name))
+    if found is None:
+        return []
+    runs = client.search_runs([found.experiment_id], max_results=50000)
+    finished = {r.data.tags.get("mlflow.parentRunId") for r in runs if r.info.status == "FINISHED"}
+    return [
+        r.info.run_id
+        for r in sorted(runs, key=lambda r: r.info.start_time)
+        if "gaitbench.sweep_dir" in r.data.tags and r.info.run_id in finished
+    ]
 
 
 def run(args: argparse.Namespace) -> None:
@@ -122,12 +166,14 @@ def run(args: argparse.Namespace) -> None:
     optimizers = args.optimizers.split(",")
     for name in args.candidates.split(","):
         command = sweep_command(name, seeds, uri, optimizers)
-        if not has_runs(uri, name):  # skip_finished needs an experiment that exists
-            command = [c for c in command if not c.startswith("hydra.sweeper.skip_finished")]
+        done = parents(uri, name)
+        if done:
+            command.append(f"hydra.sweeper.skip_finished=[{','.join(done)}]")
         print(f"[{time.strftime('%H:%M:%S')}] {name}: {' '.join(command[1:])}", flush=True)
         before = resource.getrusage(resource.RUSAGE_CHILDREN)
         start = time.perf_counter()
-        status = subprocess.run(command, cwd=store, check=False).returncode
+        env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parent)}
+        status = subprocess.run(command, cwd=store, env=env, check=False).returncode
         after = resource.getrusage(resource.RUSAGE_CHILDREN)
         cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
         wall = time.perf_counter() - start
@@ -151,8 +197,8 @@ def run(args: argparse.Namespace) -> None:
 
 
 def archive(uri: str, name: str, folder: Path, seeds: list[int]) -> None:
-    """``gaitbench archive`` of the candidate's experiment (everything it finished so far),
-    into a fresh folder named after the candidate and its seeds."""
+    """``gaitbench archive`` of the candidate's sweeps (everything they finished so far), into
+    a fresh folder named after the candidate and its seeds."""
     out = folder / f"{name}_seeds{seeds[0]}-{seeds[-1]}"
     if out.exists():
         out = folder / f"{name}_seeds{seeds[0]}-{seeds[-1]}_{time.strftime('%H%M%S')}"
@@ -161,7 +207,7 @@ def archive(uri: str, name: str, folder: Path, seeds: list[int]) -> None:
         "-m",
         "gaitbench",
         "archive",
-        experiment(name),
+        *parents(uri, name),
         "--out",
         str(out),
         "--tracking-uri",
@@ -246,7 +292,8 @@ def score(args: argparse.Namespace) -> None:
     from gaitbench.results import schema
     from gaitbench.results.store import command_store, load_best
 
-    store = command_store(None, f"sqlite:///{Path(args.store).resolve() / 'mlflow.db'}")
+    uri = f"sqlite:///{Path(args.store).resolve() / 'mlflow.db'}"
+    store = command_store(None, uri)
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     done = set()
@@ -254,11 +301,7 @@ def score(args: argparse.Namespace) -> None:
         done = {json.loads(line)["run_id"] for line in out.read_text().splitlines() if line}
     yardstick = None
     for name in args.candidates.split(","):
-        try:
-            runs = store.sweep(experiment(name)).runs
-        except Exception as error:  # noqa: BLE001 - a candidate not run yet
-            print(f"{name}: no runs ({str(error).splitlines()[0]})")
-            continue
+        runs = [record for parent in parents(uri, name) for record in store.sweep(parent).runs]
         for record in sorted(runs, key=lambda r: (int(r.seed), r.optimizer)):
             if record.run_id in done:
                 continue
