@@ -38,6 +38,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import warnings
 from collections import defaultdict
 from pathlib import Path
 
@@ -296,6 +297,12 @@ def score(args: argparse.Namespace) -> None:
     store = command_store(None, uri)
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
+    clocks = {}
+    cpu_file = Path(args.store).resolve() / CPU_FILE
+    if cpu_file.exists():
+        for line in cpu_file.read_text().splitlines():
+            clock = json.loads(line)
+            clocks[clock["output_dir"]] = clock
     done = set()
     if out.exists():
         done = {json.loads(line)["run_id"] for line in out.read_text().splitlines() if line}
@@ -319,7 +326,7 @@ def score(args: argparse.Namespace) -> None:
                 "time_step": float(cfg.sim.time_step),
                 "world_samples": int(cfg.world.samples),
                 "as_optimised": record.metric(schema.FINAL_BEST),
-                "core_seconds": record.metric(schema.RUN_SECONDS),
+                "loop_wall_seconds": record.metric(schema.RUN_SECONDS),
                 "episode_seconds": record.metric(schema.EPISODE_SECONDS),
                 "episodes": record.metric(schema.EPISODES_SIMULATED),
                 "own_true": record.metric(schema.TRUE_FITNESS),
@@ -327,6 +334,17 @@ def score(args: argparse.Namespace) -> None:
                 "own_true_time_step": record.metric(schema.TRUE_TIME_STEP),
                 "commit": record.commit,
             }
+            clock = clocks.get(record.tags.get("gaitbench.output_dir", ""))
+            if clock is None:
+                print(f"{name} {record.optimizer} seed {seed}: no CPU clock; left out")
+                continue
+            # The loop's share of the job's CPU: the job's CPU seconds times the loop's share
+            # of the job's wall time (the machine's contention taken as even over the job).
+            row["job_cpu_seconds"] = clock["cpu_seconds"]
+            row["job_wall_seconds"] = clock["wall_seconds"]
+            row["core_seconds"] = clock["cpu_seconds"] * min(
+                1.0, row["loop_wall_seconds"] / clock["wall_seconds"]
+            )
             if same_yardstick(cfg, reference_config(seed)) and math.isfinite(row["own_true"]):
                 row.update(true=row["own_true"], survival=row["own_survival"], rescored=False)
                 row["rescore_cpu_seconds"] = 0.0
@@ -547,9 +565,9 @@ def table(args: argparse.Namespace) -> str:
 
 
 def figure(rows, names, optimizers, blocks, path: Path) -> None:
-    """Best-so-far fitness as optimised (mean over seeds) against cumulative episode seconds,
-    one panel per optimiser, one line per candidate; a marker at (mean core-seconds per run,
-    mean true value) for each."""
+    """Best-so-far fitness as optimised (mean over seeds) against core-seconds (each run's
+    cumulative episode wall seconds scaled to end at its core-seconds), one panel per
+    optimiser, one line per candidate; a dot at (mean core-seconds per run, mean true value)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -569,15 +587,19 @@ def figure(rows, names, optimizers, blocks, path: Path) -> None:
             if not group:
                 continue
             colour = colours[index % len(colours)]
-            end = max(r["anytime"][-1][0] for r in group)
+            end = max(r["core_seconds"] for r in group)
             grid = np.linspace(0, end, 200)
             curves = []
             for r in group:
-                t = np.array([p[0] for p in r["anytime"]])
+                # Episode wall seconds scaled so the run ends at its core-seconds (CPU).
+                scale = r["core_seconds"] / max(r["anytime"][-1][0], 1e-9)
+                t = np.array([p[0] for p in r["anytime"]]) * scale
                 v = np.array([p[1] for p in r["anytime"]])
                 idx = np.searchsorted(t, grid, side="right") - 1
                 curves.append(np.where(idx >= 0, v[np.clip(idx, 0, None)], np.nan))
-            mean = np.nanmean(np.array(curves), axis=0)
+            with warnings.catch_warnings():  # before a run's first evaluation: no value yet
+                warnings.simplefilter("ignore", RuntimeWarning)
+                mean = np.nanmean(np.array(curves), axis=0)
             ax.plot(grid, mean, color=colour, label=CANDIDATES[name][0])
             ax.plot(
                 np.mean([r["core_seconds"] for r in group]),
@@ -587,7 +609,7 @@ def figure(rows, names, optimizers, blocks, path: Path) -> None:
                 markeredgecolor="black",
             )
         ax.set_title(optimizer)
-        ax.set_xlabel("core-seconds (cumulative episode seconds)")
+        ax.set_xlabel("core-seconds of optimisation")
         ax.grid(alpha=0.3)
     np.atleast_1d(axes)[0].set_ylabel("fitness (line: best so far as optimised; dot: true)")
     np.atleast_1d(axes)[-1].legend(fontsize=7, loc="lower right")
