@@ -43,6 +43,7 @@ from collections import defaultdict
 from pathlib import Path
 
 import numpy as np
+from hydra.experimental.callback import Callback
 
 #: name -> (label, overrides). Order: the study's priority.
 CANDIDATES: dict[str, tuple[str, list[str]]] = {
@@ -89,7 +90,7 @@ def seeds_of(text: str) -> list[int]:
 # --- (a) the sweeps ---------------------------------------------------------------------------
 
 
-class CpuClock:
+class CpuClock(Callback):
     """A Hydra callback (``hydra.callbacks``) appending each job's CPU seconds
     (``time.process_time``: the job's process, all its threads) and wall seconds to ``out``,
     keyed by the job's output folder (the run's ``gaitbench.output_dir`` tag). With the basic
@@ -430,17 +431,21 @@ def table(args: argparse.Namespace) -> str:
 
     rows = load(Path(args.scores), seeds_of(args.seeds) if args.seeds else None)
     optimizers = [o for o in OPTIMIZERS if any(r["optimizer"] == o for r in rows)]
-    names = [n for n in CANDIDATES if any(r["candidate"] == n for r in rows)]
+    wanted = args.candidates.split(",") if getattr(args, "candidates", None) else CANDIDATES
+    names = [n for n in CANDIDATES if n in wanted and any(r["candidate"] == n for r in rows)]
     cell = {(r["candidate"], r["optimizer"], r["seed"]): r for r in rows}
-    # Only complete paired blocks: the seeds that every candidate has for every optimiser.
-    blocks = {n: complete_seeds(rows, n, optimizers) for n in names}
+    # Only a complete paired block: the seeds that every candidate has for every optimiser.
+    common = sorted(set.intersection(*(set(complete_seeds(rows, n, optimizers)) for n in names)))
+    blocks = {n: common for n in names}
     lines = []
     lines.append(
-        "Per candidate and optimiser, over the seeds each candidate completed for every "
-        "optimiser. true: mean fitness over the 8 held-out worlds in Drake at 1 ms (discrete SAP, "
-        "pd_constraint), whatever the candidate's physics; [95 % percentile bootstrap CI of the "
-        "mean]; optimism = as optimised - true; core-s: the run's optimisation loop (one "
-        "process, serial evaluator); true/core-h: mean true value / mean core-hours per run."
+        f"Per candidate and optimiser, over the paired block every candidate completed for "
+        f"every optimiser: seeds {common}. true: mean fitness over the 8 held-out worlds in "
+        "Drake at 1 ms (discrete SAP, pd_constraint), whatever the candidate's physics; "
+        "[95 % percentile bootstrap CI of the "
+        "mean]; optimism = as optimised - true; core-s: CPU seconds of the run's optimisation "
+        "loop (one process, serial evaluator); true per core-h: mean true value / mean "
+        "core-hours per run."
     )
     lines.append("")
     lines.append(
@@ -640,6 +645,7 @@ def main(argv: list[str] | None = None) -> None:
     p = commands.add_parser("table", help="the table (and figure) from the scores")
     p.add_argument("scores")
     p.add_argument("--seeds", help="only these seeds, e.g. 0-4")
+    p.add_argument("--candidates", help="only these candidates (default: all that ran)")
     p.add_argument("--figure", help="write the anytime figure here (PNG)")
     p.set_defaults(handler=lambda a: print(table(a)))
     args = parser.parse_args(argv)
