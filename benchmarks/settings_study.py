@@ -192,30 +192,49 @@ def run(args: argparse.Namespace) -> None:
             file.write(json.dumps(line) + "\n")
         print(f"[{time.strftime('%H:%M:%S')}] {name}: {json.dumps(line)}", flush=True)
         if args.archive_dir:
-            archive(uri, name, Path(args.archive_dir).resolve(), seeds)
+            archive(uri, name, Path(args.archive_dir).resolve(), args.commit)
         if status != 0:
             print(f"{name}: the sweep exited {status}; stopping", file=sys.stderr)
             raise SystemExit(status)
 
 
-def archive(uri: str, name: str, folder: Path, seeds: list[int]) -> None:
-    """``gaitbench archive`` of the candidate's sweeps (everything they finished so far), into
-    a fresh folder named after the candidate and its seeds."""
-    out = folder / f"{name}_seeds{seeds[0]}-{seeds[-1]}"
-    if out.exists():
-        out = folder / f"{name}_seeds{seeds[0]}-{seeds[-1]}_{time.strftime('%H%M%S')}"
-    command = [
-        sys.executable,
-        "-m",
-        "gaitbench",
-        "archive",
-        *parents(uri, name),
-        "--out",
-        str(out),
-        "--tracking-uri",
-        uri,
-    ]
-    subprocess.run(command, check=False)
+def archive(uri: str, name: str, folder: Path, commit: bool) -> None:
+    """``gaitbench archive`` of the candidate's sweeps (everything they finished so far) into
+    ``folder/<name>``, replacing the previous chunk's archive of it (git keeps that one);
+    committed with ``commit``."""
+    import shutil
+
+    out = folder / name
+    fresh = folder / f".{name}.new"
+    shutil.rmtree(fresh, ignore_errors=True)
+    command = [sys.executable, "-m", "gaitbench", "archive", *parents(uri, name)]
+    command += ["--out", str(fresh), "--tracking-uri", uri]
+    if subprocess.run(command, check=False).returncode != 0:
+        print(f"{name}: the archive failed; the previous one stays", file=sys.stderr)
+        return
+    shutil.rmtree(out, ignore_errors=True)
+    fresh.rename(out)
+    if commit:
+        git_commit([out], f"Settings study: archive of candidate {name} ({CANDIDATES[name][0]})")
+
+
+def git_commit(paths: list[Path], message: str) -> None:
+    """Commit only ``paths`` (``git commit --only``), retrying while another commit holds the
+    index lock."""
+    top = Path(__file__).resolve().parents[1]
+    for attempt in range(10):
+        subprocess.run(["git", "add", "-A", "--", *map(str, paths)], cwd=top, check=False)
+        done = subprocess.run(
+            ["git", "commit", "-q", "-m", message, "--only", "--", *map(str, paths)],
+            cwd=top,
+            check=False,
+            capture_output=True,
+            text=True,
+        )
+        if done.returncode == 0 or "nothing" in done.stdout + done.stderr:
+            return
+        time.sleep(3 + attempt)
+    print(f"git commit failed: {done.stderr.strip()}", file=sys.stderr)
 
 
 # --- (b) the yardstick ------------------------------------------------------------------------
@@ -630,7 +649,8 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--candidates", default=",".join(CANDIDATES))
     p.add_argument("--seeds", default="0-4")
     p.add_argument("--optimizers", default=",".join(OPTIMIZERS))
-    p.add_argument("--archive-dir", help="archive each candidate's experiment here after it")
+    p.add_argument("--archive-dir", help="archive each candidate's sweeps here after it")
+    p.add_argument("--commit", action="store_true", help="git commit each archive")
     p.set_defaults(handler=run)
     p = commands.add_parser("score", help="every finished run's best gait with the yardstick")
     p.add_argument("--store", default="/work/runs/settings")
