@@ -435,6 +435,12 @@ def rank_biserial(differences: np.ndarray) -> float:
     return float((ranks[d > 0].sum() - ranks[d < 0].sum()) / ranks.sum())
 
 
+def d_z(differences: np.ndarray) -> float:
+    """Paired Cohen's d: mean difference over its standard deviation (NaN without spread)."""
+    spread = float(np.std(differences, ddof=1)) if differences.size > 1 else 0.0
+    return float(differences.mean()) / spread if spread > 0 else math.nan
+
+
 def wilcoxon_p(differences: np.ndarray) -> float:
     from scipy.stats import wilcoxon
 
@@ -542,6 +548,7 @@ def table(args: argparse.Namespace) -> str:
                     "n": len(pairs),
                     "diff": float((a - b).mean()),
                     "median_diff": float(np.median(a - b)),
+                    "dz": d_z(a - b),
                     "p": wilcoxon_p(a - b),
                     "rbc": rank_biserial(a - b),
                     "A": vargha_delaney_a(a, b),
@@ -560,16 +567,18 @@ def table(args: argparse.Namespace) -> str:
             "rbc: matched-pairs "
             "rank-biserial correlation (+1: the candidate better in every pair); A: "
             "Vargha-Delaney A (gaitbench.analysis.stats, unpaired); cost: the candidate's "
-            "core-seconds over the default's on the same jobs.",
+            "core-seconds over the default's on the same jobs; d_z: mean difference over its "
+            "standard deviation.",
             "",
-            "| candidate | optimiser | pairs | mean diff | median diff | p | p (Holm) | rbc | A | "
-            "cost |",
-            "|---|---|---|---|---|---|---|---|---|---|",
+            "| candidate | optimiser | pairs | mean diff | median diff | d_z | p | p (Holm) | "
+            "rbc | A | cost |",
+            "|---|---|---|---|---|---|---|---|---|---|---|",
         ]
         for t, p_holm in zip(members, adjusted, strict=True):
             lines.append(
                 f"| {CANDIDATES[t['candidate']][0]} | {t['optimizer']} | {t['n']} | "
-                f"{t['diff']:+.3f} | {t['median_diff']:+.3f} | {t['p']:.3f} | {p_holm:.3f} | "
+                f"{t['diff']:+.3f} | {t['median_diff']:+.3f} | {t['dz']:+.2f} | {t['p']:.3f} | "
+                f"{p_holm:.3f} | "
                 f"{t['rbc']:+.2f} | {t['A']:.2f} | {t['cost_ratio']:.2f}x |"
             )
     mj = [r for r in rows if r["candidate"] == "mj" and math.isfinite(r.get("own_true", math.nan))]
