@@ -13,7 +13,7 @@ same gait and fitness, the same held-out worlds: checked per run) keeps its logg
     # (a) the sweeps, one candidate after another, resuming what finished (skip_finished),
     #     each candidate's experiment archived (gaitbench archive) when its sweep ends
     python benchmarks/settings_study.py run --store /work/runs/settings \\
-        --candidates d8,d4,k2,mj --seeds 0-4 [--archive-dir docs/results/settings/archive]
+        --candidates d8,d4,k2,mj --seeds 0-4 [--archive-dir docs/results/settings/archive --commit]
     # (b) the yardstick, appended per run to a JSON-lines file (a cut scoring resumes)
     python benchmarks/settings_study.py score --store /work/runs/settings \\
         --out docs/results/settings/scores.jsonl
