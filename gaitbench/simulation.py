@@ -62,7 +62,8 @@ class SharedSimConfig(SimulatorConfig):
     friction: float = 1.0
     #: Forward base displacement (m) that ends the episode with "goal" (the paper's 1.70 m).
     goal_distance: float = 1.70
-    #: Checked with the other shared keys (:func:`check_shared_sim_config`), not by a range.
+    #: An episode's time limit (s); checked with the other shared keys
+    #: (:func:`check_shared_sim_config`), not by a range.
     max_seconds: float = 15.0
     #: The episode ends with "fell" when the torso origin drops below this height (m) ...
     fall_height: float = 0.20

@@ -108,7 +108,8 @@ def test_sweep_jobs_share_workers_with_the_results_of_their_own(cli, quick, tmp_
 
     from mlflow.tracking import MlflowClient
 
-    job = [*quick[:-1], "evaluator=process", "evaluator.workers=2", "tracker.log_replay=false"]
+    serial = [override for override in quick if override != "evaluator=serial"]
+    job = [*serial, "evaluator=process", "evaluator.workers=2", "tracker.log_replay=false"]
     marker = f"GAITBENCH_TEST_MARK={uuid.uuid4()}"
     key, value = marker.split("=")
     sweep = cli(

@@ -40,7 +40,7 @@ def test_the_summary_of_a_run(cli, quick, tmp_path, store):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("verbose", [False, True])
-def test_mlflow_info_lines_only_with_sim_verbose(cli, tmp_path, store, verbose):
+def test_mlflow_info_lines_only_with_sim_verbose(cli, tmp_path, unopened_store, verbose):
     """A sweep opens a fresh store (its first job is then refused, which keeps this short):
     MLflow's INFO lines about creating it show with ``sim.verbose=true`` only."""
     out = cli(
@@ -48,7 +48,7 @@ def test_mlflow_info_lines_only_with_sim_verbose(cli, tmp_path, store, verbose):
             "--multirun",
             f"sim.verbose={str(verbose).lower()}",
             "gait.step_seconds=0",
-            f"tracker.tracking_uri={store}",
+            f"tracker.tracking_uri={unopened_store}",
             f"hydra.sweep.dir={tmp_path}/sweep",
         ],
         tmp_path,
