@@ -230,8 +230,49 @@ def table(path: Path) -> str:
         "Wall seconds per episode (mean): "
         + ", ".join(f"{s:g} ms {np.mean(cost[s]):.2f}" for s in steps)
         + ".",
+        "",
+        *paired_lines(complete, finest, mean),
     ]
     return "\n".join(lines)
+
+
+def paired_lines(complete: dict, finest: float, mean) -> list[str]:
+    """The optimisers' paired Wilcoxon tests on the seeds every optimiser has, Holm over all
+    pairs (the family), by the mean over the worlds at the finest step (the true value) and by
+    the logged value as optimised; with the resampled power of the most powerful pair."""
+    from gaitbench.analysis import benchmark as bm
+
+    optimizers = sorted({optimizer for optimizer, _ in complete})
+    seeds = sorted(
+        seed
+        for seed in {seed for _, seed in complete}
+        if all((o, seed) in complete for o in optimizers)
+    )
+    if len(optimizers) < 2 or len(seeds) < 2:
+        return []
+    lines = [
+        f"Paired two-sided Wilcoxon tests over the {len(seeds)} seeds every optimiser has "
+        f"({seeds[0]}–{seeds[-1]}), Holm over all {len(optimizers) * (len(optimizers) - 1) // 2}"
+        " pairs (the family):",
+        "",
+        "| value | A | B | median A − B | p | p (Holm) | rank-biserial r | power at α/m |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    values = {
+        f"true ({finest:g} ms, worlds)": lambda c: mean(c, finest)[0],
+        "as optimised (logged)": lambda c: c[(finest, -1)]["logged"],
+    }
+    for label, value in values.items():
+        table_ = {o: [value(complete[(o, seed)]) for seed in seeds] for o in optimizers}
+        tests = bm.paired_tests("paper", table_)
+        alpha = bm.ALPHA / len(tests)
+        for t in sorted(tests, key=lambda t: t.p):
+            power = bm.resampled_power(np.subtract(table_[t.a], table_[t.b]), len(seeds), alpha)
+            lines.append(
+                f"| {label} | {t.a} | {t.b} | {t.median_difference:+.3f} | {t.p:.3g} | "
+                f"{t.p_holm:.3g} | {t.rank_biserial:+.2f} | {power:.2f} |"
+            )
+    return lines
 
 
 def main(argv: list[str] | None = None) -> None:
