@@ -202,13 +202,27 @@ def _best_genes(store: RunStore, run_id: str, folder: Path) -> dict[str, float]:
     return {name: float(v) for name, v in json.loads(path.read_text())["genes"].items()}
 
 
+def _write_table(table: Any, path: Path) -> None:
+    """One of the archive's tables, written as every archive writes them."""
+    import pyarrow.parquet as pq
+
+    pq.write_table(table, path, compression="zstd", compression_level=19, write_statistics=False)
+
+
+def _files(out: Path) -> dict[str, dict]:
+    """The manifest's ``files``: each table's sha256 and size."""
+    return {
+        name: {"sha256": sha256(out / name), "bytes": (out / name).stat().st_size}
+        for name in TABLES
+    }
+
+
 def write(store: RunStore, targets: Sequence[str], out: Path, command: str) -> dict:
     """Archive the sweeps ``targets`` names (as ``report`` reads them) into ``out``; returns
     the manifest. Raises :class:`StoreError` on a target the store does not have."""
     import tempfile
 
     import pyarrow as pa
-    import pyarrow.parquet as pq
 
     rows, evaluations, curves, genes, sweeps = [], [], [], [], []
     with tempfile.TemporaryDirectory() as tmp:
@@ -250,9 +264,7 @@ def write(store: RunStore, targets: Sequence[str], out: Path, command: str) -> d
         CHROMOSOMES: pa.Table.from_pylist(genes, schema=chromosomes_schema),
     }
     for name, table in tables.items():
-        pq.write_table(
-            table, out / name, compression="zstd", compression_level=19, write_statistics=False
-        )
+        _write_table(table, out / name)
     recorded = [versions.from_tags(r) for r in _tags_of(rows)]
     manifest = {
         "format": FORMAT,
@@ -264,10 +276,7 @@ def write(store: RunStore, targets: Sequence[str], out: Path, command: str) -> d
             name: sorted({v.get(name, "unrecorded") for v in recorded})
             for name in sorted({n for v in recorded for n in v})
         },
-        "files": {
-            name: {"sha256": sha256(out / name), "bytes": (out / name).stat().st_size}
-            for name in TABLES
-        },
+        "files": _files(out),
     }
     (out / MANIFEST).write_text(json.dumps(manifest, indent=1) + "\n")
     return manifest
@@ -292,17 +301,12 @@ def with_metrics(
         row.update({f"metrics.{k}": float(v) for k, v in metrics.get(row["run_id"], {}).items()})
     columns = sorted({key for row in rows for key in row}, key=_column_order)
     table = pa.Table.from_pylist(rows, schema=_runs_schema(columns))
-    pq.write_table(
-        table, out / RUNS, compression="zstd", compression_level=19, write_statistics=False
-    )
+    _write_table(table, out / RUNS)
     for name in TABLES:
         if name != RUNS:
             shutil.copyfile(source / name, out / name)
     manifest["rescored"] = [*manifest.get("rescored", []), step]
-    manifest["files"] = {
-        name: {"sha256": sha256(out / name), "bytes": (out / name).stat().st_size}
-        for name in TABLES
-    }
+    manifest["files"] = _files(out)
     (out / MANIFEST).write_text(json.dumps(manifest, indent=1) + "\n")
     return manifest
 
