@@ -51,6 +51,7 @@ CANDIDATES: dict[str, tuple[str, list[str]]] = {
     "d4": ("Drake 4 ms", ["sim.time_step=0.004"]),
     "k2": ("Drake 8 ms, K = 2 small worlds", ["world=small"]),
     "mj": ("MuJoCo 2 ms (default)", ["sim=mujoco"]),
+    "d8x2": ("Drake 8 ms, twice the evaluations (400)", ["budget.evaluations=400"]),
     "d2": ("Drake 2 ms", ["sim.time_step=0.002"]),
     "cenic": (
         "Drake CENIC 8 ms, contact 7e4 N/m, 2 s/m",
