@@ -130,6 +130,21 @@ def _get(url: str) -> dict:
         return json.load(response)
 
 
+def _rendered(url: str, profile: Path) -> str:
+    """The text of the page headless Chromium renders at ``url``."""
+    page = subprocess.run(
+        [str(CHROMIUM), "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run"]
+        + ["--disable-background-networking", "--disable-component-update"]
+        + [f"--user-data-dir={profile}", "--window-size=1400,1000"]
+        + ["--virtual-time-budget=30000", "--dump-dom", url],
+        capture_output=True,
+        text=True,
+        timeout=180,
+    )
+    assert page.returncode == 0, page.stderr[-2000:]
+    return html.unescape(re.sub(r"\s+", " ", re.sub(r"<[^>]+>", " ", page.stdout)))
+
+
 @pytest.mark.slow
 @pytest.mark.skipif(
     not CHROMIUM.is_file(), reason="/usr/bin/chromium is absent (Debian package chromium)"
@@ -137,7 +152,8 @@ def _get(url: str) -> dict:
 def test_the_mlflow_ui_shows_the_sweeps_answer_on_its_parent_run(cli, store, tmp_path):
     """A 2 x 2 sweep; a real ``mlflow server`` on its store: the parent run has the sweep's
     overrides as params, ``summary/<optimiser>/...`` metrics and the verdict as its
-    description, through the REST API and on the page Chromium renders."""
+    description, through the REST API and on the page Chromium renders; the address the
+    sweep prints opens the sweep's jobs grouped by optimiser."""
     done = cli(
         ["--multirun", *QUICK, "problem=paper", "budget.evaluations=8"]
         + ["optimizer=ga2,ga4", "seed=0,1", f"tracker.tracking_uri={store}"],
@@ -183,21 +199,21 @@ def test_the_mlflow_ui_shows_the_sweeps_answer_on_its_parent_run(cli, store, tmp
         assert tags["gaitbench.winner"] == "none detectable"
         assert sentence.replace("**", "") in done.stdout
 
-        page = subprocess.run(
-            [str(CHROMIUM), "--headless", "--no-sandbox", "--disable-gpu", "--no-first-run"]
-            + ["--disable-background-networking", "--disable-component-update"]
-            + [f"--user-data-dir={tmp_path / 'profile'}", "--window-size=1400,1000"]
-            + ["--virtual-time-budget=30000", "--dump-dom"]
-            + [f"{base}/#/experiments/{run['info']['experiment_id']}/runs/{parent_id}"],
-            capture_output=True,
-            text=True,
-            timeout=180,
-        )
-        assert page.returncode == 0, page.stderr[-2000:]
-        text = html.unescape(re.sub(r"\s+", " ", re.sub(r"<[^>]+>", " ", page.stdout)))
+        parent_page = f"{base}/#/experiments/{run['info']['experiment_id']}/runs/{parent_id}"
+        text = _rendered(parent_page, tmp_path / "profile")
         assert "summary/ga4/final_best_fitness_mean" in text
         assert "summary/ga2/success_rate" in text
         assert "No winner is detectable on paper" in re.sub(r" ([:,.])", r"\1", text)
+
+        # The address the sweep prints opens its jobs grouped by optimiser, with the columns.
+        address = re.search(r"then open http://127.0.0.1:5000/(\S+)", done.stdout).group(1)
+        assert "viewStateShareKey=" in address
+        text = _rendered(f"{base}/{address}", tmp_path / "profile-view")
+        assert "Group: ga2" in text and "Group: ga4" in text
+        assert "4 matching runs" in text  # the jobs, not the parent
+        assert "Sort: true/fitness" in text
+        for column in ("true/fitness", "true/survival", "fitness/final_best", "optimizer.name"):
+            assert column in text
     finally:
         os.killpg(server.pid, signal.SIGTERM)
         server.wait(timeout=30)

@@ -101,9 +101,11 @@ def experiment_id(client, name: str, uri: str) -> str:
         return client.get_experiment_by_name(name).experiment_id
 
 
-def runs_table_link(uri: str, experiment: str) -> str:
-    """Where the classic runs table of this experiment is in `mlflow ui`."""
+def runs_table_link(uri: str, experiment: str, view: str | None = None) -> str:
+    """Where the classic runs table of this experiment is in `mlflow ui`, opened on the saved
+    ``view`` (a key of gaitbench_plugins.mlflow.sweep.answer_view) if one is given."""
+    shared = f"?viewStateShareKey={view}" if view else ""
     return (
         f"Compare runs: mlflow ui --backend-store-uri {uri} --host 127.0.0.1 --port 5000\n"
-        f"  then open http://127.0.0.1:5000/#/experiments/{experiment}/runs"
+        f"  then open http://127.0.0.1:5000/#/experiments/{experiment}/runs{shared}"
     )

@@ -4,11 +4,13 @@ The core's :class:`gaitbench.sweep.SweepCallback` calls these hooks; the parent'
 the sweep folder, where every job reads it. The parent carries the sweep's answer: its
 overrides as params, ``summary/<optimiser>/...`` metrics and a description
 (``mlflow.note.content``) with the verdict of :mod:`gaitbench.analysis.headline`, published
-again as each job finishes (:func:`publish`) and for the last time when the sweep ends.
+again as each job finishes (:func:`publish`) and for the last time when the sweep ends. The
+address printed at the end opens the sweep's own view of the runs table (:func:`answer_view`).
 """
 
 from __future__ import annotations
 
+import json
 import time
 from pathlib import Path
 from typing import Any
@@ -24,6 +26,7 @@ from gaitbench_plugins.mlflow.connection import (
 
 from gaitbench import __version__, versions
 from gaitbench.hookspecs import hookimpl
+from gaitbench.results import schema
 
 NOTE_TAG = "mlflow.note.content"
 WINNER_TAG = "gaitbench.winner"
@@ -31,6 +34,12 @@ WINNER_TAG = "gaitbench.winner"
 RANKED_BY_TAG = "gaitbench.ranked_by"
 #: MLflow's longest tag value (characters); a longer verdict is cut there.
 NOTE_LIMIT = 8000
+#: An MLflow saved view of the runs table is an experiment tag of this prefix and a key, opened
+#: by the address's ``viewStateShareKey=<key>`` (MLflow 3's "Share" button stores the same).
+VIEW_TAG_PREFIX = "mlflow.sharedViewState."
+#: The runs table's columns in a sweep's view: the value ranked by goes first.
+VIEW_METRICS = (schema.TRUE_FITNESS, schema.TRUE_SURVIVAL, schema.FINAL_BEST, schema.REACHED_GOAL)
+VIEW_PARAMS = ("optimizer.name", "seed")
 
 
 def sweep_params(config: Any) -> dict[str, str]:
@@ -89,6 +98,27 @@ def publish(client: Any, uri: str, parent_id: str, final: bool = False) -> Any:
     return answer
 
 
+def answer_view(parent_id: str, name: str, ranked_by: str) -> str:
+    """The sweep's view of the runs table, as MLflow stores a saved view: only its jobs,
+    grouped by optimiser (the group rows average each column over seeds), best first by
+    ``ranked_by``, with the result columns shown. Column widths are not part of a view."""
+    metrics = [ranked_by, *(key for key in VIEW_METRICS if key != ranked_by)]
+    state = {
+        "searchFilter": f"tags.mlflow.parentRunId = '{parent_id}'",
+        "orderByKey": f"metrics.`{ranked_by}`",
+        "orderByAsc": False,
+        "selectedColumns": [f"metrics.`{key}`" for key in metrics]
+        + [f"params.`{key}`" for key in VIEW_PARAMS],
+        "groupBy": {
+            "aggregateFunction": "average",
+            "groupByKeys": [{"mode": "param", "groupByData": "optimizer.name"}],
+        },
+    }
+    now = int(time.time() * 1000)
+    envelope = {"name": f"{name} by optimiser", "createdAt": now, "updatedAt": now}
+    return json.dumps({**envelope, "state": json.dumps(state)})
+
+
 @hookimpl
 def gaitbench_sweep_start(config: Any) -> None:
     """Create the parent run and print its id (the README and the tests read that line)."""
@@ -134,6 +164,7 @@ def gaitbench_sweep_end(config: Any, stopped: str | None) -> None:
     )
     failed = any(child.info.status != "FINISHED" for child in children)
     status = stopped or ("FAILED" if failed or not children else "FINISHED")
+    ranked_by = schema.TRUE_FITNESS
     try:
         answer = publish(client, uri, parent_id, final=True)
         if answer is not None:
@@ -141,8 +172,11 @@ def gaitbench_sweep_end(config: Any, stopped: str | None) -> None:
 
             from gaitbench.analysis.headline import answer_table
 
+            ranked_by = answer.key
             Console().print(answer_table(answer))
             print(answer.sentence.replace("**", ""))
     finally:  # the parent never stays RUNNING, even if its summary cannot be written
         client.set_terminated(parent_id, status=status)
-    print(runs_table_link(uri, parent.info.experiment_id))
+    view = answer_view(parent_id, parent.info.run_name.split(": ")[0], ranked_by)
+    client.set_experiment_tag(parent.info.experiment_id, VIEW_TAG_PREFIX + parent_id, view)
+    print(runs_table_link(uri, parent.info.experiment_id, view=parent_id))
