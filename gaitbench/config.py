@@ -49,6 +49,7 @@ class BudgetConfig:
 class ProblemConfig:
     """Which problem a run solves (``conf/problem/``); ``seed`` is its instance."""
 
+    #: The problem's name, which the report and the archive group runs by.
     name: str = "custom"
     #: The ladder of fitness values runtimes are measured to (report, export).
     targets: list[float] = field(default_factory=list)

@@ -83,11 +83,17 @@ class RobustnessConfig:
     """The ``robustness`` section: the map a run draws of its best gait at its end when
     ``at_end`` (the grid's defaults are :class:`Grid`'s)."""
 
+    #: Draw the map of the run's best gait when the run ends (``robustness/`` artifacts).
     at_end: bool = False
+    #: The map's foot-ground friction coefficients (one axis of its grid).
     friction: list[float] = field(default_factory=lambda: list(Grid.friction))
+    #: The map's sideways pushes (N·s; its other axis), each tried to the left and the right.
     push: list[float] = field(default_factory=lambda: list(Grid.push))
+    #: The payload sweep: masses (kg) added at the torso, at nominal friction.
     payload: list[float] = field(default_factory=lambda: list(Grid.payload))
+    #: The slope sweep: ground slopes (deg; > 0 downhill ahead), at nominal friction.
     slope_deg: list[float] = field(default_factory=lambda: list(Grid.slope_deg))
+    #: When (s after the start) the map's pushes begin.
     push_start: float = ranged(Grid.push_start, ge=0)
 
 

@@ -57,6 +57,8 @@ class WorldConfig:
     #: How the K fitnesses become one: their mean, their minimum, or their CVaR (the mean of the
     #: worst ``cvar_share`` of them).
     aggregate: str = ranged("mean", choices=AGGREGATES)
+    #: The share of the K worlds whose mean is the CVaR (``aggregate=cvar``): the worst
+    #: ``ceil(cvar_share K)`` of them.
     cvar_share: float = ranged(0.25, gt=0, le=1)
     #: "run": the same K worlds all run long (a deterministic objective); "generation": K new
     #: worlds every generation (a noisy one), still common to the whole generation.
@@ -67,15 +69,21 @@ class WorldConfig:
     payload: list[float] = _span(0.0)
     #: Every link's mass and inertia times this, on top of ``sim.mass_scale``.
     mass_scale: list[float] = _span(1.0)
-    #: Servo gains and torque limit times these, the same for every leg servo.
+    #: The servos' proportional gain kp times this, the same for every leg servo.
     kp_scale: list[float] = _span(1.0)
+    #: The servos' damping gain kd times this, the same for every leg servo.
     kd_scale: list[float] = _span(1.0)
+    #: The servos' torque limit times this, the same for every leg servo.
     effort_scale: list[float] = _span(1.0)
-    #: Impulse (N·s) on the torso's centre of mass, sideways (y) and forwards (x), each with a
-    #: random sign, in one push of ``push_seconds`` starting at a time drawn from ``push_time``.
+    #: Impulse (N·s) on the torso's centre of mass sideways (y), with a random sign, in one
+    #: push of ``push_seconds`` starting at a time drawn from ``push_time``.
     push_lateral: list[float] = _span(0.0)
+    #: Impulse (N·s) on the torso's centre of mass forwards (x), with a random sign, in the same
+    #: push as ``push_lateral``.
     push_frontal: list[float] = _span(0.0)
+    #: How long (s) the push lasts: its force is the impulse over this.
     push_seconds: float = ranged(0.1, gt=0)
+    #: When (s after the start) the push begins.
     push_time: list[float] = _span(1.0, 3.0)
     #: Ground slope (deg), in a random direction: gravity tilted by it.
     slope_deg: list[float] = _span(0.0)
@@ -288,8 +296,9 @@ class HeldOutConfig:
     posture_noise: float = ranged(0.006, ge=0)
     #: Foot-ground friction times a factor from this range (around ``sim.friction``).
     friction_scale: list[float] = _span(0.95, 1.05)
-    #: Servo gains times factors from these ranges, the same for every leg servo.
+    #: Servo proportional gain kp times a factor from this range, the same for every leg servo.
     kp_scale: list[float] = _span(0.95, 1.05)
+    #: Servo damping gain kd times a factor from this range, the same for every leg servo.
     kd_scale: list[float] = _span(0.95, 1.05)
 
 

@@ -40,6 +40,8 @@ class EvaluatorConfig:
     workers: int = ranged(0, ge=0)
     #: Wall-clock seconds one episode may take before its worker is replaced.
     episode_timeout: float = ranged(300.0, gt=0)
+    #: How worker processes start (``multiprocessing``): ``spawn`` starts each afresh, so no
+    #: simulator state of the parent is inherited.
     start_method: str = ranged("spawn", choices=tuple(multiprocessing.get_all_start_methods()))
     #: Ray only: ``null`` starts a local Ray; ``auto`` or ``ray://host:10001`` joins a cluster.
     address: str | None = None

@@ -119,3 +119,14 @@ class TestConfigReference:
         drake = page.split("### sim=drake", 1)[1].split("### ", 1)[0]
         row = next(line for line in drake.splitlines() if line.startswith("| `sim.max_seconds`"))
         assert "time limit" in row
+
+    def test_says_what_every_key_means(self) -> None:
+        """Gives every leaf key of every option a meaning: a ``#:`` comment on its schema field
+        (or its base's), or a comment beside it in the option's YAML file."""
+        bare = {
+            f"{option.group}={option.name}: {key.path}"
+            for option in config_reference.compose_all()
+            for key in option.keys
+            if not key.meaning
+        }
+        assert not bare

@@ -1,5 +1,5 @@
 """Screenshots of the MLflow UI for docs/mlflow-ui.md: headless Chromium driven over the DevTools
-protocol (close MLflow's assistant panel, choose the runs table's columns), then captured.
+protocol (it closes MLflow's assistant panel), each view captured as a user opens it.
 
     python docs/img/mlflow_screenshots.py http://127.0.0.1:5000 <experiment id> <parent run id> \
         <child run id>...
@@ -99,54 +99,18 @@ class Page:
         self.browser.wait(timeout=30)
 
 
-#: The runs table's columns: the result, the best gait, the budget, and what was compared.
-COLUMNS = [
-    "metrics.`fitness/final_best`",
-    "metrics.`gait/distance`",
-    "metrics.`gait/reached_goal`",
-    "metrics.`budget/evaluations_requested`",
-    "params.`optimizer.name`",
-    "params.`seed`",
-    "params.`optimizer.pop_size`",
-]
-
-
-def table_state(page: Page, experiment: str, **changes) -> None:
-    """Set the runs table's saved state (columns, sort, grouping), as the UI's menus would."""
-    key = f'MLflowLocalStorage-1.1-ExperimentPage-["{experiment}"]-ReactComponentState'
-    state = json.loads(page.run(f"localStorage.getItem({json.dumps(key)})") or "{}")
-    state.update(changes)
-    page.run(f"localStorage.setItem({json.dumps(key)}, {json.dumps(json.dumps(state))})")
-
-
 def main(base: str, experiment: str, parent: str, children: list[str]) -> None:
+    """The views a user meets, in the order ``docs/mlflow-ui.md`` shows them: the address the
+    sweep printed (its saved view), the same view as charts, the parent run, the compare view."""
     page = Page(9333, 1500, 950)
-    runs = f"{base}/#/experiments/{experiment}/runs"
+    view = f"{base}/#/experiments/{experiment}/runs?viewStateShareKey={parent}"
     try:
-        page.open(runs)
-        table_state(
-            page,
-            experiment,
-            selectedColumns=COLUMNS,
-            orderByKey="metrics.`fitness/final_best`",
-            orderByAsc=False,
-            runsExpanded={parent: True},
-            columnWidths={column: 160 for column in COLUMNS},
-        )
-        page.open(runs)
-        print(page.shoot("mlflow-runs.png"))
-        group = {
-            "aggregateFunction": "average",
-            "groupByKeys": [{"mode": "param", "groupByData": "optimizer.name"}],
-        }
-        table_state(page, experiment, groupBy=group)
-        page.open(runs)
+        page.open(view)
         print(page.shoot("mlflow-runs-grouped.png"))
-        page.open(f"{runs}?compareRunsMode=CHART")
-        page.run(SEARCH_CHARTS % json.dumps("fitness/"))
+        page.open(f"{view}&compareRunsMode=CHART")
+        page.run(SEARCH_CHARTS % json.dumps("true/"))
         time.sleep(3)
         print(page.shoot("mlflow-charts-grouped.png"))
-        table_state(page, experiment, groupBy=None)
         page.open(f"{base}/#/experiments/{experiment}/runs/{parent}")
         print(page.shoot("mlflow-parent.png"))
         ids = json.dumps(children)

@@ -37,6 +37,8 @@ class DrakeEngineConfig:
     time_step: float = 0.008
     #: "point" (4 corner spheres per foot on a half-space) or "hydroelastic" (with fallback).
     contact_model: str = "point"
+    #: MultibodyPlantConfig.discrete_contact_approximation; only "sap" (the convex SAP solver,
+    #: which the servo law is written for) is allowed.
     discrete_solver: str = "sap"
     #: MultibodyPlantConfig.sap_near_rigid_threshold; 0 keeps large steps from softening contact.
     near_rigid_threshold: float = 0.0

@@ -35,6 +35,9 @@ BASELINES = {
 class CrossoverConfig:
     """Which crossover, and how often it applies."""
 
+    #: ``random_parts``: each gene swapped between the two children with ``swap_prob``;
+    #: ``plane_block`` (GA-3): all sagittal-plane genes, or all frontal ones, swapped as one
+    #: block.
     name: str = "random_parts"
     #: Share of selected pairs that are crossed (the rest pass as copies); the paper crosses all.
     prob: float = 1.0
@@ -46,9 +49,13 @@ class CrossoverConfig:
 class MutationScale:
     """Gaussian step per gene kind, as a fraction of that gene's bound width."""
 
+    #: The polynomial coefficients' step.
     poly: float = 0.1
+    #: The Fourier series' constant terms' step.
     A: float = 0.1
+    #: The Fourier sine amplitudes' step.
     B: float = 0.1
+    #: The Fourier cosine amplitudes' step.
     C: float = 0.1
 
 
@@ -56,9 +63,11 @@ class MutationScale:
 class MutationConfig:
     """The paper's mutation: ``rate`` of the new population, one gene each."""
 
+    #: Share of the new population that is mutated, one gene each.
     rate: float = 0.1
     #: ``uniform``: redraw the gene within its bounds (paper); ``gaussian``: step, clipped.
     draw: str = "uniform"
+    #: ``gaussian`` only: the step per gene kind.
     scale: MutationScale = field(default_factory=MutationScale)
 
 
@@ -71,8 +80,13 @@ class GeneticConfig(OptimizerConfig):
     pop_size: int = 20
     #: Shorthand for ``budget.evaluations = pop_size x generations``; null: the budget decides.
     generations: int | None = None
+    #: How parents are paired: ``roulette`` (fitness-proportional, with replacement),
+    #: ``random_pairs`` (two different individuals per pair, pairs drawn independently) or
+    #: ``random`` (pymoo's: a random permutation, every individual a parent once).
     selection: str = "roulette"
     crossover: CrossoverConfig = field(default_factory=CrossoverConfig)
+    #: ``elitist``: the best ``pop_size`` of parents and children survive; ``generational``:
+    #: the children replace the parents.
     survival: str = "elitist"
     mutation: MutationConfig = field(default_factory=MutationConfig)
     #: ``none`` keeps clones (paper), ``pymoo`` re-mates them away, ``mutate`` re-mutates them.

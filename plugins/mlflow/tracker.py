@@ -52,7 +52,9 @@ class MlflowTrackerConfig(TrackerConfig):
 
     plugin: str = "mlflow"
     tracking_uri: str | None = None
+    #: The MLflow experiment the run (and a sweep's parent) goes to, created if absent.
     experiment: str = "gaitbench"
+    #: The run's name in MLflow; null: ``<optimiser>-seed<seed>``.
     run_name: str | None = None
 
 

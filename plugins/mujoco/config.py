@@ -32,8 +32,9 @@ class MujocoEngineConfig:
     #: Integration step (s). MuJoCo's PD is explicit in position: stable only while the step is
     #: below 2 sqrt(joint inertia / kp), which the servo armature alone puts at 26 ms.
     time_step: float = 0.002
-    #: Contact softness: time constant (s) and damping ratio of MuJoCo's ``solref``.
+    #: Contact softness: the time constant (s) of MuJoCo's ``solref``.
     solref_timeconst: float = 0.005
+    #: Contact softness: the damping ratio of MuJoCo's ``solref`` (1: critically damped).
     solref_dampratio: float = 1.0
     #: Friction cone: "pyramidal" (MuJoCo's default) or "elliptic" (Drake's exact cone).
     cone: str = "elliptic"

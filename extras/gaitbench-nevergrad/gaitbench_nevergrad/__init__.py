@@ -33,6 +33,8 @@ class NevergradConfig(OptimizerConfig):
 
     plugin: str = "nevergrad"
     name: str = "nevergrad"
+    #: The Nevergrad optimiser: a key of ``nevergrad.optimizers.registry`` (``NGOpt``,
+    #: ``TwoPointsDE``, ``CMA``, ...).
     method: str = "NGOpt"
 
 
