@@ -520,21 +520,22 @@ def table(args: argparse.Namespace) -> str:
             f"| {CANDIDATES[name][0]} | {by_true} | {by_fast} | {tau.statistic:+.2f} | "
             f"{tau.pvalue:.2f} |"
         )
-    # Paired tests against the default, per optimiser (the declared family: every candidate x
-    # optimiser pair, Holm over all of them) and pooled over optimisers (pairs = optimiser x
-    # seed; Holm over the candidates).
+    # Paired tests of the comparisons (candidate, baseline): by default every candidate against
+    # the default; per optimiser (the declared family: every comparison x optimiser, Holm over
+    # all of them) and pooled over optimisers (pairs = optimiser x seed; Holm over the
+    # comparisons).
+    comparisons = [tuple(c.split(":")) for c in args.pairs.split(",")] if args.pairs else None
+    comparisons = comparisons or [(name, DEFAULT) for name in names if name != DEFAULT]
     tests = []
-    for name in names:
-        if name == DEFAULT:
-            continue
-        seeds = sorted(set(blocks[name]) & set(blocks.get(DEFAULT, [])))
+    for name, baseline in comparisons:
+        seeds = sorted(set(blocks.get(name, [])) & set(blocks.get(baseline, [])))
         for optimizer in optimizers + ["all"]:
             opts = optimizers if optimizer == "all" else [optimizer]
             pairs = [
-                (cell[(name, o, s)], cell[(DEFAULT, o, s)])
+                (cell[(name, o, s)], cell[(baseline, o, s)])
                 for o in opts
                 for s in seeds
-                if (name, o, s) in cell and (DEFAULT, o, s) in cell
+                if (name, o, s) in cell and (baseline, o, s) in cell
             ]
             if not pairs:
                 continue
@@ -545,6 +546,7 @@ def table(args: argparse.Namespace) -> str:
             tests.append(
                 {
                     "candidate": name,
+                    "baseline": baseline,
                     "optimizer": optimizer,
                     "n": len(pairs),
                     "diff": float((a - b).mean()),
@@ -563,21 +565,22 @@ def table(args: argparse.Namespace) -> str:
         paired = "pairs = seeds" if family == "per optimiser" else "pairs = optimiser x seed"
         lines += [
             "",
-            f"Paired Wilcoxon signed-rank tests of the true value against the default "
+            f"Paired Wilcoxon signed-rank tests of the true value, candidate against baseline "
             f"({family}; {paired}; two-sided; Holm over the {m} tests of this family). "
             "rbc: matched-pairs "
             "rank-biserial correlation (+1: the candidate better in every pair); A: "
             "Vargha-Delaney A (gaitbench.analysis.stats, unpaired); cost: the candidate's "
-            "core-seconds over the default's on the same jobs; d_z: mean difference over its "
+            "core-seconds over the baseline's on the same jobs; d_z: mean difference over its "
             "standard deviation.",
             "",
-            "| candidate | optimiser | pairs | mean diff | median diff | d_z | p | p (Holm) | "
-            "rbc | A | cost |",
-            "|---|---|---|---|---|---|---|---|---|---|---|",
+            "| candidate | baseline | optimiser | pairs | mean diff | median diff | d_z | p | "
+            "p (Holm) | rbc | A | cost |",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|",
         ]
         for t, p_holm in zip(members, adjusted, strict=True):
             lines.append(
-                f"| {CANDIDATES[t['candidate']][0]} | {t['optimizer']} | {t['n']} | "
+                f"| {CANDIDATES[t['candidate']][0]} | {CANDIDATES[t['baseline']][0]} | "
+                f"{t['optimizer']} | {t['n']} | "
                 f"{t['diff']:+.3f} | {t['median_diff']:+.3f} | {t['dz']:+.2f} | {t['p']:.3f} | "
                 f"{p_holm:.3f} | "
                 f"{t['rbc']:+.2f} | {t['A']:.2f} | {t['cost_ratio']:.2f}x |"
@@ -677,6 +680,10 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--seeds", help="only these seeds, e.g. 0-4")
     p.add_argument("--candidates", help="only these candidates (default: all that ran)")
     p.add_argument("--figure", help="write the anytime figure here (PNG)")
+    p.add_argument(
+        "--pairs",
+        help="the paired comparisons, candidate:baseline,... (default: each against d8)",
+    )
     p.set_defaults(handler=lambda a: print(table(a)))
     args = parser.parse_args(argv)
     os.environ.setdefault("MLFLOW_ENABLE_ARTIFACTS_PROGRESS_BAR", "false")

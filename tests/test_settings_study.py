@@ -51,7 +51,9 @@ def test_the_table_pairs_seeds_and_ranks_optimisers(study, tmp_path):
     rows.append({**rows[-1], "seed": 3, "true": 9.0})
     path = tmp_path / "scores.jsonl"
     path.write_text("".join(json.dumps(r) + "\n" for r in rows))
-    args = argparse.Namespace(scores=str(path), seeds=None, figure=str(tmp_path / "f.png"))
+    args = argparse.Namespace(
+        scores=str(path), seeds=None, figure=str(tmp_path / "f.png"), pairs=None
+    )
     text = study.table(args)
     assert study.complete_seeds(rows, "d4", list(true)) == [0, 1, 2]
     line = next(x for x in text.splitlines() if x.startswith("| Drake 8 ms (default) | ga2 |"))
@@ -60,6 +62,17 @@ def test_the_table_pairs_seeds_and_ranks_optimisers(study, tmp_path):
     taus = {x.split("|")[1].strip(): x for x in text.splitlines() if "ga2 > ga4 > de" in x}
     assert taus["Drake 8 ms (default)"].split("|")[4].strip() == "+1.00"
     assert taus["Drake 4 ms"].split("|")[4].strip() == "-1.00"
-    pooled = next(x for x in text.splitlines() if x.startswith("| Drake 4 ms | all | 12 |"))
-    assert "| +0.100 | +0.100 |" in pooled and "| +1.00 |" in pooled and "| 2.00x |" in pooled
+    pooled = next(
+        x for x in text.splitlines() if x.startswith("| Drake 4 ms | Drake 8 ms (default) | all |")
+    )
+    assert "| 12 | +0.100 | +0.100 |" in pooled and "| +1.00 |" in pooled
+    assert "| 2.00x |" in pooled
+    # A declared comparison the other way round: the baseline's side of every pair.
+    args.pairs = "d8:d4"
+    reverse = next(
+        x
+        for x in study.table(args).splitlines()
+        if x.startswith("| Drake 8 ms (default) | Drake 4 ms | all |")
+    )
+    assert "| 12 | -0.100 | -0.100 |" in reverse and "| 0.50x |" in reverse
     assert (tmp_path / "f.png").stat().st_size > 0
