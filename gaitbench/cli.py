@@ -158,5 +158,13 @@ def main() -> None:
     OmegaConf.register_new_resolver("gaitbench_commands", commands_listing, replace=True)
     from gaitbench.sweep import ending_stopped_sweeps
 
-    with ending_stopped_sweeps():
-        _hydra_main()
+    try:
+        with ending_stopped_sweeps():
+            _hydra_main()
+    except KeyboardInterrupt:  # the run and the sweep were ended KILLED and said so
+        print(
+            "gaitbench: interrupted; resume=<run id> continues a run, "
+            "hydra.sweeper.skip_finished=[<parent run id>] a sweep",
+            file=sys.stderr,
+        )
+        sys.exit(130)

@@ -356,8 +356,11 @@ def interrupted(cwd: Path, store: str, args: list[str], after: int) -> str:
             launch.send_signal(signal.SIGINT)
             break
     lines += launch.stdout.readlines()
-    assert launch.wait(timeout=300) != 0, "the sweep was not interrupted"
-    return "".join(lines)
+    assert launch.wait(timeout=300) == 130, "the sweep was not interrupted"
+    out = "".join(lines)
+    # One line says what to do next; no traceback.
+    assert "gaitbench: interrupted; resume=<run id>" in out and "Traceback" not in out
+    return out
 
 
 @pytest.mark.slow
