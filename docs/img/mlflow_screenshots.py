@@ -79,7 +79,7 @@ class Page:
         result = self.call("Runtime.evaluate", expression=script, returnByValue=True)
         return result.get("result", {}).get("value")
 
-    def open(self, url: str, wait: float = 12.0) -> None:
+    def open(self, url: str, wait: float = 20.0) -> None:
         """Load ``url`` afresh (a reload, so that the UI reads its saved state again)."""
         self.call("Page.navigate", url="about:blank")
         self.call("Page.navigate", url=url)
@@ -114,7 +114,7 @@ def main(base: str, experiment: str, parent: str, children: list[str]) -> None:
         page.open(f"{base}/#/experiments/{experiment}/runs/{parent}")
         print(page.shoot("mlflow-parent.png"))
         ids = json.dumps(children)
-        page.open(f'{base}/#/compare-runs?runs={ids}&experiments=["{experiment}"]', wait=15)
+        page.open(f'{base}/#/compare-runs?runs={ids}&experiments=["{experiment}"]', wait=25)
         print(page.shoot("mlflow-compare.png"))
     finally:
         page.close()
