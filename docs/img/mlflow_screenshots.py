@@ -2,13 +2,17 @@
 protocol (it closes MLflow's assistant panel), each view captured as a user opens it.
 
     python docs/img/mlflow_screenshots.py http://127.0.0.1:5000 <experiment id> <parent run id> \
-        <child run id>...
+        <child run id>... [--store sqlite:///$PWD/mlflow.db]
 
-with ``mlflow server`` (or ``mlflow ui``) running on the sweep's store.
+with ``mlflow server`` (or ``mlflow ui``) running on the sweep's store. With ``--store`` it also
+makes the sweep's report with the real command and captures the top of ``report.html``; with
+``--replay <run id>`` (a Drake run: MuJoCo records no replay) it replays that run and captures
+its artifacts.
 """
 
 from __future__ import annotations
 
+import argparse
 import base64
 import itertools
 import json
@@ -99,7 +103,14 @@ class Page:
         self.browser.wait(timeout=30)
 
 
-def main(base: str, experiment: str, parent: str, children: list[str]) -> None:
+def main(
+    base: str,
+    experiment: str,
+    parent: str,
+    children: list[str],
+    store: str | None,
+    replayed: str | None,
+) -> None:
     """The views a user meets, in the order ``docs/mlflow-ui.md`` shows them: the address the
     sweep printed (its saved view), the same view as charts, the parent run, the compare view."""
     page = Page(9333, 1500, 950)
@@ -116,9 +127,35 @@ def main(base: str, experiment: str, parent: str, children: list[str]) -> None:
         ids = json.dumps(children)
         page.open(f'{base}/#/compare-runs?runs={ids}&experiments=["{experiment}"]', wait=25)
         print(page.shoot("mlflow-compare.png"))
+        gaitbench = [sys.executable, "-m", "gaitbench"]
+        if store:
+            report = Path(tempfile.mkdtemp()) / "report"
+            subprocess.run(
+                [*gaitbench, "report", parent, "--tracking-uri", store, "--out", str(report)],
+                check=True,
+            )
+            page.open((report / "report.html").as_uri(), wait=5)
+            print(page.shoot("report-top.png"))
+        if store and replayed:
+            out = Path(tempfile.mkdtemp())
+            subprocess.run(
+                [*gaitbench, "replay", replayed, "--tracking-uri", store, "--out", str(out)],
+                check=True,
+            )
+            run = f"{base}/#/experiments/{experiment}/runs/{replayed}"
+            page.open(f"{run}/artifacts/replay/filmstrip.png")
+            print(page.shoot("mlflow-replay-artifacts.png"))
     finally:
         page.close()
 
 
 if __name__ == "__main__":
-    main(sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4:])
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("base")
+    parser.add_argument("experiment")
+    parser.add_argument("parent")
+    parser.add_argument("children", nargs="+")
+    parser.add_argument("--store", help="the sweep's tracking URI: also its report")
+    parser.add_argument("--replay", help="with --store: a Drake run of the experiment to replay")
+    args = parser.parse_args()
+    main(args.base, args.experiment, args.parent, args.children, args.store, args.replay)
