@@ -18,6 +18,8 @@ from omegaconf import DictConfig, OmegaConf
 
 #: The dataclass field metadata key that holds a field's :class:`Range`.
 RANGE = "gaitbench.range"
+#: The dataclass field metadata key that marks a key as experimental (:func:`experimental`).
+EXPERIMENTAL = "gaitbench.experimental"
 
 
 @dataclass(frozen=True)
@@ -67,6 +69,14 @@ def ranged(
     return dataclasses.field(
         default=default, metadata={RANGE: Range(gt=gt, ge=ge, lt=lt, le=le, choices=choices)}
     )
+
+
+def experimental(default: Any, **declared: Any) -> Any:
+    """A field like :func:`ranged` for a key that moves the physics away from the calibrated
+    defaults, kept for simulator studies: the configuration reference lists such keys apart,
+    as experimental; every published result ran with their defaults, unless it says so."""
+    metadata = {**ranged(default, **declared).metadata} if declared else {}
+    return dataclasses.field(default=default, metadata={**metadata, EXPERIMENTAL: True})
 
 
 def check_section(path: str, node: DictConfig) -> None:

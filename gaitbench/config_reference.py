@@ -26,7 +26,7 @@ from typing import Any
 from omegaconf import DictConfig, OmegaConf
 
 from gaitbench import api
-from gaitbench.checks import RANGE
+from gaitbench.checks import EXPERIMENTAL, RANGE
 from gaitbench.config import CONFIG_MODULE, CONFIG_NAME, SCHEMA_SUFFIX, register_schemas
 
 #: The groups whose option fills one section of the config, in the order of conf/config.yaml.
@@ -76,6 +76,8 @@ class Key:
     allowed: str
     value: str
     meaning: str
+    #: Marked :func:`gaitbench.checks.experimental`: listed apart from the option's other keys.
+    experimental: bool = False
 
 
 @dataclass(frozen=True)
@@ -244,7 +246,7 @@ def describe(cfg: DictConfig, path: str, value: Any, fallback: dict[str, str]) -
     parent_path, _, name = path.rpartition(".")
     parent = OmegaConf.select(cfg, parent_path) if parent_path else cfg
     schema = OmegaConf.get_type(parent) if isinstance(parent, DictConfig) else None
-    type_name, allowed, meaning = "", "", ""
+    type_name, allowed, meaning, marked = "", "", "", False
     fields = (
         {f.name: f for f in dataclasses.fields(schema)} if dataclasses.is_dataclass(schema) else {}
     )
@@ -256,6 +258,7 @@ def describe(cfg: DictConfig, path: str, value: Any, fallback: dict[str, str]) -
             meaning = field_doc(GROUP_BASES[parent_path], name) or COMMON_KEYS.get(name, "")
         if not meaning and type_name.startswith("dict"):
             meaning = f"a mapping without schema, passed on as is: {class_summary(schema)}"
+        marked = bool(field.metadata.get(EXPERIMENTAL))
         declared = field.metadata.get(RANGE)
         if declared is not None:
             allowed = ("null or " if field.default is None else "") + declared.describe()
@@ -278,6 +281,7 @@ def describe(cfg: DictConfig, path: str, value: Any, fallback: dict[str, str]) -
         allowed=allowed,
         value=yaml_value(value),
         meaning=meaning,
+        experimental=marked,
     )
 
 
@@ -433,7 +437,18 @@ def markdown(options: list[Option] | None = None) -> str:
                 lines += ["", option.summary]
             if option.selects:
                 lines += ["", "Selects " + ", ".join(f"`{s}`" for s in option.selects) + "."]
-            lines += ["", *table(option.keys), ""]
+            regular = tuple(k for k in option.keys if not k.experimental)
+            lines += ["", *table(regular), ""]
+            studies = tuple(k for k in option.keys if k.experimental)
+            if studies:
+                lines += [
+                    f"**Experimental keys** of `{group}={option.name}`: they move the physics "
+                    "away from the calibrated defaults, for simulator studies; every published "
+                    "result ran with these values unless it says otherwise.",
+                    "",
+                    *table(studies),
+                    "",
+                ]
     # The tables in a block the site's stylesheet knows (keys on one line: md_in_html).
     body = "\n".join(lines[1:])
     return f'{lines[0]}\n\n<div class="config-reference" markdown>\n{body}\n</div>\n'

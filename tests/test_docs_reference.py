@@ -130,3 +130,12 @@ class TestConfigReference:
             if not key.meaning
         }
         assert not bare
+
+    def test_lists_experimental_keys_apart(self, page: str) -> None:
+        """Keys marked experimental (gaitbench.checks.experimental) follow the option's other
+        keys in a table of their own, said to be for simulator studies."""
+        drake = page.split("### sim=drake", 1)[1].split("### ", 1)[0]
+        main, studies = drake.split("**Experimental keys** of `sim=drake`", 1)
+        assert "| `sim.time_step` |" in main and "| `sim.servo` |" not in main
+        assert "| `sim.servo` |" in studies and "| `sim.integration_scheme` |" in studies
+        assert "simulator studies" in studies

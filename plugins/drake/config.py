@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from gaitbench.api import SharedSimConfig, check_choices, check_shared_sim_config, check_time_step
-from gaitbench.checks import ranged
+from gaitbench.checks import experimental
 from gaitbench.simulation import structured_config
 from gaitbench.world import WORLD_KEYS
 
@@ -36,17 +36,17 @@ class DrakeEngineConfig:
     #: Discrete plant period (s).
     time_step: float = 0.008
     #: "point" (4 corner spheres per foot on a half-space) or "hydroelastic" (with fallback).
-    contact_model: str = "point"
+    contact_model: str = experimental("point")
     #: MultibodyPlantConfig.discrete_contact_approximation; only "sap" (the convex SAP solver,
     #: which the servo law is written for) is allowed.
-    discrete_solver: str = "sap"
+    discrete_solver: str = experimental("sap")
     #: MultibodyPlantConfig.sap_near_rigid_threshold; 0 keeps large steps from softening contact.
-    near_rigid_threshold: float = 0.0
+    near_rigid_threshold: float = experimental(0.0)
     #: How the servo law is stepped. "symplectic": SAP gets kd - kp * time_step and targets one
     #: step ahead, so its implicit PD is the continuous law with position at the step's start
     #: and velocity at its end (MuJoCo's implicitfast does the same). "backward_euler": Drake's
     #: PD as is, which adds kp * time_step of numerical damping (+32 % at 8 ms).
-    servo_discretization: str = "symplectic"
+    servo_discretization: str = experimental("symplectic")
     #: Drake's own info and warning lines ("Meshcat listening for connections at ...", "Rigid
     #: (non-deformable) half spaces are not currently supported for deformable contact"); off,
     #: only its errors reach the terminal. Changes nothing simulated.
@@ -55,18 +55,18 @@ class DrakeEngineConfig:
     #: every SAP solve. "spring_damper": the spring kp (q_d - q) + kd' v_d on the actuation
     #: input (clamped to the effort limit) and the damping as joint damping, which SAP steps
     #: implicitly; unsaturated the same step, with no PD constraints (docs/simulator.md).
-    servo: str = "pd_constraint"
+    servo: str = experimental("pd_constraint")
     #: "discrete": the plant steps itself (SAP, ``time_step``). "cenic": a continuous plant
     #: under Drake's CENIC integrator at a fixed step of ``time_step`` (no error control).
-    integration_scheme: str = "discrete"
+    integration_scheme: str = experimental("discrete")
     #: Stiffness (N/m) of each foot sphere's point contact with the ground; null: SceneGraph's
     #: default, 1e6 N/m per geometry, so 5e5 N/m for the pair. The discrete plant (SAP) and
     #: CENIC both use it.
-    point_contact_stiffness: float | None = ranged(None, gt=0)
+    point_contact_stiffness: float | None = experimental(None, gt=0)
     #: Hunt-Crossley dissipation (s/m) of that contact; null: SceneGraph's default, 50 s/m.
     #: CENIC uses it; SAP does not (it damps contact by its relaxation time, 0.1 s), so it
     #: leaves discrete episodes unchanged (docs/simulator.md, "Contact").
-    hunt_crossley_dissipation: float | None = ranged(None, ge=0)
+    hunt_crossley_dissipation: float | None = experimental(None, ge=0)
 
 
 @dataclass

@@ -13,6 +13,7 @@ from gaitbench.api import (
     check_shared_sim_config,
     check_time_step,
 )
+from gaitbench.checks import experimental
 from gaitbench.simulation import structured_config
 
 INTEGRATORS = ("implicitfast", "implicit", "euler")
@@ -33,13 +34,13 @@ class MujocoEngineConfig:
     #: below 2 sqrt(joint inertia / kp), which the servo armature alone puts at 26 ms.
     time_step: float = 0.002
     #: Contact softness: the time constant (s) of MuJoCo's ``solref``.
-    solref_timeconst: float = 0.005
+    solref_timeconst: float = experimental(0.005)
     #: Contact softness: the damping ratio of MuJoCo's ``solref`` (1: critically damped).
-    solref_dampratio: float = 1.0
+    solref_dampratio: float = experimental(1.0)
     #: Friction cone: "pyramidal" (MuJoCo's default) or "elliptic" (Drake's exact cone).
-    cone: str = "elliptic"
+    cone: str = experimental("elliptic")
     #: "implicitfast" treats the servo damping implicitly (stable stiff kd), "implicit", "euler".
-    integrator: str = "implicitfast"
+    integrator: str = experimental("implicitfast")
 
 
 @dataclass
