@@ -247,10 +247,13 @@ def test_rank_biserial_by_hand():
     assert bm.rank_biserial([1, 0, 3, 5], [0, 2, 0, 5]) == pytest.approx(0.3)
 
 
-def test_vargha_delaney_equals_the_reports():
+def test_vargha_delaney_equals_the_pairwise_count():
+    """U / (n m) is, to the bit, the share of pairs A wins with ties counted half."""
     rng = np.random.default_rng(1)
-    a, b = rng.normal(size=7), np.round(rng.normal(size=5), 1)
-    assert bm.vargha_delaney(a, b) == pytest.approx(report_stats.vargha_delaney_a(a, b))
+    a, b = np.round(rng.normal(size=7), 1), np.round(rng.normal(size=5), 1)
+    x, y = a[:, None], b[None, :]
+    by_pairs = ((x > y).sum() + 0.5 * (x == y).sum()) / (a.size * b.size)
+    assert report_stats.vargha_delaney_a(a, b) == by_pairs
 
 
 def test_power_with_few_seeds():

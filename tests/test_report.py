@@ -95,6 +95,12 @@ def test_holm_caps_at_one_and_skips_nan():
     assert adjusted[0] == 1.0 and adjusted[2] == 1.0 and math.isnan(adjusted[1])
 
 
+def test_holm_gives_tied_p_values_one_adjusted_value():
+    """Tied at the smallest, both take 3 · 0.01 whichever is sorted first."""
+    np.testing.assert_allclose(holm([0.04, 0.01, 0.01]), [0.04, 0.03, 0.03])
+    assert holm([]).size == 0
+
+
 class TestVarghaDelaney:
     def test_identical_samples_are_even(self):
         assert vargha_delaney_a([1, 2, 3], [1, 2, 3]) == 0.5
@@ -106,6 +112,11 @@ class TestVarghaDelaney:
     def test_ties_count_half(self):
         """Pairs: (2>1), (2=2), (3>1), (3>2) -> (3 + 0.5) / 4."""
         assert vargha_delaney_a([2, 3], [1, 2]) == pytest.approx(0.875)
+
+    def test_nan_or_an_empty_sample_gives_nan(self):
+        """A missing value is not counted as a loss: the effect is unknown."""
+        assert math.isnan(vargha_delaney_a([1, math.nan], [0, 1]))
+        assert math.isnan(vargha_delaney_a([], [1, 2]))
 
 
 def test_first_generation_reaching():

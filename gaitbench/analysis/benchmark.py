@@ -14,6 +14,8 @@ from typing import Any
 
 import numpy as np
 
+from gaitbench.analysis.stats import holm, vargha_delaney_a
+
 ALPHA = 0.05
 POWER = 0.8
 PERCENT_POWER = f"{POWER * 100:g} %"
@@ -180,16 +182,6 @@ def rank_biserial(a: Sequence[float], b: Sequence[float]) -> float:
     return float((ranks[d > 0].sum() - ranks[d < 0].sum()) / ranks.sum())
 
 
-def vargha_delaney(a: Sequence[float], b: Sequence[float]) -> float:
-    """Vargha–Delaney A = U / (n m): P(A > B) + ½ P(A = B), ignoring the pairing."""
-    from scipy import stats
-
-    x, y = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-    if x.size == 0 or y.size == 0:
-        return math.nan
-    return float(stats.mannwhitneyu(x, y).statistic / (x.size * y.size))
-
-
 def cohen_dz(a: Sequence[float], b: Sequence[float]) -> float:
     """Mean over standard deviation (ddof = 1) of the paired differences: the effect in power
     planning. ±∞ when every difference is the same non-zero value, NaN when all are 0."""
@@ -220,18 +212,6 @@ class PairedComparison:
 
     def significant(self, alpha: float = ALPHA) -> bool:
         return bool(np.isfinite(self.p_holm) and self.p_holm < alpha)
-
-
-def holm(pvalues: Sequence[float]) -> np.ndarray:
-    """Holm-adjusted p-values (statsmodels), NaN left out of the family and kept as NaN."""
-    from statsmodels.stats.multitest import multipletests
-
-    p = np.asarray(pvalues, dtype=float)
-    adjusted = np.full(p.shape, math.nan)
-    valid = np.isfinite(p)
-    if valid.any():
-        adjusted[valid] = multipletests(p[valid], method="holm")[1]
-    return adjusted
 
 
 def wilcoxon_method(differences: np.ndarray) -> Any:
@@ -273,7 +253,7 @@ def paired_tests(problem: str, table: dict[str, Sequence[float]]) -> list[Paired
             statistic=statistic,
             p=p,
             p_holm=float(p_adj),
-            a12=vargha_delaney(table[a], table[b]),
+            a12=vargha_delaney_a(table[a], table[b]),
             rank_biserial=rank_biserial(table[a], table[b]),
             d_z=cohen_dz(table[a], table[b]),
         )

@@ -67,29 +67,29 @@ def first_generation_reaching(
 
 
 def holm(pvalues: Sequence[float]) -> np.ndarray:
-    """Holm's step-down adjusted p-values, in the input order (NaN stays NaN, not counted).
+    """Holm's step-down adjusted p-values (statsmodels), in the input order; NaN is left out of
+    the family and stays NaN. Rejecting where the adjusted value is below α controls the
+    family-wise error rate."""
+    from statsmodels.stats.multitest import multipletests
 
-    Sorted ascending, the i-th smallest of m p-values becomes ``max_{j<=i} min(1, (m-j+1) p_j)``;
-    rejecting where the adjusted value is below α controls the family-wise error rate.
-    """
     p = np.asarray(pvalues, dtype=float)
     adjusted = np.full(p.shape, math.nan)
-    valid = np.flatnonzero(np.isfinite(p))
-    m = valid.size
-    running = 0.0
-    for rank, index in enumerate(valid[np.argsort(p[valid], kind="stable")]):
-        running = max(running, min(1.0, (m - rank) * p[index]))
-        adjusted[index] = running
+    valid = np.isfinite(p)
+    if valid.any():
+        adjusted[valid] = multipletests(p[valid], method="holm")[1]
     return adjusted
 
 
 def vargha_delaney_a(a: Sequence[float], b: Sequence[float]) -> float:
-    """P(A > B) + ½ P(A = B) over all pairs: 0.5 is no effect, 1.0 means A always wins."""
-    x = np.asarray(a, dtype=float)[:, None]
-    y = np.asarray(b, dtype=float)[None, :]
+    """Vargha–Delaney A = U / (n m) (scipy's Mann–Whitney U): P(A > B) + ½ P(A = B) over all
+    pairs, ignoring any pairing; 0.5 is no effect, 1.0 means A always wins. NaN in either
+    sample gives NaN, as does an empty one."""
+    from scipy import stats
+
+    x, y = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
     if x.size == 0 or y.size == 0:
         return math.nan
-    return float(((x > y).sum() + 0.5 * (x == y).sum()) / (x.size * y.size))
+    return float(stats.mannwhitneyu(x, y).statistic / (x.size * y.size))
 
 
 def share_interval(values: Sequence[float], seed: int = 0) -> tuple[float, float, float]:
