@@ -30,17 +30,9 @@ from typing import NoReturn
 import numpy as np
 
 from gaitbench import plugins
-from gaitbench.analysis.benchmark import (
-    ALPHA,
-    ZERO_METHOD,
-    cohen_dz,
-    detectable_effect,
-    holm,
-    rank_biserial,
-    seeds_needed,
-    wilcoxon_method,
-)
-from gaitbench.analysis.stats import confidence_interval
+from gaitbench.analysis.power import detectable_effect, seeds_needed
+from gaitbench.analysis.significance import ZERO_METHOD, wilcoxon_method
+from gaitbench.analysis.stats import ALPHA, cohen_dz, confidence_interval, holm, rank_biserial
 from gaitbench.config import compose
 from gaitbench.records import SURVIVED
 from gaitbench.run import run

@@ -240,7 +240,9 @@ def paired_lines(complete: dict, finest: float, mean) -> list[str]:
     """The optimisers' paired Wilcoxon tests on the seeds every optimiser has, Holm over all
     pairs (the family), by the mean over the worlds at the finest step (the true value) and by
     the logged value as optimised; with the resampled power of the most powerful pair."""
-    from gaitbench.analysis import benchmark as bm
+    from gaitbench.analysis.power import resampled_power
+    from gaitbench.analysis.significance import paired_tests
+    from gaitbench.analysis.stats import ALPHA
 
     optimizers = sorted({optimizer for optimizer, _ in complete})
     seeds = sorted(
@@ -264,10 +266,10 @@ def paired_lines(complete: dict, finest: float, mean) -> list[str]:
     }
     for label, value in values.items():
         table_ = {o: [value(complete[(o, seed)]) for seed in seeds] for o in optimizers}
-        tests = bm.paired_tests("paper", table_)
-        alpha = bm.ALPHA / len(tests)
+        tests = paired_tests("paper", table_)
+        alpha = ALPHA / len(tests)
         for t in sorted(tests, key=lambda t: t.p):
-            power = bm.resampled_power(np.subtract(table_[t.a], table_[t.b]), len(seeds), alpha)
+            power = resampled_power(np.subtract(table_[t.a], table_[t.b]), len(seeds), alpha)
             lines.append(
                 f"| {label} | {t.a} | {t.b} | {t.median_difference:+.3f} | {t.p:.3g} | "
                 f"{t.p_holm:.3g} | {t.rank_biserial:+.2f} | {power:.2f} |"

@@ -12,12 +12,19 @@ import math
 import numpy as np
 import pytest
 
-from gaitbench.analysis import benchmark as bm
 from gaitbench.analysis import report, section
 from gaitbench.analysis import stats as report_stats
 from gaitbench.analysis.data import collect
 from gaitbench.analysis.paper import PAPER_TABLE3
+from gaitbench.analysis.power import (
+    detectable_effect,
+    min_attainable_p,
+    seeds_needed,
+    wilcoxon_power,
+)
 from gaitbench.analysis.runs import problem_run
+from gaitbench.analysis.runtimes import ecdf_area, ert, ert_interval, runtimes
+from gaitbench.analysis.stats import rank_biserial
 from gaitbench.analysis.writer import write_report
 from gaitbench.results import schema
 from gaitbench.results.schema import RunRecord
@@ -141,7 +148,7 @@ def test_runtime_ecdf_by_hand(bench):
     grid = np.arange(1, 7)
     np.testing.assert_allclose(report_stats.ecdf(pooled, grid), np.array([2, 4, 6, 8, 12, 14]) / 21)
     area = sum(1 - math.log(r) / math.log(6) for r in [1, 1, 2, 2, 3, 3, 4, 4, 5, 5, 5, 5, 6, 6])
-    assert bm.ecdf_area(pooled, 6) == pytest.approx(area / 21)
+    assert ecdf_area(pooled, 6) == pytest.approx(area / 21)
 
 
 def test_paired_tests_equal_scipy(bench):
@@ -233,18 +240,18 @@ def _table(markdown: str, heading: str) -> dict[str, list[str]]:
 
 
 def test_runtime_counts_cached_duplicates_and_the_budget():
-    assert list(bm.runtimes([0.1, 0.5, 0.5, 0.9], [0.5, 0.9, 1.0])) == [2, 4, INF]
-    assert list(bm.runtimes([0.1, 0.5, 0.5, 0.9], [0.9], budget=3)) == [INF]
-    assert bm.ert([2, INF], [4, 10]) == 12.0
+    assert list(runtimes([0.1, 0.5, 0.5, 0.9], [0.5, 0.9, 1.0])) == [2, 4, INF]
+    assert list(runtimes([0.1, 0.5, 0.5, 0.9], [0.9], budget=3)) == [INF]
+    assert ert([2, INF], [4, 10]) == 12.0
 
 
 def test_ert_interval_without_failures_is_a_point():
-    assert bm.ert_interval([3, 3, 3], [6, 6, 6]) == (3.0, 3.0)
+    assert ert_interval([3, 3, 3], [6, 6, 6]) == (3.0, 3.0)
 
 
 def test_rank_biserial_by_hand():
     """a − b = 1, −2, 3, 0: ranks of |d| 2, 3, 4 and 1; (2 + 4 − 3) / 10 with the zero split."""
-    assert bm.rank_biserial([1, 0, 3, 5], [0, 2, 0, 5]) == pytest.approx(0.3)
+    assert rank_biserial([1, 0, 3, 5], [0, 2, 0, 5]) == pytest.approx(0.3)
 
 
 def test_vargha_delaney_equals_the_pairwise_count():
@@ -257,24 +264,24 @@ def test_vargha_delaney_equals_the_pairwise_count():
 
 
 def test_power_with_few_seeds():
-    assert bm.min_attainable_p(5) == 0.0625
-    assert bm.detectable_effect(5, 0.05) == INF  # 2/2^5 = 0.0625 is not below 0.05
+    assert min_attainable_p(5) == 0.0625
+    assert detectable_effect(5, 0.05) == INF  # 2/2^5 = 0.0625 is not below 0.05
 
 
 def test_detectable_effect_is_where_simulated_power_crosses_80_percent():
-    d = bm.detectable_effect(10, 0.05, simulations=1000)
+    d = detectable_effect(10, 0.05, simulations=1000)
     assert 0.5 < d < 1.5
-    assert bm.wilcoxon_power(d, 10, 0.05, 1000) >= 0.8 > bm.wilcoxon_power(d - 0.1, 10, 0.05, 1000)
+    assert wilcoxon_power(d, 10, 0.05, 1000) >= 0.8 > wilcoxon_power(d - 0.1, 10, 0.05, 1000)
 
 
 def test_seeds_needed_is_the_are_corrected_paired_t():
     """Paired t, d_z = 1, α = 0.05, 80 %: n = 10 (power 0.803); / (3/π) = 10.47 -> 11."""
-    assert bm.seeds_needed(1.0, 0.05) == 11
-    assert bm.wilcoxon_power(1.0, 11, 0.05) >= 0.75
-    assert bm.seeds_needed(20.0, 0.05) == 6  # at least the n whose 2/2^n is below α
-    assert bm.seeds_needed(0.0, 0.05) == INF
+    assert seeds_needed(1.0, 0.05) == 11
+    assert wilcoxon_power(1.0, 11, 0.05) >= 0.75
+    assert seeds_needed(20.0, 0.05) == 6  # at least the n whose 2/2^n is below α
+    assert seeds_needed(0.0, 0.05) == INF
     # far in the noncentral t's tail scipy returns NaN: the normal approximation takes over
-    assert bm.seeds_needed(-6.0209385215489535, 0.05 / 3) == 7 == bm.seeds_needed(6.02, 0.05 / 3)
+    assert seeds_needed(-6.0209385215489535, 0.05 / 3) == 7 == seeds_needed(6.02, 0.05 / 3)
 
 
 def test_paper_table3_column_needs_the_relative_reading():

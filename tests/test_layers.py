@@ -29,16 +29,6 @@ SOURCES = (
     "extras/gaitbench-nevergrad/gaitbench_nevergrad",
     "extras/gaitbench-optuna/gaitbench_optuna",
 )
-#: Private names still imported across modules, each by the module named: the benchmark
-#: section keeps the old names of the report's helpers (their public names are ``fmt_number``,
-#: ``new_figure``, ``save_figure``), and the headline shares the benchmark's ``_names``.
-KNOWN_PRIVATE_IMPORTS = {
-    ("gaitbench/analysis/section.py", "gaitbench.analysis.document", "_fmt"),
-    ("gaitbench/analysis/section.py", "gaitbench.analysis.figures", "_new_figure"),
-    ("gaitbench/analysis/section.py", "gaitbench.analysis.figures", "_save"),
-    ("gaitbench/analysis/headline.py", "gaitbench.analysis.benchmark", "_names"),
-}
-
 #: Every top-level package whose modules must not import each other in a circle.
 PACKAGES = (
     "gaitbench",
@@ -186,8 +176,4 @@ def private_imports() -> set[tuple[str, str, str]]:
 class TestNoPrivateImports:
     def test_no_module_imports_another_ones_private_name(self):
         """A name shared between modules is public, or it lives with its one user."""
-        assert sorted(private_imports() - KNOWN_PRIVATE_IMPORTS) == []
-
-    def test_the_known_ones_are_still_there(self):
-        """Each known private import is still made: one that went is struck off the list."""
-        assert sorted(KNOWN_PRIVATE_IMPORTS - private_imports()) == []
+        assert sorted(private_imports()) == []

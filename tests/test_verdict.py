@@ -15,11 +15,19 @@ import numpy as np
 import pytest
 from rich.console import Console
 
-from gaitbench.analysis import benchmark as bm
 from gaitbench.analysis import report, section
 from gaitbench.analysis.data import collect
 from gaitbench.analysis.headline import answer_table, headline
-from gaitbench.analysis.stats import share_interval
+from gaitbench.analysis.power import (
+    detectable_effect,
+    resampled_power,
+    seeds_for_power,
+    signed_rank_p,
+)
+from gaitbench.analysis.runtimes import success_interval
+from gaitbench.analysis.significance import mcnemar, runtime_test, target_tests, wilcoxon_method
+from gaitbench.analysis.stats import cohen_dz, rank_biserial, share_interval
+from gaitbench.analysis.verdict import verdict_paragraphs
 from gaitbench.analysis.writer import write_report
 from gaitbench.commands import report as report_command
 from gaitbench.results import schema
@@ -285,10 +293,10 @@ class TestFixedTarget:
     def test_non_discriminating_targets_are_marked(self):
         runtimes = {"a": np.array([[1.0, 5.0]] * 3), "b": np.array([[2.0, math.inf]] * 3)}
         first = {"a": np.full(3, 2.0), "b": np.full(3, 2.0)}
-        statuses, tests = bm.target_tests("p", [0.1, 0.9], runtimes, first, budget=6)
+        statuses, tests = target_tests("p", [0.1, 0.9], runtimes, first, budget=6)
         assert [s.discriminating for s in statuses] == [False, True]
         assert {t.target for t in tests} == {0.9}
-        text = bm.verdict(statuses, tests, [], [], None, "", {"p": 0.05})
+        text = verdict_paragraphs(statuses, tests, [], [], None, "", {"p": 0.05})
         assert "On **p**, target 0.1 discriminates nothing" in text
         assert "names no winner" in text
 
@@ -297,14 +305,14 @@ class TestFixedTarget:
 
         a = [True, True, True, True, False, True, True]
         b = [False, False, False, True, False, False, True]
-        assert bm.mcnemar(a, b) == (4, 0, stats.binomtest(4, 4).pvalue)
-        assert math.isnan(bm.mcnemar([True], [True])[2])
+        assert mcnemar(a, b) == (4, 0, stats.binomtest(4, 4).pvalue)
+        assert math.isnan(mcnemar([True], [True])[2])
 
     def test_runtimes_are_censored_at_the_budget(self):
         from scipy import stats
 
         a, b = [3, 4, math.inf, 2, 5], [6, math.inf, math.inf, 5, 6]
-        sooner_a, sooner_b, p = bm.runtime_test(a, b, budget=10)
+        sooner_a, sooner_b, p = runtime_test(a, b, budget=10)
         censored_a, censored_b = [3, 4, 11, 2, 5], [6, 11, 11, 5, 6]
         expected = stats.wilcoxon(
             censored_b, censored_a, zero_method="zsplit", method=stats.PermutationMethod()
@@ -328,7 +336,7 @@ class TestPower:
 
         for d in ([0.1, 0.1, -0.2, 0.0, 0.3], [1, 1, 1, -1, 2, 2, 0, 0], [0.5, -0.5, 0.25]):
             expected = stats.wilcoxon(d, zero_method="zsplit", method=stats.PermutationMethod())
-            assert bm.signed_rank_p(d) == pytest.approx(expected.pvalue)
+            assert signed_rank_p(d) == pytest.approx(expected.pvalue)
 
     def test_ga2_over_ga3_is_detected_though_d_z_says_it_cannot_be(self):
         """d_z 0.86 is below the 1.13 the normal-shift model says 15 seeds detect at α/10,
@@ -337,36 +345,36 @@ class TestPower:
 
         a, b = np.array(self.GA2), np.array(self.GA3)
         level = 0.05 / 10
-        assert bm.cohen_dz(a, b) == pytest.approx(0.864, abs=1e-3)
-        assert bm.rank_biserial(a, b) == pytest.approx(0.9)
-        assert bm.detectable_effect(15, level, simulations=500) > 1.1
-        p = stats.wilcoxon(a, b, zero_method="zsplit", method=bm.wilcoxon_method(a - b)).pvalue
+        assert cohen_dz(a, b) == pytest.approx(0.864, abs=1e-3)
+        assert rank_biserial(a, b) == pytest.approx(0.9)
+        assert detectable_effect(15, level, simulations=500) > 1.1
+        p = stats.wilcoxon(a, b, zero_method="zsplit", method=wilcoxon_method(a - b)).pvalue
         assert 10 * p == pytest.approx(0.0085, abs=1e-4)
-        assert bm.resampled_power(a - b, 15, level) > 0.8
+        assert resampled_power(a - b, 15, level) > 0.8
 
     def test_a_skewed_win_on_every_seed_is_certain(self):
         """All 15 differences positive, one large: d_z 0.45 is "undetectable" by the normal
         model, but every resample is all positive, so p = 2/2^15 every time."""
         d = np.array([1, 2, 2, 3, 4, 5, 6, 8, 10, 12, 15, 20, 30, 250, 400]) / 1000
         level = 0.05 / 84
-        assert bm.cohen_dz(d, np.zeros(15)) < bm.detectable_effect(15, level, simulations=500)
-        assert bm.resampled_power(d, 15, level) == 1.0
-        assert bm.signed_rank_p(d) == pytest.approx(2 / 2**15)
+        assert cohen_dz(d, np.zeros(15)) < detectable_effect(15, level, simulations=500)
+        assert resampled_power(d, 15, level) == 1.0
+        assert signed_rank_p(d) == pytest.approx(2 / 2**15)
 
     def test_centred_differences_reject_at_about_alpha(self):
         d = np.random.default_rng(4).normal(size=15)
-        assert bm.resampled_power(d - np.median(d), 15, 0.05) < 0.15
+        assert resampled_power(d - np.median(d), 15, 0.05) < 0.15
 
     def test_seeds_for_power_grow_as_the_effect_shrinks(self):
         noisy = np.array([0.3, -0.1, 0.2, 0.1, -0.05, 0.15])
-        assert bm.seeds_for_power(noisy, 0.05) < bm.seeds_for_power(noisy - 0.05, 0.05)
+        assert seeds_for_power(noisy, 0.05) < seeds_for_power(noisy - 0.05, 0.05)
 
 
 class TestIntervals:
     def test_clopper_pearson_for_fifteen_of_fifteen(self):
-        low, high = bm.success_interval([1.0] * 15)
+        low, high = success_interval([1.0] * 15)
         assert (round(low, 2), high) == (0.78, 1.0)
-        low, high = bm.success_interval([math.inf] * 15)
+        low, high = success_interval([math.inf] * 15)
         assert low == 0.0 and round(high, 2) == 0.22
 
     def test_a_share_interval_stays_inside_zero_to_one(self):

@@ -122,7 +122,3 @@ def to_html(text: str, title: str, folder: Path) -> str:
         f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{html.escape(title)}"
         f"</title><style>{_STYLE}</style></head><body>\n{body}\n</body></html>\n"
     )
-
-
-#: The old private name, still imported by :mod:`.section`; use :func:`fmt_number`.
-_fmt = fmt_number

@@ -240,9 +240,3 @@ def plot_distributions(data: ReportData, path: Path) -> Path:
     ax.set_title("grey: generation 1 (initial population), blue: last generation")
     ax.grid(axis="y", alpha=0.3)
     return save_figure(fig, path)
-
-
-#: The old private names, still imported by :mod:`.section`; use :func:`new_figure` and
-#: :func:`save_figure`.
-_new_figure = new_figure
-_save = save_figure

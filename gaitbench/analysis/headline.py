@@ -14,10 +14,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from gaitbench.analysis import benchmark as bm
-from gaitbench.analysis.benchmark import _names
 from gaitbench.analysis.ranking import AS_OPTIMISED, RANKING_NOUNS
-from gaitbench.analysis.stats import confidence_interval, median_iqr
+from gaitbench.analysis.significance import PairedComparison, apply_family, paired_tests
+from gaitbench.analysis.stats import ALPHA, confidence_interval, median_iqr
+from gaitbench.analysis.verdict import and_list
 from gaitbench.results import schema
 
 if TYPE_CHECKING:
@@ -80,7 +80,7 @@ def _summary(optimizer: str, records: list, key: str) -> dict[str, float]:
     }
 
 
-def _paired(data: ReportData, key: str, problem: str) -> list[bm.PairedComparison]:
+def _paired(data: ReportData, key: str, problem: str) -> list[PairedComparison]:
     """The paired Wilcoxon tests of every problem from final metrics alone, Holm over all of
     them (the default family without the fixed-target tests); those of ``problem``."""
     from gaitbench.analysis.runs import by_problem, paired_table
@@ -89,19 +89,19 @@ def _paired(data: ReportData, key: str, problem: str) -> list[bm.PairedCompariso
     comparisons = []
     for name, optimizers in by_problem(problem_runs(data, key)).items():
         if len(optimizers) >= 2:
-            comparisons += bm.paired_tests(name, paired_table(optimizers)[1])
-    bm.apply_family(comparisons)
+            comparisons += paired_tests(name, paired_table(optimizers)[1])
+    apply_family(comparisons)
     return [c for c in comparisons if c.problem == problem]
 
 
 def _against(
-    comparisons: list[bm.PairedComparison], problem: str, leader: str
-) -> dict[str, bm.PairedComparison]:
+    comparisons: list[PairedComparison], problem: str, leader: str
+) -> dict[str, PairedComparison]:
     pairs = [c for c in comparisons if c.problem == problem and leader in (c.a, c.b)]
     return {c.b if c.a == leader else c.a: c for c in pairs}
 
 
-def _beaten(against: dict[str, bm.PairedComparison], alpha: float) -> list[str]:
+def _beaten(against: dict[str, PairedComparison], alpha: float) -> list[str]:
     """The optimisers the leader's paired tests separate it from, in its favour."""
     return [
         other
@@ -161,7 +161,7 @@ def headline(data: ReportData, bench: Benchmark | None = None) -> Headline:
         return Headline(sentence, leader, None, problem, metrics, verdict, key)
     runner_mean, runner = ranked[1]
     comparisons = bench.comparisons if bench is not None else _paired(data, key, problem)
-    alpha = bench.alpha if bench is not None else bm.ALPHA
+    alpha = bench.alpha if bench is not None else ALPHA
     against = _against(comparisons, problem, leader)
     beaten = _beaten(against, alpha)
     closest = against.get(runner)
@@ -169,7 +169,7 @@ def headline(data: ReportData, bench: Benchmark | None = None) -> Headline:
     p = f"p_Holm = {closest.p_holm:.2g}" if closest and math.isfinite(closest.p_holm) else "no test"
     gap = f"{best_mean:.3g} vs {runner_mean:.3g} for {runner}, +{best_mean - runner_mean:.2g}"
     if math.isclose(best_mean, runner_mean, rel_tol=1e-9, abs_tol=1e-12):
-        tied = _names([o for m, o in ranked if math.isclose(m, best_mean, abs_tol=1e-12)])
+        tied = and_list([o for m, o in ranked if math.isclose(m, best_mean, abs_tol=1e-12)])
         sentence = (
             f"**No winner is detectable** on **{problem}**: {tied} tie at a {value} of "
             f"{best_mean:.3g} ({_seeds(n)})."
@@ -185,7 +185,7 @@ def headline(data: ReportData, bench: Benchmark | None = None) -> Headline:
         sentence = (
             f"**No winner is detectable** on **{problem}**: {leader} has the highest {value} "
             f"({gap}), but a difference from "
-            f"{_names([o for _, o in ranked[1:] if o not in beaten])} is not detected by the "
+            f"{and_list([o for _, o in ranked[1:] if o not in beaten])} is not detected by the "
             f"paired Wilcoxon test ({p} against {runner} in the report's family, {_seeds(n)}, "
             f"α = {alpha})."
         )

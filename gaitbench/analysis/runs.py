@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from gaitbench.analysis.benchmark import runtimes
+from gaitbench.analysis.runtimes import runtimes
 from gaitbench.results import schema
 
 #: Target ladders for runs logged without ``problem.targets``, by fitness plugin prefix:

@@ -15,11 +15,31 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from gaitbench.analysis import benchmark as bm
-from gaitbench.analysis.document import DASH, Block, Figure, Table, _fmt
-from gaitbench.analysis.figures import MIN_BAND_SEEDS, _new_figure, _save, optimizer_style
+from gaitbench.analysis.document import DASH, Block, Figure, Table, fmt_number
+from gaitbench.analysis.figures import MIN_BAND_SEEDS, new_figure, optimizer_style, save_figure
+from gaitbench.analysis.power import (
+    PERCENT_POWER,
+    PairPower,
+    min_attainable_p,
+    resampled_power,
+    seeds_for_power,
+)
 from gaitbench.analysis.runs import ProblemRun, by_problem, paired_table, problem_run
-from gaitbench.analysis.stats import ecdf
+from gaitbench.analysis.runtimes import RESAMPLES, TargetResult, ecdf_area, target_results
+from gaitbench.analysis.significance import (
+    ZERO_METHOD,
+    FriedmanResult,
+    PairedComparison,
+    PosthocPair,
+    TargetComparison,
+    TargetStatus,
+    apply_family,
+    friedman,
+    paired_tests,
+    target_tests,
+)
+from gaitbench.analysis.stats import ALPHA, ecdf, quartiles
+from gaitbench.analysis.verdict import family_sentence, verdict_paragraphs
 from gaitbench.results import schema
 
 if TYPE_CHECKING:
@@ -35,16 +55,16 @@ class Benchmark:
     ladders: dict[str, tuple[float, ...]]
     #: Runs without evaluations.csv: no runtimes, so out of the fixed-target statistics.
     untraced: list[str]
-    targets: list[bm.TargetResult]
-    comparisons: list[bm.PairedComparison]
+    targets: list[TargetResult]
+    comparisons: list[PairedComparison]
     #: problem -> the seeds every optimiser ran on it (the paired blocks).
     seeds: dict[str, list[str]]
-    powers: list[bm.PairPower]
-    friedman: bm.FriedmanResult | None
+    powers: list[PairPower]
+    friedman: FriedmanResult | None
     #: Per (problem, target): whether it discriminates, and the success and runtime tests.
-    statuses: list[bm.TargetStatus] = field(default_factory=list)
-    target_comparisons: list[bm.TargetComparison] = field(default_factory=list)
-    posthoc_pairs: list[bm.PosthocPair] = field(default_factory=list)
+    statuses: list[TargetStatus] = field(default_factory=list)
+    target_comparisons: list[TargetComparison] = field(default_factory=list)
+    posthoc_pairs: list[PosthocPair] = field(default_factory=list)
     #: The value every test ranks by (gaitbench.analysis.ranking).
     key: str = schema.FINAL_BEST
     family: str = "all"
@@ -52,7 +72,7 @@ class Benchmark:
     family_sizes: dict[str, int] = field(default_factory=dict)
     #: problem -> (tested winner by the ranked value, as optimised), None where none.
     winners: dict[str, tuple[str | None, str | None]] = field(default_factory=dict)
-    alpha: float = bm.ALPHA
+    alpha: float = ALPHA
     verdict: str = field(default="")
 
     @property
@@ -93,9 +113,9 @@ def problem_runs(data: ReportData, key: str) -> list[ProblemRun]:
     ]
 
 
-def analyse(data: ReportData, alpha: float = bm.ALPHA, family: str = "all") -> Benchmark:
+def analyse(data: ReportData, alpha: float = ALPHA, family: str = "all") -> Benchmark:
     """Runtimes, ERT, the fixed-target and paired tests, Friedman, all corrected in one
-    declared ``family`` (:data:`gaitbench.analysis.benchmark.FAMILIES`), and their power."""
+    declared ``family`` (:data:`gaitbench.analysis.significance.FAMILIES`), and their power."""
     from gaitbench.analysis.ranking import ranking_key
 
     key = ranking_key(data.runs)
@@ -110,24 +130,24 @@ def analyse(data: ReportData, alpha: float = bm.ALPHA, family: str = "all") -> B
             if ladders[problem] and traced:
                 rt = np.array([r.runtimes(ladders[problem]) for r in traced])
                 spent = np.array([r.spent for r in traced], dtype=float)
-                targets += bm.target_results(problem, name, ladders[problem], rt, spent)
+                targets += target_results(problem, name, ladders[problem], rt, spent)
         if len(optimizers) < 2:
             continue
         seeds[problem], table = paired_table(optimizers)
-        comparisons += bm.paired_tests(problem, table)
+        comparisons += paired_tests(problem, table)
         for i, a in enumerate(table):
             for b in list(table)[i + 1 :]:
                 differences[(problem, a, b)] = table[a] - table[b]
         fixed = _fixed_target(problem, optimizers, seeds[problem], ladders[problem])
         if fixed:
             budget = max(r.budget for rs in optimizers.values() for r in rs)
-            found = bm.target_tests(problem, ladders[problem], *fixed, budget)
+            found = target_tests(problem, ladders[problem], *fixed, budget)
             statuses += found[0]
             target_comparisons += found[1]
-    result = bm.friedman(*_friedman_blocks(grouped))
+    result = friedman(*_friedman_blocks(grouped))
     posthoc = _posthoc_pairs(result)
     tests = [*comparisons, *target_comparisons, *posthoc]
-    sizes = bm.apply_family(tests, family)
+    sizes = apply_family(tests, family)
     if result is not None:
         for pair in posthoc:
             result.posthoc.loc[pair.a, pair.b] = result.posthoc.loc[pair.b, pair.a] = pair.p_holm
@@ -154,13 +174,13 @@ def analyse(data: ReportData, alpha: float = bm.ALPHA, family: str = "all") -> B
         _power(c, differences[(c.problem, c.a, c.b)], bench.level(c.problem), alpha)
         for c in comparisons
     ]
-    bench.verdict = bm.verdict(
+    bench.verdict = verdict_paragraphs(
         statuses,
         target_comparisons,
         comparisons,
         bench.powers,
         result,
-        bm.family_sentence(family, sizes, tests, alpha),
+        family_sentence(family, sizes, tests, alpha),
         {problem: bench.level(problem) for problem in grouped},
         alpha,
     )
@@ -170,7 +190,7 @@ def analyse(data: ReportData, alpha: float = bm.ALPHA, family: str = "all") -> B
 def tested_winners(
     grouped: dict[str, dict[str, list[ProblemRun]]],
     value: str = "final_best",
-    alpha: float = bm.ALPHA,
+    alpha: float = ALPHA,
 ) -> dict[str, str | None]:
     """Per problem, the optimiser with the highest paired mean of ``value`` if the Wilcoxon
     tests (Holm over every problem's pairs, the same family for either value) separate it
@@ -181,8 +201,8 @@ def tested_winners(
             continue
         table = paired_table(optimizers, value)[1]
         means[problem] = {name: float(np.mean(values)) for name, values in table.items()}
-        comparisons += bm.paired_tests(problem, table)
-    bm.apply_family(comparisons)
+        comparisons += paired_tests(problem, table)
+    apply_family(comparisons)
     winners: dict[str, str | None] = {}
     for problem, problem_means in means.items():
         leader = max(problem_means, key=lambda name: problem_means[name])
@@ -198,16 +218,14 @@ def tested_winners(
     return winners
 
 
-def _power(
-    c: bm.PairedComparison, differences: np.ndarray, level: float, alpha: float
-) -> bm.PairPower:
+def _power(c: PairedComparison, differences: np.ndarray, level: float, alpha: float) -> PairPower:
     """The power of one pair's test at its observed differences; the seeds 80 % would need
     only for a pair not detected (a detected one needs no more)."""
-    power = bm.resampled_power(differences, c.n, level)
+    power = resampled_power(differences, c.n, level)
     seeds = math.nan
     if not c.significant(alpha) and np.any(differences):
-        seeds = bm.seeds_for_power(differences, level)
-    return bm.PairPower(c.problem, c.a, c.b, c.n, level, power, seeds)
+        seeds = seeds_for_power(differences, level)
+    return PairPower(c.problem, c.a, c.b, c.n, level, power, seeds)
 
 
 def _fixed_target(
@@ -231,12 +249,12 @@ def _fixed_target(
     return runtimes, first
 
 
-def _posthoc_pairs(result: bm.FriedmanResult | None) -> list[bm.PosthocPair]:
+def _posthoc_pairs(result: FriedmanResult | None) -> list[PosthocPair]:
     if result is None:
         return []
     names = result.names
     return [
-        bm.PosthocPair(a, b, float(result.posthoc.loc[a, b]))
+        PosthocPair(a, b, float(result.posthoc.loc[a, b]))
         for i, a in enumerate(names)
         for b in names[i + 1 :]
     ]
@@ -276,7 +294,7 @@ def plot_runtime_ecdf(bench: Benchmark, path: Path) -> Path:
     evaluations, x on a log axis, one line per optimiser."""
     budget = max((bench.budget(p) for p in bench.grouped), default=1)
     grid = np.arange(1, budget + 1)
-    fig, axes = _new_figure(width=7.0)
+    fig, axes = new_figure(width=7.0)
     ax = axes[0, 0]
     for i, name in enumerate(bench.optimizers):
         pooled = bench.pooled_runtimes(name)
@@ -290,7 +308,7 @@ def plot_runtime_ecdf(bench: Benchmark, path: Path) -> Path:
     ax.set_ylim(-0.03, 1.03)
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize="small")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def _traces(runs: Sequence[ProblemRun], budget: int) -> np.ndarray:
@@ -309,7 +327,7 @@ def plot_anytime_problems(bench: Benchmark, path: Path) -> Path:
     problems = list(bench.grouped)
     ncols = min(len(problems), 2)
     nrows = math.ceil(len(problems) / ncols)
-    fig, axes = _new_figure(ncols, nrows, width=5.2, height=3.6)
+    fig, axes = new_figure(ncols, nrows, width=5.2, height=3.6)
     for ax, problem in zip(axes.flat, problems, strict=False):
         budget = bench.budget(problem)
         x = np.arange(1, budget + 1)
@@ -317,7 +335,7 @@ def plot_anytime_problems(bench: Benchmark, path: Path) -> Path:
             runs = bench.traced(problem, name)
             if not runs:
                 continue
-            q1, median, q3 = bm.quartiles(_traces(runs, budget))
+            q1, median, q3 = quartiles(_traces(runs, budget))
             style = optimizer_style(i)
             ax.plot(x, median, drawstyle="steps-post", label=name, lw=2, **style)
             if len(runs) >= MIN_BAND_SEEDS:
@@ -334,20 +352,20 @@ def plot_anytime_problems(bench: Benchmark, path: Path) -> Path:
         ax.legend(fontsize="small")
     for ax in list(axes.flat)[len(problems) :]:
         ax.set_visible(False)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
-def plot_critical_difference(result: bm.FriedmanResult, path: Path, alpha: float) -> Path:
+def plot_critical_difference(result: FriedmanResult, path: Path, alpha: float) -> Path:
     """Demšar's diagram (scikit-posthocs): mean ranks, bars join optimisers the Conover
     post-hoc test (Holm) does not separate at α."""
     import pandas as pd
     import scikit_posthocs as sp
 
-    fig, axes = _new_figure(width=7.0, height=2.4)
+    fig, axes = new_figure(width=7.0, height=2.4)
     ax = axes[0, 0]
     sp.critical_difference_diagram(pd.Series(result.mean_ranks), result.posthoc, alpha=alpha, ax=ax)
     ax.set_title(f"mean rank over {result.blocks} blocks (1 = best)")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 # --- tables --------------------------------------------------------------------------------------
@@ -395,7 +413,7 @@ def success_table(bench: Benchmark, problem: str) -> Table:
             [name]
             + [
                 f"{cells[t].successes}/{cells[t].runs} "
-                f"[{_fmt(cells[t].rate_low, 2)}–{_fmt(cells[t].rate_high, 2)}]"
+                f"[{fmt_number(cells[t].rate_low, 2)}–{fmt_number(cells[t].rate_high, 2)}]"
                 for t in ladder
             ]
         )
@@ -414,8 +432,8 @@ def ecdf_table(bench: Benchmark) -> Table:
                 name,
                 str(pooled.size),
                 f"{solved}/{pooled.size}",
-                _fmt(solved / pooled.size, 3) if pooled.size else DASH,
-                _fmt(bm.ecdf_area(pooled, budget), 3),
+                fmt_number(solved / pooled.size, 3) if pooled.size else DASH,
+                fmt_number(ecdf_area(pooled, budget), 3),
             ]
         )
     header = [
@@ -435,14 +453,14 @@ def tests_table(bench: Benchmark) -> Table:
             c.a,
             c.b,
             str(c.n),
-            _fmt(c.median_difference, 4),
-            _fmt(c.statistic, 1),
-            _fmt(c.p, 4),
-            _fmt(c.p_holm, 4),
+            fmt_number(c.median_difference, 4),
+            fmt_number(c.statistic, 1),
+            fmt_number(c.p, 4),
+            fmt_number(c.p_holm, 4),
             "yes" if c.significant(bench.alpha) else "no",
-            _fmt(c.a12, 3),
-            _fmt(c.rank_biserial, 3),
-            "±∞" if math.isinf(c.d_z) else _fmt(c.d_z, 2),
+            fmt_number(c.a12, 3),
+            fmt_number(c.rank_biserial, 3),
+            "±∞" if math.isinf(c.d_z) else fmt_number(c.d_z, 2),
         ]
         for c in bench.comparisons
     ]
@@ -463,10 +481,10 @@ def tests_table(bench: Benchmark) -> Table:
     return Table(header, rows)
 
 
-def posthoc_table(result: bm.FriedmanResult) -> Table:
+def posthoc_table(result: FriedmanResult) -> Table:
     names = result.names
     rows = [
-        [a] + [DASH if a == b else _fmt(float(result.posthoc.loc[a, b]), 4) for b in names]
+        [a] + [DASH if a == b else fmt_number(float(result.posthoc.loc[a, b]), 4) for b in names]
         for a in names
     ]
     return Table(["Conover p (Holm, family)", *names], rows)
@@ -480,7 +498,7 @@ def power_table(bench: Benchmark) -> Table:
         seeds = (
             DASH
             if math.isnan(power.seeds)
-            else _fmt(power.seeds, 0)
+            else fmt_number(power.seeds, 0)
             if math.isfinite(power.seeds)
             else "> 400"
         )
@@ -490,9 +508,9 @@ def power_table(bench: Benchmark) -> Table:
                 power.a,
                 power.b,
                 str(power.n),
-                _fmt(power.level, 5),
-                _fmt(bm.min_attainable_p(power.n), 5),
-                _fmt(power.power, 2),
+                fmt_number(power.level, 5),
+                fmt_number(min_attainable_p(power.n), 5),
+                fmt_number(power.power, 2),
                 seeds,
             ]
         )
@@ -504,7 +522,7 @@ def power_table(bench: Benchmark) -> Table:
         "α/m (family)",
         "Smallest attainable p (2/2ⁿ)",
         "Power at the observed differences (resampled)",
-        f"Seeds for {bm.PERCENT_POWER} power (not detected pairs)",
+        f"Seeds for {PERCENT_POWER} power (not detected pairs)",
     ]
     return Table(header, rows)
 
@@ -519,8 +537,8 @@ def target_tests_table(bench: Benchmark, problem: str) -> Table:
             t.b,
             "success (exact McNemar)" if t.test == "success" else "runtime (Wilcoxon, censored)",
             f"{t.a_better} / {t.b_better}",
-            _fmt(t.p, 4),
-            _fmt(t.p_holm, 4),
+            fmt_number(t.p, 4),
+            fmt_number(t.p_holm, 4),
             "yes" if t.significant(bench.alpha) else "no",
         ]
         for t in bench.target_comparisons
@@ -574,7 +592,7 @@ def blocks(bench: Benchmark, figures: dict[str, Path]) -> list[Block]:
             "until its best so far first reached t (cached duplicates count); ERT sums the "
             "evaluations every run spent until it reached t, or all it spent if it did not, "
             "over the number of runs that did. ERT intervals: 95 % percentile bootstrap over "
-            f"runs ({bm.RESAMPLES} resamples; a resample without success has ERT = ∞); "
+            f"runs ({RESAMPLES} resamples; a resample without success has ERT = ∞); "
             "success rates: 95 % Clopper–Pearson (exact binomial) intervals.",
         )
     )
@@ -635,7 +653,7 @@ def blocks(bench: Benchmark, figures: dict[str, Path]) -> list[Block]:
             (
                 "p",
                 "Two-sided Wilcoxon signed-rank test (`scipy.stats.wilcoxon`, "
-                f"`zero_method='{bm.ZERO_METHOD}'`) on the ranked value (`{bench.key}`), paired "
+                f"`zero_method='{ZERO_METHOD}'`) on the ranked value (`{bench.key}`), paired "
                 "by seed, p-values Holm-corrected in the report's family (the verdict names "
                 "it); Vargha–Delaney A = P(A > B) + ½ P(A = B) "
                 "(unpaired), matched-pairs rank-biserial r (+1: A better on every seed), "
@@ -675,7 +693,7 @@ def blocks(bench: Benchmark, figures: dict[str, Path]) -> list[Block]:
                 "fixed seed), each tested by the two-sided Wilcoxon signed-rank test (exact "
                 "with midranks and the zero split up to 50 seeds) at α/m, Holm's strictest "
                 "level in the family; the share that rejects is the power against differences "
-                f"like the observed ones, skew and bounds kept. Seeds for {bm.PERCENT_POWER} "
+                f"like the observed ones, skew and bounds kept. Seeds for {PERCENT_POWER} "
                 "power: the fewest n at which that share reaches it (400 resamples per n), "
                 "for the pairs not detected.",
             ),

@@ -1,6 +1,6 @@
-"""The report's statistics: the paper's Eq. 4 interval, bootstrap intervals of shares, Holm,
-Vargha–Delaney A, ECDFs, and the per-run series they are computed on. Plain functions, testable on
-hand-worked numbers.
+"""The report's descriptive statistics and effect sizes, on plain arrays: the paper's Eq. 4
+interval, quartiles, bootstrap intervals of shares, ECDFs, Vargha–Delaney A, rank-biserial r,
+d_z and Holm's correction, with the per-run series they are computed on.
 """
 
 from __future__ import annotations
@@ -90,6 +90,37 @@ def vargha_delaney_a(a: Sequence[float], b: Sequence[float]) -> float:
     if x.size == 0 or y.size == 0:
         return math.nan
     return float(stats.mannwhitneyu(x, y).statistic / (x.size * y.size))
+
+
+def quartiles(traces: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Q1, median, Q3 over rows (seeds) per column (evaluations) of best-so-far traces."""
+    q1, median, q3 = np.nanpercentile(np.asarray(traces, dtype=float), [25, 50, 75], axis=0)
+    return q1, median, q3
+
+
+def rank_biserial(a: Sequence[float], b: Sequence[float]) -> float:
+    """Matched-pairs rank-biserial correlation (Kerby 2014): (T+ − T−) / (T+ + T−) of the signed
+    ranks of a − b, zero differences split half and half (as the Wilcoxon tests' ZERO_METHOD);
+    +1: A always better."""
+    from scipy import stats
+
+    d = np.asarray(a, dtype=float) - np.asarray(b, dtype=float)
+    if d.size == 0:
+        return math.nan
+    ranks = stats.rankdata(np.abs(d))
+    return float((ranks[d > 0].sum() - ranks[d < 0].sum()) / ranks.sum())
+
+
+def cohen_dz(a: Sequence[float], b: Sequence[float]) -> float:
+    """Mean over standard deviation (ddof = 1) of the paired differences: the effect in power
+    planning. ±∞ when every difference is the same non-zero value, NaN when all are 0."""
+    d = np.asarray(a, dtype=float) - np.asarray(b, dtype=float)
+    if d.size < 2:
+        return math.nan
+    sd = d.std(ddof=1)
+    if sd == 0:
+        return math.copysign(math.inf, d.mean()) if d.mean() else math.nan
+    return float(d.mean() / sd)
 
 
 def share_interval(values: Sequence[float], seed: int = 0) -> tuple[float, float, float]:

@@ -126,7 +126,7 @@ def _slug(name: str) -> str:
 
 def write_report(data: ReportData, out_dir: Path, family: str = "all") -> dict[str, Path]:
     """Write report.md, report.html and figures/*.png into ``out_dir``; return every path.
-    ``family``: the tests' family (gaitbench.analysis.benchmark.FAMILIES)."""
+    ``family``: the tests' family (gaitbench.analysis.significance.FAMILIES)."""
     out_dir = Path(out_dir)
     figures_dir = out_dir / "figures"
     bench = section.analyse(data, family=family)
