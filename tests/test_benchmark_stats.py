@@ -12,9 +12,10 @@ import math
 import numpy as np
 import pytest
 
-from gaitbench.analysis import report, section
+from gaitbench.analysis import protocol_tables
 from gaitbench.analysis import stats as report_stats
-from gaitbench.analysis.data import collect
+from gaitbench.analysis.benchmark_analysis import analyse
+from gaitbench.analysis.data import ReportData, collect
 from gaitbench.analysis.paper import PAPER_TABLE3
 from gaitbench.analysis.power import (
     detectable_effect,
@@ -106,7 +107,7 @@ def data(store):
 
 @pytest.fixture(scope="module")
 def bench(data):
-    return section.analyse(data)
+    return analyse(data)
 
 
 def _finals(optimizer: str, problem: str) -> list[float]:
@@ -312,7 +313,7 @@ def test_paper_table3_column_needs_the_relative_reading():
         )
         for name, curve in curves.items()
     ]
-    rows = {r.optimizer: r for r in report.table3(report.ReportData("t", "", "0", None, runs))}
+    rows = {r.optimizer: r for r in protocol_tables.table3(ReportData("t", "", "0", None, runs))}
     assert {n: r.reaching for n, r in rows.items()} == {
         "ga1": None,
         "ga2": None,

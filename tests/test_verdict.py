@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 from rich.console import Console
 
-from gaitbench.analysis import report, section
-from gaitbench.analysis.data import collect
+from gaitbench.analysis.benchmark_analysis import analyse
+from gaitbench.analysis.data import ReportData, collect
 from gaitbench.analysis.headline import answer_table, headline
 from gaitbench.analysis.power import (
     detectable_effect,
@@ -27,6 +27,7 @@ from gaitbench.analysis.power import (
 from gaitbench.analysis.runtimes import success_interval
 from gaitbench.analysis.significance import mcnemar, runtime_test, target_tests, wilcoxon_method
 from gaitbench.analysis.stats import cohen_dz, rank_biserial, share_interval
+from gaitbench.analysis.sweep_prose import first_generation_line
 from gaitbench.analysis.verdict import verdict_paragraphs
 from gaitbench.analysis.writer import write_report
 from gaitbench.commands import report as report_command
@@ -55,7 +56,7 @@ def _table(markdown: str, heading: str) -> dict[str, list[str]]:
     return rows
 
 
-def _data(uri: str, experiment: str) -> report.ReportData:
+def _data(uri: str, experiment: str) -> ReportData:
     from gaitbench.results.store import command_store
 
     return collect(command_store(None, uri), experiment)
@@ -189,9 +190,9 @@ class TestOneRanking:
     def test_the_true_value_outranks_the_faithful_one(self, store):
         uri, _ = store
         data = _data(uri, "true")
-        answer = headline(data, section.analyse(data))
+        answer = headline(data, analyse(data))
         assert answer.key == schema.TRUE_FITNESS and answer.winner == "ga4"
-        assert list(report.ReportData.of(data).groups()) == ["ga4", "ga2"]
+        assert list(ReportData.of(data).groups()) == ["ga4", "ga2"]
 
     def test_a_value_only_some_runs_have_is_not_ranked_by(self, store):
         uri, _ = store
@@ -226,12 +227,12 @@ class TestProtocols:
         """Runs whose best gait is generation 1's say so (here none: all improved)."""
         uri, _ = store
         data = _data(uri, "gaits")
-        assert report.first_generation_line(data) is None
+        assert first_generation_line(data) is None
         for record in data.runs:
             for row in record.evaluations:
                 if row["generation"] == 1:
                     row["fitness"] = 2.0
-        assert report.first_generation_line(data).startswith(
+        assert first_generation_line(data).startswith(
             "Every optimiser's best gait is the shared generation-1 best"
         )
 
@@ -241,7 +242,7 @@ class TestFamily:
         """Two protocols of one pair each and a discriminating target: one family, Holm over
         all of its testable tests together."""
         uri, _ = store
-        bench = section.analyse(_data(uri, "gaits"))
+        bench = analyse(_data(uri, "gaits"))
         tests = [*bench.comparisons, *bench.target_comparisons]
         assert {c.problem for c in bench.comparisons} == {
             "paper [gait model poly_tfs]",
@@ -277,7 +278,7 @@ class TestFixedTarget:
         """Target 0.1: every run's first evaluation (generation 1, 0.15) reaches it, so it is
         not tested; 0.65 only ga4 reaches on poly_tfs (3 seeds to 0: McNemar p = 0.25)."""
         uri, _ = store
-        bench = section.analyse(_data(uri, "gaits"))
+        bench = analyse(_data(uri, "gaits"))
         statuses = {(s.problem, s.target): s for s in bench.statuses}
         poly = "paper [gait model poly_tfs]"
         assert statuses[(poly, 0.1)].first_generation_seeds == 3

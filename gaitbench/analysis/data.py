@@ -1,9 +1,8 @@
 """What the report reads: :class:`ReportData`, a sweep as a run store gives it back
 (``gaitbench.results.schema.Sweep``), with its runs grouped by optimiser and split by protocol.
 
-The tables and prose (:mod:`.report`), the figures (:mod:`.figures`), the lineage and benchmark
-sections (:mod:`.lineage`, :mod:`.section`) and the verdict (:mod:`.headline`) all read it;
-:mod:`.writer` puts them together as one document.
+Every part of the report reads it (the module map is in docs/architecture.md); :mod:`.writer`
+puts the parts together as one document.
 """
 
 from __future__ import annotations

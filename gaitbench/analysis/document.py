@@ -47,6 +47,11 @@ def plus_minus(mean: float, half: float, digits: int = 3) -> str:
     return f"{fmt_number(mean, digits)} ± {fmt_number(half, digits)}"
 
 
+def distinct(values: Sequence[str]) -> str:
+    """The values once each, in first-seen order, as ``a, b``."""
+    return ", ".join(dict.fromkeys(values))
+
+
 def duration(value: float) -> str:
     if not np.isfinite(value):
         return DASH

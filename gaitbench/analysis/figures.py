@@ -10,14 +10,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from gaitbench.analysis.paper import PAPER_TABLE3, THRESHOLD, paper_key, uses_eq3
-from gaitbench.analysis.stats import (
-    anytime_matrix,
-    confidence_interval,
-    curve_interval,
-    ecdf,
-    generation_fitness,
-    metric_matrix,
-)
+from gaitbench.analysis.runs import anytime_matrix, generation_fitness, metric_matrix
+from gaitbench.analysis.stats import confidence_interval, curve_interval, ecdf
 from gaitbench.results import schema
 
 if TYPE_CHECKING:

@@ -2,8 +2,8 @@
 
 One source for the report's first line and for what a tracker shows on a sweep's parent run
 (the MLflow plugin's ``summary/<optimiser>/...`` metrics and run description). The sentence is
-drawn from the benchmark section's paired tests (:mod:`.section`, :mod:`.benchmark`), so the
-headline never says more than the tests behind the report's verdict.
+drawn from the benchmark section's paired tests (:mod:`.benchmark_analysis`), so the headline
+never says more than the tests behind the report's verdict.
 """
 
 from __future__ import annotations
@@ -21,8 +21,8 @@ from gaitbench.analysis.verdict import and_list
 from gaitbench.results import schema
 
 if TYPE_CHECKING:
+    from gaitbench.analysis.benchmark_analysis import Benchmark
     from gaitbench.analysis.data import ReportData
-    from gaitbench.analysis.section import Benchmark
 
 
 @dataclass
@@ -83,8 +83,8 @@ def _summary(optimizer: str, records: list, key: str) -> dict[str, float]:
 def _paired(data: ReportData, key: str, problem: str) -> list[PairedComparison]:
     """The paired Wilcoxon tests of every problem from final metrics alone, Holm over all of
     them (the default family without the fixed-target tests); those of ``problem``."""
+    from gaitbench.analysis.benchmark_analysis import problem_runs
     from gaitbench.analysis.runs import by_problem, paired_table
-    from gaitbench.analysis.section import problem_runs
 
     comparisons = []
     for name, optimizers in by_problem(problem_runs(data, key)).items():

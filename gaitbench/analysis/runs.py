@@ -17,7 +17,9 @@ from typing import Any
 import numpy as np
 
 from gaitbench.analysis.runtimes import runtimes
+from gaitbench.analysis.stats import step_values
 from gaitbench.results import schema
+from gaitbench.results.schema import RunRecord
 
 #: Target ladders for runs logged without ``problem.targets``, by fitness plugin prefix:
 #: Eq. 3 fitness (~1 at the 170 cm goal) and forward speed in m/s.
@@ -152,3 +154,31 @@ def paired_table(
         final = {r.seed: getattr(r, value) for r in records}
         table[name] = np.array([final[s] for s in seeds], dtype=float)
     return seeds, table
+
+
+# --- per-run series: the matrices Table 3 and the figures are computed on --------------------
+
+
+def metric_matrix(records: Sequence[RunRecord], key: str) -> np.ndarray:
+    """Repetitions x generations, cut to the shortest repetition so every column is complete."""
+    curves = [r.curves.get(key, np.zeros(0)) for r in records]
+    length = min((c.size for c in curves), default=0)
+    return np.array([c[:length] for c in curves]).reshape(len(curves), length)
+
+
+def anytime_matrix(records: Sequence[RunRecord]) -> tuple[np.ndarray, np.ndarray]:
+    """Best so far on the union of the repetitions' evaluation counts (step-wise held)."""
+    grid = np.unique(np.concatenate([r.anytime[0] for r in records] or [np.zeros(0)]))
+    return grid, np.array([step_values(*r.anytime, grid) for r in records])
+
+
+def generation_fitness(records: Sequence[RunRecord], last: bool) -> np.ndarray:
+    """Fitness of every chromosome evaluated in generation 1 (or each run's last), pooled."""
+    pooled = []
+    for record in records:
+        if not record.evaluations:
+            continue
+        generations = [row["generation"] for row in record.evaluations]
+        wanted = max(generations) if last else 1
+        pooled += [row["fitness"] for row in record.evaluations if row["generation"] == wanted]
+    return np.array(pooled, dtype=float)

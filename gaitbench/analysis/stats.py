@@ -11,7 +11,6 @@ from collections.abc import Sequence
 import numpy as np
 
 from gaitbench.analysis.paper import THRESHOLD
-from gaitbench.results.schema import RunRecord
 
 ALPHA = 0.05
 
@@ -158,31 +157,3 @@ def step_values(steps: np.ndarray, values: np.ndarray, grid: np.ndarray) -> np.n
     steps, values = np.asarray(steps)[order], np.asarray(values)[order]
     index = np.searchsorted(steps, grid, side="right") - 1
     return np.where(index >= 0, values[np.clip(index, 0, None)], math.nan)
-
-
-# --- per-run series -------------------------------------------------------------------------
-
-
-def metric_matrix(records: Sequence[RunRecord], key: str) -> np.ndarray:
-    """Repetitions x generations, cut to the shortest repetition so every column is complete."""
-    curves = [r.curves.get(key, np.zeros(0)) for r in records]
-    length = min((c.size for c in curves), default=0)
-    return np.array([c[:length] for c in curves]).reshape(len(curves), length)
-
-
-def anytime_matrix(records: Sequence[RunRecord]) -> tuple[np.ndarray, np.ndarray]:
-    """Best so far on the union of the repetitions' evaluation counts (step-wise held)."""
-    grid = np.unique(np.concatenate([r.anytime[0] for r in records] or [np.zeros(0)]))
-    return grid, np.array([step_values(*r.anytime, grid) for r in records])
-
-
-def generation_fitness(records: Sequence[RunRecord], last: bool) -> np.ndarray:
-    """Fitness of every chromosome evaluated in generation 1 (or each run's last), pooled."""
-    pooled = []
-    for record in records:
-        if not record.evaluations:
-            continue
-        generations = [row["generation"] for row in record.evaluations]
-        wanted = max(generations) if last else 1
-        pooled += [row["fitness"] for row in record.evaluations if row["generation"] == wanted]
-    return np.array(pooled, dtype=float)

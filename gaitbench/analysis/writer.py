@@ -1,7 +1,7 @@
 """The whole report, put together: the header (title, verdict, warnings, the ranking), the
-benchmark section (:mod:`.section`), the lineage section (:mod:`.lineage`) and each protocol's
-tables (:mod:`.report`) and figures (:mod:`.figures`), written as Markdown and HTML by
-:mod:`.document`. :func:`write_report` is what ``python -m gaitbench report`` calls.
+benchmark section (:mod:`.benchmark_section`), the lineage section (:mod:`.lineage`) and each
+protocol's part (:mod:`.protocol_section`), written as Markdown and HTML by :mod:`.document`.
+:func:`write_report` is what ``python -m gaitbench report`` calls.
 """
 
 from __future__ import annotations
@@ -10,9 +10,10 @@ import re
 from dataclasses import replace
 from pathlib import Path
 
-from gaitbench.analysis import lineage, section
+from gaitbench.analysis import benchmark_figures, benchmark_section, lineage
+from gaitbench.analysis.benchmark_analysis import Benchmark, analyse
 from gaitbench.analysis.data import ReportData, is_paper_protocol
-from gaitbench.analysis.document import Block, duration, to_html, to_markdown
+from gaitbench.analysis.document import Block, distinct, duration, to_html, to_markdown
 from gaitbench.analysis.figures import (
     plot_anytime,
     plot_distributions,
@@ -21,16 +22,18 @@ from gaitbench.analysis.figures import (
     plot_fig6,
 )
 from gaitbench.analysis.headline import headline, supported_winner
+from gaitbench.analysis.protocol_section import protocol_blocks
 from gaitbench.analysis.ranking import AS_OPTIMISED, ranking_change, ranking_line, split
-from gaitbench.analysis.report import (
-    distinct,
-    protocol_blocks,
+from gaitbench.analysis.sweep_prose import (
     protocol_difference,
     title,
     version_difference,
     versions_line,
 )
-from gaitbench.analysis.section import Benchmark
+from gaitbench.results import schema
+
+#: Where the report goes inside the reported run's artifacts.
+ARTIFACT_PATH = schema.REPORT_DIR
 
 
 def _header_blocks(
@@ -129,15 +132,15 @@ def write_report(data: ReportData, out_dir: Path, family: str = "all") -> dict[s
     ``family``: the tests' family (gaitbench.analysis.significance.FAMILIES)."""
     out_dir = Path(out_dir)
     figures_dir = out_dir / "figures"
-    bench = section.analyse(data, family=family)
+    bench = analyse(data, family=family)
     data = replace(data, ranked_by=bench.key)
     sections = data.sections()
     first = next(iter(sections.values()), data)
     lineages = lineage.analyse(first, data)
-    figures = {**section.plot(bench, figures_dir), **lineage.plot(lineages, figures_dir)}
+    figures = {**benchmark_figures.plot(bench, figures_dir), **lineage.plot(lineages, figures_dir)}
     answer = headline(data, bench)
     blocks = _header_blocks(data, bench, answer.sentence, sections)
-    blocks += section.blocks(bench, figures)
+    blocks += benchmark_section.blocks(bench, figures)
     several = len(sections) > 1
     for index, (name, part) in enumerate(sections.items()):
         found = _section_figures(part, figures_dir, _slug(name) if index else "")

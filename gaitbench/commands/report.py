@@ -48,9 +48,8 @@ def _parser() -> ArgumentParser:
 def main(argv: list[str] | None = None, store: RunStore | None = None) -> None:
     """Exit 2 with one line on a user error, 1 if the report cannot be logged back."""
     args = _parser().parse_args(argv)
-    from gaitbench.analysis.report import ARTIFACT_PATH
     from gaitbench.analysis.significance import FAMILIES
-    from gaitbench.analysis.writer import write_report
+    from gaitbench.analysis.writer import ARTIFACT_PATH, write_report
     from gaitbench.results.store import StoreError
 
     if args.family not in FAMILIES:

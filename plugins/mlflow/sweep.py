@@ -52,7 +52,7 @@ def publish(client: Any, uri: str, parent_id: str, final: bool = False) -> Any:
     from gaitbench_plugins.mlflow.store import MlflowRunStore
     from mlflow.entities import Metric, RunTag
 
-    from gaitbench.analysis import section
+    from gaitbench.analysis.benchmark_analysis import analyse
     from gaitbench.analysis.data import ReportData
     from gaitbench.analysis.headline import headline
     from gaitbench.results.store import StoreError
@@ -61,7 +61,7 @@ def publish(client: Any, uri: str, parent_id: str, final: bool = False) -> Any:
         data = ReportData.of(MlflowRunStore({}, uri).sweep(parent_id, light=not final))
     except StoreError:
         return None
-    answer = headline(data, section.analyse(data) if final else None)
+    answer = headline(data, analyse(data) if final else None)
     done = len(data.runs)
     state = (
         f"Final: the sweep ended with {done} finished jobs"

@@ -1,11 +1,6 @@
-"""The comparison report's tables and prose: Table 3, Fig. 5 and Fig. 6 of Salehi et al. (2018),
-and what they omit.
-
-This module turns a :class:`~gaitbench.analysis.data.ReportData` into the report's tables and
-prose, with the statistics of :mod:`.stats`, the paper's numbers of :mod:`.paper` and the
-rankings of :mod:`.ranking`; :mod:`.writer` puts them together with the figures and the
-benchmark section, and :mod:`.document` writes the result as Markdown and HTML. The command
-(``python -m gaitbench report``) is :mod:`gaitbench.commands.report`. See docs/report.md.
+"""One protocol's tables, from its runs: Table 3 of Salehi et al. (2018) with the robust and
+the paper's numbers beside it, and the tables the paper omits (goal, generations, best gait,
+speed, cross-check, final re-evaluation, wall time).
 """
 
 from __future__ import annotations
@@ -13,53 +8,22 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
-from gaitbench import versions
-from gaitbench.analysis.data import ReportData, is_paper_protocol
-from gaitbench.analysis.document import (
-    DASH,
-    Block,
-    Figure,
-    Table,
-    duration,
-    fmt_number,
-    plus_minus,
-)
-from gaitbench.analysis.paper import (
-    PAPER_EPISODE_SECONDS,
-    PAPER_GENERATIONS,
-    PAPER_POP_SIZE,
-    PAPER_REPETITIONS,
-    PAPER_TABLE3,
-    SPEED_FITNESS,
-    THRESHOLD,
-    paper_key,
-    uses_eq3,
-)
-from gaitbench.analysis.ranking import (
-    AS_OPTIMISED,
-    split,
-)
+from gaitbench.analysis.data import ReportData
+from gaitbench.analysis.document import DASH, Table, distinct, fmt_number, plus_minus
+from gaitbench.analysis.paper import PAPER_TABLE3, THRESHOLD, paper_key
+from gaitbench.analysis.ranking import AS_OPTIMISED
+from gaitbench.analysis.runs import generation_fitness, metric_matrix
 from gaitbench.analysis.stats import (
     confidence_interval,
     curve_interval,
     first_generation_reaching,
-    generation_fitness,
     median_iqr,
-    metric_matrix,
 )
 from gaitbench.results import schema
 from gaitbench.results.schema import RunRecord
-
-#: Where the report goes inside the reported run's artifacts.
-ARTIFACT_PATH = schema.REPORT_DIR
-
-
-def distinct(values: Sequence[str]) -> str:
-    return ", ".join(dict.fromkeys(values))
 
 
 @dataclass
@@ -127,7 +91,7 @@ def relative_threshold(rows: Sequence[Table3Row], share: float = THRESHOLD) -> f
     return share * max(means) if means else math.nan
 
 
-def _table3_block(data: ReportData, winner: str | None, paper: bool) -> Table:
+def table3_table(data: ReportData, winner: str | None, paper: bool) -> Table:
     """Table 3, rows by the ranked mean; bold only the ``winner`` the tests support; the
     paper's Webots columns only on its protocol (``paper``)."""
     rows = table3(data, paper=paper)
@@ -185,7 +149,7 @@ def _table3_block(data: ReportData, winner: str | None, paper: bool) -> Table:
     return Table(header, cells, bold=names.index(winner) if winner in names else None)
 
 
-def _goal_table(data: ReportData) -> Table:
+def goal_table(data: ReportData) -> Table:
     rows = []
     for name, records in data.groups().items():
         hits = np.array([schema.first_goal_evaluation(r.evaluations) for r in records])
@@ -207,7 +171,7 @@ def _goal_table(data: ReportData) -> Table:
     return Table(header, rows)
 
 
-def _distribution_table(data: ReportData) -> Table:
+def distribution_table(data: ReportData) -> Table:
     rows = []
     for name, records in data.groups().items():
         first, last = generation_fitness(records, False), generation_fitness(records, True)
@@ -240,7 +204,7 @@ def _distribution_table(data: ReportData) -> Table:
     return Table(header, rows)
 
 
-def _best_gait_table(data: ReportData) -> Table:
+def best_gait_table(data: ReportData) -> Table:
     rows = []
     for name, records in data.groups().items():
         best = max(records, key=lambda r: r.metric(data.key))
@@ -273,7 +237,7 @@ def _best_gait_table(data: ReportData) -> Table:
     return Table(header, rows)
 
 
-def _speed_table(data: ReportData) -> Table:
+def speed_table(data: ReportData) -> Table:
     rows = []
     for name, records in data.groups().items():
         speeds = [r.metric(schema.SPEED) for r in records]
@@ -299,15 +263,15 @@ def _speed_table(data: ReportData) -> Table:
     )
 
 
-def _other_simulator(record: RunRecord) -> str | None:
+def other_simulator(record: RunRecord) -> str | None:
     """The simulator a run's best gait was cross-checked in (``gaitbench crosscheck``), if any."""
     return next((sim for sim in schema.crosschecked_sims(record.final) if sim != record.sim), None)
 
 
-def _crosscheck_table(data: ReportData) -> Table:
+def crosscheck_table(data: ReportData) -> Table:
     rows = []
     for name, records in data.groups().items():
-        checked = [(r, _other_simulator(r)) for r in records]
+        checked = [(r, other_simulator(r)) for r in records]
         checked = [(r, sim) for r, sim in checked if sim]
         if not checked:
             rows.append([name, f"0/{len(records)}", "–", "–", "–", "–", "–"])
@@ -341,7 +305,7 @@ def _crosscheck_table(data: ReportData) -> Table:
     )
 
 
-def _final_rows(data: ReportData) -> list[tuple[str, list[RunRecord], float, float]]:
+def final_rows(data: ReportData) -> list[tuple[str, list[RunRecord], float, float]]:
     """Per optimiser with re-evaluated runs: its runs, the mean best fitness at the run's
     step and at the final step; ordered by the final step's mean (the faithful ranking)."""
     rows = []
@@ -354,8 +318,8 @@ def _final_rows(data: ReportData) -> list[tuple[str, list[RunRecord], float, flo
     return sorted(rows, key=lambda row: -row[3])
 
 
-def _final_table(data: ReportData) -> Table:
-    rows = _final_rows(data)
+def final_table(data: ReportData) -> Table:
+    rows = final_rows(data)
     fast_rank = {row[0]: rank for rank, row in enumerate(sorted(rows, key=lambda r: -r[2]), 1)}
     body = []
     for rank, (name, checked, _, _) in enumerate(rows, 1):
@@ -390,21 +354,7 @@ def _final_table(data: ReportData) -> Table:
     return Table(header, body)
 
 
-def _final_verdict(data: ReportData) -> str:
-    """The two steps' orders, and what the report ranks by (the one ranking line's value)."""
-    rows = _final_rows(data)
-    faithful = [row[0] for row in rows]
-    fast = [row[0] for row in sorted(rows, key=lambda r: -r[2])]
-    ranks = f"Every ranking of this report is by `{data.key}`."
-    if faithful == fast:
-        return f"Both steps rank the optimisers alike: {' > '.join(faithful)}. {ranks}"
-    return (
-        f"The rankings disagree: at the run's step {' > '.join(fast)}, at the final step "
-        f"{' > '.join(faithful)}. {ranks}"
-    )
-
-
-def _wall_table(data: ReportData) -> Table:
+def wall_table(data: ReportData) -> Table:
     rows = []
 
     def total(records: list[RunRecord], key: str, digits: int) -> str:
@@ -437,269 +387,3 @@ def _wall_table(data: ReportData) -> Table:
         "Evaluations requested",
     ]
     return Table(header, rows)
-
-
-def _paper_problem(data: ReportData) -> ReportData:
-    """The runs of the first protocol section (the paper's, when the sweep has it): the
-    headline's and the lineage's runs, never pooled over protocols."""
-    return next(iter(data.sections().values()), data)
-
-
-def first_generation_line(data: ReportData) -> str | None:
-    """A sentence when runs ended with the best gait of generation 1 (which every optimiser of
-    a seed shares): all of them means the protocol compared nothing beyond it."""
-    kept = 0
-    for record in data.runs:
-        first = [row["fitness"] for row in record.evaluations if row["generation"] == 1]
-        best = record.metric(AS_OPTIMISED)
-        kept += bool(first) and math.isfinite(best) and max(first) >= best
-    if not kept:
-        return None
-    if kept == len(data.runs):
-        return (
-            "Every optimiser's best gait is the shared generation-1 best, on every seed: no "
-            "optimiser improved on the initial population, so these runs compare nothing "
-            "beyond generation 1 (not a fault of the report)."
-        )
-    return (
-        f"{kept} of {len(data.runs)} runs ended with the best gait of the shared generation 1 "
-        "(no improvement on the initial population)."
-    )
-
-
-def title(data: ReportData) -> str:
-    """The sweep by experiment, problem and date (of its first run, UTC), not by a run id."""
-    from datetime import UTC, datetime
-
-    from gaitbench.analysis.runs import problem_name
-
-    experiment = data.experiment or f"experiment {data.experiment_id}"
-    problems = distinct([problem_name(r) for r in data.runs])
-    start = min((r.start_ms for r in data.runs), default=0) / 1000
-    day = datetime.fromtimestamp(start, UTC).strftime("%Y-%m-%d")
-    return f"gaitbench report: {experiment}, problem {problems}, {day}"
-
-
-def protocol_difference(data: ReportData) -> str | None:
-    """What of the paper's protocol (population, generations, episode length, repetitions) the
-    runs of Table 3 did not follow, as a sentence; None if they followed it."""
-    runs = _paper_problem(data)
-    groups = runs.groups()
-    pops = distinct([r.pop_size for r in runs.runs])
-    generations = distinct([r.generations for r in runs.runs])
-    seconds = distinct(
-        [
-            f"{float(r.params['sim.max_seconds']):g}"
-            for r in runs.runs
-            if "sim.max_seconds" in r.params
-        ]
-    )
-    repetitions = distinct([str(len(records)) for records in groups.values()])
-    ours = (pops, generations, seconds or str(PAPER_EPISODE_SECONDS), repetitions)
-    paper = (
-        str(PAPER_POP_SIZE),
-        str(PAPER_GENERATIONS),
-        str(PAPER_EPISODE_SECONDS),
-        str(PAPER_REPETITIONS),
-    )
-    if all(_same(a, b) for a, b in zip(ours, paper, strict=True)):
-        return None
-    return (
-        f"these runs do not follow the paper's protocol ({PAPER_POP_SIZE} chromosomes × "
-        f"{PAPER_GENERATIONS} generations, {PAPER_EPISODE_SECONDS:g}-s episodes, "
-        f"{PAPER_REPETITIONS} repetitions): here {pops} chromosomes × {generations} "
-        f"generations, {seconds or '?'}-s episodes, repetitions per optimiser: {repetitions}. "
-        "The paper's "
-        "Webots columns are for orientation only, not numbers to compare with."
-    )
-
-
-def versions_line(data: ReportData) -> str:
-    """The versions the runs recorded (gaitbench.versions), each name with its distinct
-    values, as a sentence."""
-    recorded = [r.versions for r in data.runs if r.versions]
-    if not recorded:
-        return "Versions: not recorded (runs logged before gaitbench recorded them)."
-    names = sorted({name for v in recorded for name in v} - {versions.COMMIT})
-    listed = ", ".join(
-        f"{name} {' / '.join(sorted({v.get(name, 'unrecorded') for v in recorded}))}"
-        for name in names
-    )
-    return f"Versions: {listed}."
-
-
-def version_difference(data: ReportData) -> str | None:
-    """One line naming the versions that differ between the runs this report pairs, or None."""
-    differences = versions.differing(r.versions for r in data.runs)
-    if not differences:
-        return None
-    return (
-        f"These runs were made under different versions ({versions.describe(differences)}): "
-        "a difference between them may be the engine's or the library's, not the optimiser's."
-    )
-
-
-def _same(ours: str, paper: str) -> bool:
-    try:
-        return float(ours) == float(paper)
-    except ValueError:
-        return False
-
-
-def protocol_blocks(
-    name: str,
-    data: ReportData,
-    figures: dict[str, Path],
-    winner: str | None,
-    after_fig5: Sequence[Block] = (),
-    heading: bool = False,
-) -> list[Block]:
-    """One protocol's tables and figures (``figures`` by their plain names)."""
-    fitnesses = sorted({r.fitness for r in data.runs})
-    protocol = split(data.runs).popitem()[0]
-    paper = is_paper_protocol(protocol)
-    of = f" ({name})" if heading else ""
-    blocks: list[Block] = []
-    if heading:
-        blocks += [("h2", f"Protocol {name}"), ("p", protocol.describe() + ".")]
-    kept = first_generation_line(data)
-    if kept:
-        blocks.append(("warning" if kept.startswith("Every") else "p", kept))
-    paper_note = (
-        "The paper's columns are its own Webots results (Darwin-OP, 20 chromosomes × 10 "
-        "generations, 5 repetitions), shown for comparison, not recomputed."
-        if paper
-        else "The paper's Webots columns are not shown: these runs are not the paper's protocol."
-    )
-    bold = (
-        f"The bold row is {winner}, whom the paired tests separate from every other optimiser."
-        if winner
-        else "No row is bold: the paired tests separate no optimiser from every other."
-    )
-    blocks += [
-        ("h2", f"Table 3: best fitness per optimiser{of}"),
-        (
-            "p",
-            f"Value = each run's `{data.key}` (the report's ranking), averaged over repetitions "
-            "(seeds), rows in the order of that mean; "
-            "the 95 % confidence interval is the paper's Eq. 4 (t for n < 30, z otherwise, "
-            "σ = sample standard deviation, ddof = 1). Median and IQR are beside the mean "
-            f"because a few seeds can dominate it. The minimum generation is the first at which "
-            f"the mean (over repetitions) best-so-far fitness reaches {THRESHOLD}; beside it, "
-            f"the first at which it reaches {THRESHOLD} × the best mean final fitness over "
-            f"the optimisers compared (the reading that reproduces the paper's own column). {bold} "
-            + paper_note,
-        ),
-        ("table", _table3_block(data, winner, paper)),
-        ("h2", f"Fig. 5: convergence per optimiser{of}"),
-        (
-            "figure",
-            Figure(
-                figures["fig5"],
-                "Max, min and average fitness of the population and "
-                "the best fitness so far per generation (as optimised), averaged over "
-                "repetitions; bands are Eq. 4 95 % intervals.",
-            ),
-        ),
-        *after_fig5,
-        ("h2", f"Fig. 6: best fitness per optimiser{of}"),
-        (
-            "figure",
-            Figure(
-                figures["fig6"],
-                f"Mean `{data.key}` (the report's ranking) with Eq. 4 95 % error bars; dots are "
-                "the seeds"
-                + (
-                    ", open grey circles the same runs as optimised"
-                    if data.key != AS_OPTIMISED
-                    else ""
-                )
-                + (", crosses the paper's Table 3." if paper else "."),
-            ),
-        ),
-        ("h2", f"Anytime performance{of}"),
-        (
-            "figure",
-            Figure(
-                figures["anytime"],
-                "Best fitness so far against evaluations spent "
-                "(mean over repetitions, Eq. 4 band): compares optimisers with "
-                "different population sizes on equal budgets.",
-            ),
-        ),
-    ]
-    if uses_eq3(fitnesses):
-        blocks += [
-            ("h2", f"Reaching 170 cm{of}"),
-            (
-                "figure",
-                Figure(
-                    figures["ecdf"],
-                    "ECDF over repetitions: share of seeds in which some "
-                    "evaluation had ended at the goal (termination `goal`) within the "
-                    "budget on the x axis (COCO / IOHprofiler style).",
-                ),
-            )
-            if figures.get("ecdf")
-            else ("p", "No run reached 170 cm within its budget, so there is no ECDF to draw."),
-            ("table", _goal_table(data)),
-        ]
-    blocks += [
-        ("h2", f"Initial and last generation{of}"),
-        (
-            "figure",
-            Figure(
-                figures["distributions"],
-                "Fitness of every chromosome evaluated in "
-                "generation 1 (the initial population) and in each run's last "
-                "generation (its offspring), pooled over seeds.",
-            ),
-        ),
-        ("table", _distribution_table(data)),
-        ("h2", f"Best gait per optimiser{of}"),
-        (
-            "p",
-            f"The best run's best gait (highest `{data.key}` over seeds); time to "
-            "170 cm is – when it did not get there.",
-        ),
-        ("table", _best_gait_table(data)),
-    ]
-    if SPEED_FITNESS in fitnesses:
-        blocks += [
-            ("h2", f"Best walking speed (speed preset){of}"),
-            ("p", "Forward speed of each run's best gait over its full episode."),
-            ("table", _speed_table(data)),
-        ]
-    if any(_other_simulator(r) for r in data.runs):
-        blocks += [
-            ("h2", f"Cross-simulator check{of}"),
-            (
-                "p",
-                "Each run's best chromosome re-evaluated in the other physics engine "
-                "(`python -m gaitbench crosscheck <run id>`): a gait that only walks in one "
-                "engine learned that engine's quirks. Runs never cross-checked count as –.",
-            ),
-            ("table", _crosscheck_table(data)),
-        ]
-    if _final_rows(data):
-        blocks += [
-            ("h2", f"Final re-evaluation at a faithful time step{of}"),
-            (
-                "p",
-                "Each run's best gait simulated again at `sim.final_time_step` "
-                "(`final_top_k` gaits per run, docs/simulator.md): optimising at a fast step "
-                "is fine if the result holds where the simulator is faithful. "
-                + _final_verdict(data),
-            ),
-            ("table", _final_table(data)),
-        ]
-    blocks += [
-        ("h2", f"Wall time{of}"),
-        (
-            "p",
-            f"Whole sweep: {duration(data.sweep_seconds)} (the parent run's start to end, "
-            "or the first job's start to the last one's end); per optimiser:",
-        ),
-        ("table", _wall_table(data)),
-    ]
-    return blocks
