@@ -18,6 +18,7 @@ import grimp
 import pytest
 
 import gaitbench
+import gaitbench.analysis
 import gaitbench.results
 
 ROOT = Path(__file__).parents[1]
@@ -130,23 +131,31 @@ class TestNoImportCycles:
         assert describe(graph, cycle).endswith("pkg.c imports pkg.a (line 40)")
 
 
+def placed_modules(contract: str) -> set[str]:
+    """The modules a layers contract of pyproject.toml places, by the names it gives them."""
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text())
+    (layers,) = [
+        c["layers"] for c in config["tool"]["importlinter"]["contracts"] if c["name"] == contract
+    ]
+    return {name.strip() for layer in layers for name in layer.split("|")}
+
+
 class TestTheCoresLayers:
     def test_every_core_module_has_a_layer(self):
         """A module added to gaitbench/ must take its place in the layers contract
         (pyproject.toml), or ``lint-imports`` would never check its imports."""
-        config = tomllib.loads((ROOT / "pyproject.toml").read_text())
-        (layers,) = [
-            c["layers"]
-            for c in config["tool"]["importlinter"]["contracts"]
-            if c["name"] == "The core's layers"
-        ]
-        placed = {name.strip() for layer in layers for name in layer.split("|")}
+        placed = placed_modules("The core's layers")
         modules = {f"gaitbench.{m.name}" for m in pkgutil.iter_modules(gaitbench.__path__)}
         modules.remove("gaitbench.results")  # a package whose modules have layers of their own
         modules |= {
             f"gaitbench.results.{m.name}" for m in pkgutil.iter_modules(gaitbench.results.__path__)
         }
         assert sorted(modules - placed) == []
+
+    def test_every_report_module_has_a_layer(self):
+        """A module added to gaitbench/analysis/ takes its place in the report's layers."""
+        modules = {m.name for m in pkgutil.iter_modules(gaitbench.analysis.__path__)}
+        assert sorted(modules - placed_modules("The report's layers")) == []
 
 
 def private_imports() -> set[tuple[str, str, str]]:
