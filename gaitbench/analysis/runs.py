@@ -1,4 +1,5 @@
-"""Runs as benchmark data: each run's problem, target ladder, budget and fitness trace.
+"""Runs as benchmark data: each run's problem, target ladder, budget and fitness trace, and the
+per-run series (repetitions x generations) Table 3 and the figures are computed on.
 
 Runs carry ``problem.name``, ``problem.targets`` and ``budget.evaluations`` in their logged
 config (params). Runs logged before those existed are one problem named after their fitness
