@@ -18,6 +18,7 @@ import grimp
 import pytest
 
 import gaitbench
+import gaitbench.analysis
 import gaitbench.results
 
 ROOT = Path(__file__).parents[1]
@@ -29,16 +30,6 @@ SOURCES = (
     "extras/gaitbench-nevergrad/gaitbench_nevergrad",
     "extras/gaitbench-optuna/gaitbench_optuna",
 )
-#: Private names still imported across modules, each by the module named: the benchmark
-#: section keeps the old names of the report's helpers (their public names are ``fmt_number``,
-#: ``new_figure``, ``save_figure``), and the headline shares the benchmark's ``_names``.
-KNOWN_PRIVATE_IMPORTS = {
-    ("gaitbench/analysis/section.py", "gaitbench.analysis.document", "_fmt"),
-    ("gaitbench/analysis/section.py", "gaitbench.analysis.figures", "_new_figure"),
-    ("gaitbench/analysis/section.py", "gaitbench.analysis.figures", "_save"),
-    ("gaitbench/analysis/headline.py", "gaitbench.analysis.benchmark", "_names"),
-}
-
 #: Every top-level package whose modules must not import each other in a circle.
 PACKAGES = (
     "gaitbench",
@@ -140,23 +131,31 @@ class TestNoImportCycles:
         assert describe(graph, cycle).endswith("pkg.c imports pkg.a (line 40)")
 
 
+def placed_modules(contract: str) -> set[str]:
+    """The modules a layers contract of pyproject.toml places, by the names it gives them."""
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text())
+    (layers,) = [
+        c["layers"] for c in config["tool"]["importlinter"]["contracts"] if c["name"] == contract
+    ]
+    return {name.strip() for layer in layers for name in layer.split("|")}
+
+
 class TestTheCoresLayers:
     def test_every_core_module_has_a_layer(self):
         """A module added to gaitbench/ must take its place in the layers contract
         (pyproject.toml), or ``lint-imports`` would never check its imports."""
-        config = tomllib.loads((ROOT / "pyproject.toml").read_text())
-        (layers,) = [
-            c["layers"]
-            for c in config["tool"]["importlinter"]["contracts"]
-            if c["name"] == "The core's layers"
-        ]
-        placed = {name.strip() for layer in layers for name in layer.split("|")}
+        placed = placed_modules("The core's layers")
         modules = {f"gaitbench.{m.name}" for m in pkgutil.iter_modules(gaitbench.__path__)}
         modules.remove("gaitbench.results")  # a package whose modules have layers of their own
         modules |= {
             f"gaitbench.results.{m.name}" for m in pkgutil.iter_modules(gaitbench.results.__path__)
         }
         assert sorted(modules - placed) == []
+
+    def test_every_report_module_has_a_layer(self):
+        """A module added to gaitbench/analysis/ takes its place in the report's layers."""
+        modules = {m.name for m in pkgutil.iter_modules(gaitbench.analysis.__path__)}
+        assert sorted(modules - placed_modules("The report's layers")) == []
 
 
 def private_imports() -> set[tuple[str, str, str]]:
@@ -186,8 +185,4 @@ def private_imports() -> set[tuple[str, str, str]]:
 class TestNoPrivateImports:
     def test_no_module_imports_another_ones_private_name(self):
         """A name shared between modules is public, or it lives with its one user."""
-        assert sorted(private_imports() - KNOWN_PRIVATE_IMPORTS) == []
-
-    def test_the_known_ones_are_still_there(self):
-        """Each known private import is still made: one that went is struck off the list."""
-        assert sorted(KNOWN_PRIVATE_IMPORTS - private_imports()) == []
+        assert sorted(private_imports()) == []

@@ -47,6 +47,11 @@ def plus_minus(mean: float, half: float, digits: int = 3) -> str:
     return f"{fmt_number(mean, digits)} ± {fmt_number(half, digits)}"
 
 
+def distinct(values: Sequence[str]) -> str:
+    """The values once each, in first-seen order, as ``a, b``."""
+    return ", ".join(dict.fromkeys(values))
+
+
 def duration(value: float) -> str:
     if not np.isfinite(value):
         return DASH
@@ -122,7 +127,3 @@ def to_html(text: str, title: str, folder: Path) -> str:
         f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{html.escape(title)}"
         f"</title><style>{_STYLE}</style></head><body>\n{body}\n</body></html>\n"
     )
-
-
-#: The old private name, still imported by :mod:`.section`; use :func:`fmt_number`.
-_fmt = fmt_number

@@ -10,14 +10,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from gaitbench.analysis.paper import PAPER_TABLE3, THRESHOLD, paper_key, uses_eq3
-from gaitbench.analysis.stats import (
-    anytime_matrix,
-    confidence_interval,
-    curve_interval,
-    ecdf,
-    generation_fitness,
-    metric_matrix,
-)
+from gaitbench.analysis.runs import anytime_matrix, generation_fitness, metric_matrix
+from gaitbench.analysis.stats import confidence_interval, curve_interval, ecdf
 from gaitbench.results import schema
 
 if TYPE_CHECKING:
@@ -240,9 +234,3 @@ def plot_distributions(data: ReportData, path: Path) -> Path:
     ax.set_title("grey: generation 1 (initial population), blue: last generation")
     ax.grid(axis="y", alpha=0.3)
     return save_figure(fig, path)
-
-
-#: The old private names, still imported by :mod:`.section`; use :func:`new_figure` and
-#: :func:`save_figure`.
-_new_figure = new_figure
-_save = save_figure

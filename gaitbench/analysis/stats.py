@@ -1,6 +1,6 @@
-"""The report's statistics: the paper's Eq. 4 interval, bootstrap intervals of shares, Holm,
-Vargha–Delaney A, ECDFs, and the per-run series they are computed on. Plain functions, testable on
-hand-worked numbers.
+"""The report's descriptive statistics and effect sizes, on plain arrays: the paper's Eq. 4
+interval, quartiles, bootstrap intervals of shares, ECDFs, Vargha–Delaney A, rank-biserial r,
+d_z and Holm's correction, with the per-run series they are computed on.
 """
 
 from __future__ import annotations
@@ -11,7 +11,6 @@ from collections.abc import Sequence
 import numpy as np
 
 from gaitbench.analysis.paper import THRESHOLD
-from gaitbench.results.schema import RunRecord
 
 ALPHA = 0.05
 
@@ -67,29 +66,60 @@ def first_generation_reaching(
 
 
 def holm(pvalues: Sequence[float]) -> np.ndarray:
-    """Holm's step-down adjusted p-values, in the input order (NaN stays NaN, not counted).
+    """Holm's step-down adjusted p-values (statsmodels), in the input order; NaN is left out of
+    the family and stays NaN. Rejecting where the adjusted value is below α controls the
+    family-wise error rate."""
+    from statsmodels.stats.multitest import multipletests
 
-    Sorted ascending, the i-th smallest of m p-values becomes ``max_{j<=i} min(1, (m-j+1) p_j)``;
-    rejecting where the adjusted value is below α controls the family-wise error rate.
-    """
     p = np.asarray(pvalues, dtype=float)
     adjusted = np.full(p.shape, math.nan)
-    valid = np.flatnonzero(np.isfinite(p))
-    m = valid.size
-    running = 0.0
-    for rank, index in enumerate(valid[np.argsort(p[valid], kind="stable")]):
-        running = max(running, min(1.0, (m - rank) * p[index]))
-        adjusted[index] = running
+    valid = np.isfinite(p)
+    if valid.any():
+        adjusted[valid] = multipletests(p[valid], method="holm")[1]
     return adjusted
 
 
 def vargha_delaney_a(a: Sequence[float], b: Sequence[float]) -> float:
-    """P(A > B) + ½ P(A = B) over all pairs: 0.5 is no effect, 1.0 means A always wins."""
-    x = np.asarray(a, dtype=float)[:, None]
-    y = np.asarray(b, dtype=float)[None, :]
+    """Vargha–Delaney A = U / (n m) (scipy's Mann–Whitney U): P(A > B) + ½ P(A = B) over all
+    pairs, ignoring any pairing; 0.5 is no effect, 1.0 means A always wins. NaN in either
+    sample gives NaN, as does an empty one."""
+    from scipy import stats
+
+    x, y = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
     if x.size == 0 or y.size == 0:
         return math.nan
-    return float(((x > y).sum() + 0.5 * (x == y).sum()) / (x.size * y.size))
+    return float(stats.mannwhitneyu(x, y).statistic / (x.size * y.size))
+
+
+def quartiles(traces: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Q1, median, Q3 over rows (seeds) per column (evaluations) of best-so-far traces."""
+    q1, median, q3 = np.nanpercentile(np.asarray(traces, dtype=float), [25, 50, 75], axis=0)
+    return q1, median, q3
+
+
+def rank_biserial(a: Sequence[float], b: Sequence[float]) -> float:
+    """Matched-pairs rank-biserial correlation (Kerby 2014): (T+ − T−) / (T+ + T−) of the signed
+    ranks of a − b, zero differences split half and half (as the Wilcoxon tests' ZERO_METHOD);
+    +1: A always better."""
+    from scipy import stats
+
+    d = np.asarray(a, dtype=float) - np.asarray(b, dtype=float)
+    if d.size == 0:
+        return math.nan
+    ranks = stats.rankdata(np.abs(d))
+    return float((ranks[d > 0].sum() - ranks[d < 0].sum()) / ranks.sum())
+
+
+def cohen_dz(a: Sequence[float], b: Sequence[float]) -> float:
+    """Mean over standard deviation (ddof = 1) of the paired differences: the effect in power
+    planning. ±∞ when every difference is the same non-zero value, NaN when all are 0."""
+    d = np.asarray(a, dtype=float) - np.asarray(b, dtype=float)
+    if d.size < 2:
+        return math.nan
+    sd = d.std(ddof=1)
+    if sd == 0:
+        return math.copysign(math.inf, d.mean()) if d.mean() else math.nan
+    return float(d.mean() / sd)
 
 
 def share_interval(values: Sequence[float], seed: int = 0) -> tuple[float, float, float]:
@@ -127,31 +157,3 @@ def step_values(steps: np.ndarray, values: np.ndarray, grid: np.ndarray) -> np.n
     steps, values = np.asarray(steps)[order], np.asarray(values)[order]
     index = np.searchsorted(steps, grid, side="right") - 1
     return np.where(index >= 0, values[np.clip(index, 0, None)], math.nan)
-
-
-# --- per-run series -------------------------------------------------------------------------
-
-
-def metric_matrix(records: Sequence[RunRecord], key: str) -> np.ndarray:
-    """Repetitions x generations, cut to the shortest repetition so every column is complete."""
-    curves = [r.curves.get(key, np.zeros(0)) for r in records]
-    length = min((c.size for c in curves), default=0)
-    return np.array([c[:length] for c in curves]).reshape(len(curves), length)
-
-
-def anytime_matrix(records: Sequence[RunRecord]) -> tuple[np.ndarray, np.ndarray]:
-    """Best so far on the union of the repetitions' evaluation counts (step-wise held)."""
-    grid = np.unique(np.concatenate([r.anytime[0] for r in records] or [np.zeros(0)]))
-    return grid, np.array([step_values(*r.anytime, grid) for r in records])
-
-
-def generation_fitness(records: Sequence[RunRecord], last: bool) -> np.ndarray:
-    """Fitness of every chromosome evaluated in generation 1 (or each run's last), pooled."""
-    pooled = []
-    for record in records:
-        if not record.evaluations:
-            continue
-        generations = [row["generation"] for row in record.evaluations]
-        wanted = max(generations) if last else 1
-        pooled += [row["fitness"] for row in record.evaluations if row["generation"] == wanted]
-    return np.array(pooled, dtype=float)
