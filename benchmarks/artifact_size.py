@@ -9,7 +9,7 @@ Then the replay's pieces, each timed (median of ``--repeats``) and sized, for th
 gait's default episode (a walk to the goal): the re-simulation logging states (which the
 pictures need), the Meshcat page on top of it, the filmstrip, the torso path and the joints.
 
-    python benchmarks/artifact_size.py [--overrides tracker.replay_html=true ...] [--only sweep]
+    python benchmarks/artifact_size.py [--overrides finish.replay_html=true ...] [--only sweep]
     python benchmarks/artifact_size.py --only sweep --sweep optimizer=ga4 \
         --budget optimizer.pop_size=20 optimizer.generations=10   # one job at the paper's budget
 """

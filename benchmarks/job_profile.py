@@ -23,7 +23,7 @@ JOB = [
     "optimizer.pop_size=4",
     "budget.evaluations=8",
     "sim.max_seconds=2.0",
-    "tracker.log_replay=false",
+    "finish.replay=false",
 ]
 
 #: (stage, [(file suffix, function)]): a stage is the cumulative seconds of those functions.
@@ -58,8 +58,9 @@ STAGES = [
     ("    per-generation MLflow metrics", [("mlflow/tracker.py", "gaitbench_generation_end")]),
     ("    per-generation evaluations.csv", [("results/artifacts.py", "gaitbench_generation_end")]),
     ("    checkpoint writes", [("gaitbench/run.py", "_write_checkpoint")]),
+    ("  end stage (true value, map, figures, replay)", [("gaitbench/finish.py", "run_steps")]),
     ("  lineage file", [("gaitbench/lineage.py", "write")]),
-    ("  run files at the end (best, figures)", [("results/artifacts.py", "gaitbench_run_end")]),
+    ("  run files at the end (best)", [("results/artifacts.py", "gaitbench_run_end")]),
     (
         "  MLflow at the end (final metrics, artifacts, status)",
         [("mlflow/tracker.py", "gaitbench_run_end")],

@@ -135,7 +135,7 @@ def sweep_command(name: str, seeds: list[int], uri: str, optimizers: list[str]) 
         "evaluator=serial",
         f"tracker.tracking_uri={uri}",
         f"tracker.experiment={experiment(name)}",
-        "tracker.log_replay=false",
+        "finish.replay=false",
         "+hydra.callbacks.cpu_clock._target_=settings_study.CpuClock",
         f"+hydra.callbacks.cpu_clock.out={Path(uri[len('sqlite:///') :]).parent / CPU_FILE}",
         *overrides,

@@ -72,7 +72,7 @@ def run_sweep(overrides: list[str], workers: int, folder: Path) -> tuple[float, 
         *overrides,
         "evaluator=process",
         f"evaluator.workers={workers}",
-        "tracker.log_replay=false",
+        "finish.replay=false",
     ]
     wall, _, runs = timed_multirun(sys.executable, overrides, folder)
     jobs = []

@@ -145,21 +145,10 @@ class EvaluatorConfig:
 
 @dataclass
 class TrackerConfig:
-    """Base of every ``tracker=`` option. The core reads the pictures keys: the files every run
-    writes (:class:`gaitbench.results.artifacts.RunFiles`) follow them, whatever the tracker."""
+    """Base of every ``tracker=`` option. Which pictures a run draws is ``finish.*``: the end
+    stage (:mod:`gaitbench.finish`) draws them, whatever the tracker, and a tracker sends them."""
 
     plugin: str = MISSING
-    #: Replay the best individual at the end and log its filmstrip and torso path under
-    #: ``replay/`` (~100 kB, about a second; docs/replay.md); needs a simulator that records.
-    log_replay: bool = True
-    #: Also log the Meshcat page, replay.html: 3.2 MB per run, nearly all of it the same
-    #: library code; ``python -m gaitbench replay <run id>`` renders it on demand instead.
-    replay_html: bool = False
-    #: Which runs draw their pictures (convergence.png, best_step.png, the replay's):
-    #: ``single_runs`` skips them in the jobs of a multirun, where they cost more than the rest
-    #: of a short job's bookkeeping and the sweep's report draws the comparison; ``replay <run
-    #: id>`` draws any run's on demand (docs/performance.md, "Per-job cost").
-    figures: str = ranged("single_runs", choices=("always", "single_runs", "never"))
 
 
 # --- what the registered factories build --------------------------------------------------------

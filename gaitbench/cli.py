@@ -18,7 +18,7 @@ import sys
 import hydra
 from omegaconf import DictConfig, OmegaConf
 
-from gaitbench.config import CONFIG_MODULE, CONFIG_NAME, register_schemas
+from gaitbench.config import CONFIG_MODULE, CONFIG_NAME, moved_overrides, register_schemas
 
 #: Named in every run and sweep folder (conf/config.yaml), fresh for every launch, so that runs
 #: started in the same second never share a folder; a joblib launcher's workers inherit it.
@@ -149,6 +149,9 @@ def main() -> None:
         module = importlib.import_module(SUBCOMMANDS[command])
         module.main(sys.argv[2:])
         return
+    sys.argv[1:], moved = moved_overrides(sys.argv[1:])
+    for note in moved:
+        print(f"gaitbench: {note}", file=sys.stderr)
     # One BLAS thread per process: each evaluator worker already owns a core, and CMA-ES's
     # 87x87 linear algebra was ~100x slower with threads fighting over 2 cores.
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")

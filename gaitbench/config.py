@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from omegaconf import MISSING, DictConfig
+from omegaconf import MISSING, DictConfig, OmegaConf, open_dict
 
 from gaitbench import plugins, robustness
 from gaitbench.checks import check_section, ranged
@@ -55,6 +55,39 @@ class ProblemConfig:
 
 
 @dataclass
+class FinishConfig:
+    """The ``finish`` section: which steps of a finished run's end stage run
+    (:mod:`gaitbench.finish`). The true value's switch is ``sim.final_time_step`` (null: off),
+    its worlds ``final.*``: they say how a result is scored, and archives and ``rescore`` read
+    them there."""
+
+    #: Map the best gait and the reference over the ``robustness`` grid on the run's own
+    #: evaluator, logging the CSV, the figures and the survival metrics (docs/worlds.md).
+    robustness_map: bool = False
+    #: Which runs draw their pictures (convergence.png, best_step.png, the replay's):
+    #: ``single_runs`` skips them in the jobs of a multirun, where they cost more than the rest
+    #: of a short job's bookkeeping and the sweep's report draws the comparison; ``replay <run
+    #: id>`` draws any run's on demand (docs/performance.md, "Per-job cost").
+    figures: str = ranged("single_runs", choices=("always", "single_runs", "never"))
+    #: Replay the best individual and log its filmstrip and torso path under ``replay/``
+    #: (~100 kB, about a second; docs/replay.md); needs a simulator that records.
+    replay: bool = True
+    #: Also log the Meshcat page, replay.html: 3.2 MB per run, nearly all of it the same
+    #: library code; ``python -m gaitbench replay <run id>`` renders it on demand instead.
+    replay_html: bool = False
+
+
+#: Keys that moved into ``finish``: the old name -> the new one. A command line or a logged
+#: run's config that still sets one gets it under its new name.
+MOVED_KEYS = {
+    "tracker.log_replay": "finish.replay",
+    "tracker.replay_html": "finish.replay_html",
+    "tracker.figures": "finish.figures",
+    "robustness.at_end": "finish.robustness_map",
+}
+
+
+@dataclass
 class GaitbenchConfig:
     """The top level: one option from every plugin group, a seed, and an optional resume."""
 
@@ -72,8 +105,10 @@ class GaitbenchConfig:
     world: WorldConfig = field(default_factory=WorldConfig)
     #: The held-out worlds of the true value scored at the run's end (``sim.final_time_step``).
     final: HeldOutConfig = field(default_factory=HeldOutConfig)
-    #: The robustness map of the best gait, drawn at the run's end when ``at_end`` is true.
+    #: The grid of the robustness map (``finish.robustness_map``, the ``robustness`` command).
     robustness: RobustnessConfig = field(default_factory=RobustnessConfig)
+    #: The steps of the run's end stage.
+    finish: FinishConfig = field(default_factory=FinishConfig)
     #: MLflow run id or checkpoint path to continue from.
     resume: str | None = None
     #: Where checkpoints and per-run files go; ``null`` means Hydra's output directory.
@@ -96,6 +131,38 @@ def evaluation_budget(cfg: DictConfig) -> int:
     if cfg.budget.evaluations is None:
         raise ConfigError("budget.evaluations=None: set it, or optimizer.generations")
     return int(cfg.budget.evaluations)
+
+
+def finish_section(cfg: DictConfig) -> DictConfig:
+    """``cfg.finish`` over its defaults: a run configured before the section existed (a
+    checkpoint, an old store's config) gets them."""
+    return OmegaConf.merge(OmegaConf.structured(FinishConfig), cfg.get("finish") or {})
+
+
+def moved_overrides(overrides: list[str]) -> tuple[list[str], list[str]]:
+    """``overrides`` with each key that moved (:data:`MOVED_KEYS`) under its new name, so that
+    commands published before the move run as they did, and a one-line note per moved key."""
+    renamed, notes = [], []
+    for override in overrides:
+        key, sep, value = override.lstrip("+~").partition("=")
+        if sep and key in MOVED_KEYS:
+            deleted = "~" if override.startswith("~") else ""
+            renamed.append(f"{deleted}{MOVED_KEYS[key]}={value}")
+            notes.append(f"{key} is now {MOVED_KEYS[key]}")
+        else:
+            renamed.append(override)
+    return renamed, notes
+
+
+def move_keys(cfg: DictConfig) -> None:
+    """Move, in place, the keys of a logged run's config that moved (:data:`MOVED_KEYS`) to
+    where they are now, keeping their values."""
+    for old, new in MOVED_KEYS.items():
+        section, _, key = old.partition(".")
+        node = cfg.get(section)
+        if isinstance(node, DictConfig) and key in node:
+            with open_dict(cfg), open_dict(node):
+                OmegaConf.update(cfg, new, node.pop(key), force_add=True)
 
 
 def check_budget(cfg: DictConfig) -> None:
@@ -140,7 +207,8 @@ def check_config(cfg: DictConfig) -> None:
         check_world(world_section(cfg), float(cfg.sim.max_seconds))
         check_held_out(held_out_section(cfg))
         if cfg.get("robustness") is not None:  # the push's end matters only if it runs
-            episode = float(cfg.sim.max_seconds) if cfg.robustness.at_end else math.inf
+            mapped = finish_section(cfg).robustness_map
+            episode = float(cfg.sim.max_seconds) if mapped else math.inf
             robustness.check_grid(robustness.grid_of(cfg.robustness), episode)
         plugins.plugin_manager().hook.gaitbench_check_config(cfg=cfg)
     except ValueError as error:
@@ -171,7 +239,6 @@ def help_option_listing() -> str:
 def register_schemas() -> None:
     """Store the top-level schema and every plugin's options in Hydra's ConfigStore."""
     from hydra.core.config_store import ConfigStore
-    from omegaconf import OmegaConf
 
     from gaitbench.plugins import plugin_manager, register_configs
 
@@ -212,7 +279,8 @@ def compose(overrides: list[str] | None = None) -> DictConfig:
     register_schemas()
     GlobalHydra.instance().clear()
     with initialize_config_module(config_module=CONFIG_MODULE, version_base="1.3"):
-        return hydra_compose(config_name=CONFIG_NAME, overrides=list(overrides or []))
+        renamed, _ = moved_overrides(list(overrides or []))
+        return hydra_compose(config_name=CONFIG_NAME, overrides=renamed)
 
 
 def upgraded_run_config(cfg: DictConfig) -> DictConfig:
@@ -220,5 +288,6 @@ def upgraded_run_config(cfg: DictConfig) -> DictConfig:
     ``gaitbench_upgrade_run_config``), so that replaying an old run simulates what it did."""
     from gaitbench.plugins import plugin_manager
 
+    move_keys(cfg)
     plugin_manager().hook.gaitbench_upgrade_run_config(cfg=cfg)
     return cfg

@@ -1,5 +1,5 @@
 """The true value of a run's result: its recommended gaits scored again in held-out worlds at a
-converged time step, the run's one end-of-run stage.
+converged time step, the first step of the run's end stage (:mod:`gaitbench.finish`).
 
 One deterministic episode of an optimised gait is chaotic in the time step: the optimiser
 selects gaits whose luck at the run's step a finer step does not share (docs/simulator.md,

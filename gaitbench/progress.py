@@ -79,8 +79,8 @@ class ProgressReporter:
             ),
             budget_row(run.cfg),
             ("wall time", f"{result.wall_seconds:.1f} s"),
-            *final_rows(result.final_check, float(run.cfg.sim.get("time_step", 0.001))),
-            *robustness_rows(result.robustness),
+            *final_rows(result.finish.true_value, float(run.cfg.sim.get("time_step", 0.001))),
+            *robustness_rows(result.finish.metrics),
         ):
             table.add_row(label, value)
         for label, value in run.tracked_as.items():
@@ -106,12 +106,15 @@ def budget_row(cfg) -> tuple[str, str]:
 
 
 def robustness_rows(metrics: dict[str, float]) -> list[tuple[str, str]]:
-    """The summary's line on the robustness map drawn at the end, none when it was not."""
-    if not metrics:
-        return []
+    """The summary's line on the robustness map drawn at the end (its survival shares among the
+    end stage's ``metrics``), none when it was not."""
     shares = ", ".join(
-        f"{key.removeprefix(ROBUSTNESS_PREFIX)} {value:.0%}" for key, value in metrics.items()
+        f"{key.removeprefix(ROBUSTNESS_PREFIX)} {value:.0%}"
+        for key, value in metrics.items()
+        if key.startswith(ROBUSTNESS_PREFIX)
     )
+    if not shares:
+        return []
     return [("robustness map survived", shares)]
 
 

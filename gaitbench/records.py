@@ -1,7 +1,7 @@
 """The records the dataflow passes along: what an episode produced (:class:`Episode`), what an
 evaluation made of it (:class:`Evaluation`), what lifecycle hooks see of a run
-(:class:`RunInfo`, :class:`GenerationSummary`, :class:`RunResult`) and the final re-evaluation
-(:class:`FinalCheck`).
+(:class:`RunInfo`, :class:`GenerationSummary`, :class:`RunResult`), the true value
+(:class:`FinalCheck`) and what the end stage produced (:class:`Finish`).
 
 A leaf: plain data on numpy, importing nothing of gaitbench (an import-linter contract), so
 that simulators, trackers, stores and the hook specifications share them without cycles.
@@ -157,6 +157,22 @@ class FinalCheck:
 
 
 @dataclass
+class Finish:
+    """What a finished run's end stage produced (gaitbench.finish), all that trackers send of it
+    beside the run's own summary."""
+
+    #: Metric name -> value, logged at step 0 with the run's summary (the true value's, the
+    #: robustness map's survival shares).
+    metrics: dict[str, float] = field(default_factory=dict)
+    #: Files written: path -> folder among the run's artifacts ("" for the top level).
+    files: dict[Path, str] = field(default_factory=dict)
+    #: The true values of the recommended gaits; None when that step is off.
+    true_value: FinalCheck | None = None
+    #: Step name -> why it failed, one line, for the steps whose failure leaves the run FINISHED.
+    failed: dict[str, str] = field(default_factory=dict)
+
+
+@dataclass
 class RunInfo:
     """What lifecycle hooks see of a run. ``state`` is for trackers to keep their handles."""
 
@@ -229,7 +245,5 @@ class RunResult:
     wall_seconds: float
     episode_wall_seconds: float
     output_dir: Path
-    #: The true values of the recommended gaits (gaitbench.final); None when off.
-    final_check: FinalCheck | None = None
-    #: The survival metrics of the robustness map drawn at the end (``robustness.at_end``).
-    robustness: dict[str, float] = field(default_factory=dict)
+    #: What the end stage produced after the last generation (gaitbench.finish).
+    finish: Finish = field(default_factory=Finish)

@@ -10,9 +10,9 @@ checked to be. :func:`render` writes:
 - ``torso_path.png``: the torso's path seen from above, with the 170 cm target line;
 - ``joints.png``: the paper's Fig. 2 for the best chromosome against the reference samples.
 
-Every run renders the two cheap pictures at its end (:mod:`gaitbench.results.artifacts`): the
+Every run renders the two cheap pictures at its end (:mod:`gaitbench.finish`): the
 page is 3 MB, nearly all of it the same library code, so ``python -m gaitbench replay`` renders
-it on demand (or every run with ``tracker.replay_html=true``). matplotlib is imported only when
+it on demand (or every run with ``finish.replay_html=true``). matplotlib is imported only when
 drawing.
 """
 

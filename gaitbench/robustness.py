@@ -5,7 +5,7 @@ to the left and once to the right), and one-key sweeps of payload and forward sl
 gait is simulated in every world of the grid (:func:`simulate`, one batch on an evaluator);
 :func:`rows` tabulates the outcomes, :func:`write` saves the CSV, the map (survival and
 distance per gait) and the sweeps. Both the ``robustness`` command and a run's end
-(``robustness.at_end=true``) use these.
+(``finish.robustness_map=true``) use these.
 """
 
 from __future__ import annotations
@@ -80,10 +80,9 @@ class Grid:
 
 @dataclass
 class RobustnessConfig:
-    """The ``robustness`` section: the map a run draws of its best gait at its end when
-    ``at_end`` (the grid's defaults are :class:`Grid`'s)."""
+    """The ``robustness`` section: the grid of the map a run draws of its best gait at its end
+    with ``finish.robustness_map`` (the grid's defaults are :class:`Grid`'s)."""
 
-    at_end: bool = False
     friction: list[float] = field(default_factory=lambda: list(Grid.friction))
     push: list[float] = field(default_factory=lambda: list(Grid.push))
     payload: list[float] = field(default_factory=lambda: list(Grid.payload))

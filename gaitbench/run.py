@@ -21,14 +21,13 @@ from omegaconf import DictConfig, OmegaConf
 from pymoo.core.problem import Problem
 
 from gaitbench import checkpoint as checkpoints
-from gaitbench import lineage, plugins, robustness, versions
-from gaitbench.config import ConfigError, check_config, evaluation_budget
+from gaitbench import finish, lineage, plugins, versions
+from gaitbench.config import ConfigError, check_config, evaluation_budget, move_keys
 from gaitbench.evaluation import combine
-from gaitbench.final import true_values
 from gaitbench.genome import GeneLayout
 from gaitbench.records import Evaluation, GenerationSummary, RunInfo, RunResult
 from gaitbench.results.artifacts import RunFiles
-from gaitbench.results.schema import CHECKPOINT, ROBUSTNESS_DIR
+from gaitbench.results.schema import CHECKPOINT
 from gaitbench.results.store import StoreError, open_store
 from gaitbench.world import (
     World,
@@ -105,7 +104,9 @@ def load_checkpoint(path: Path) -> tuple[DictConfig, _Progress]:
     """The config and progress a checkpoint holds; a refused or broken file is a ConfigError."""
     try:
         saved = checkpoints.load(path)
-        return OmegaConf.create(saved["cfg"]), saved["progress"]
+        cfg = OmegaConf.create(saved["cfg"])
+        move_keys(cfg)  # a checkpoint written before keys moved
+        return cfg, saved["progress"]
     except checkpoints.CheckpointError as error:
         raise ConfigError(f"resume: {error}") from None
     except (KeyError, TypeError, AttributeError, EOFError, ImportError) as error:
@@ -246,10 +247,7 @@ def run(cfg: DictConfig, extra_plugins: list[object] = ()) -> RunResult:
         if verdict:
             result = None  # a FAILED run has no result (gaitbench_run_end's contract)
             raise RunFailed(verdict)
-        if cfg.sim.get("final_time_step") is not None:
-            result.final_check = true_values(cfg, result.best_chromosome, _scored(progress))
-        if cfg.get("robustness") is not None and cfg.robustness.at_end:
-            result.robustness = _robustness_map(info, result.best_chromosome, evaluator)
+        result.finish = finish.run_steps(info, result, evaluator, lambda: _scored(progress))
         status = "FINISHED"
         return result
     except KeyboardInterrupt:
@@ -265,19 +263,6 @@ def run(cfg: DictConfig, extra_plugins: list[object] = ()) -> RunResult:
         finally:
             for obj in run_objects:
                 pm.unregister(obj)
-
-
-def _robustness_map(info: RunInfo, best: np.ndarray, evaluator: Any) -> dict[str, float]:
-    """``robustness.at_end``: the best gait's map on the run's own evaluator, its files in the
-    run's ``robustness/`` folder (logged with the run's other files); its metrics returned."""
-    grid = robustness.grid_of(info.cfg.robustness)
-    table = robustness.simulate(robustness.gaits_of(info.gait, best), grid, evaluator)
-    name = f"{info.cfg.optimizer.get('name', info.cfg.optimizer.plugin)}, seed {info.seed}"
-    folder = info.output_dir / ROBUSTNESS_DIR
-    paths, metrics = robustness.write(table, grid, folder, robustness.title(name, info.cfg))
-    for path in paths:
-        info.files[path] = ROBUSTNESS_DIR
-    return metrics
 
 
 def _scored(progress: _Progress) -> list[tuple[np.ndarray, Evaluation]]:

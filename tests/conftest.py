@@ -189,7 +189,7 @@ def log_tracked_run(
     from gaitbench.results.artifacts import RunFiles
 
     tracker_cfg = {"plugin": "mlflow", "tracking_uri": uri, "experiment": experiment}
-    tracker_cfg |= {"run_name": None, "log_replay": False}
+    tracker_cfg |= {"run_name": None}
     cfg = OmegaConf.create(
         {
             "seed": seed,

@@ -256,7 +256,7 @@ QUICK_PAPER = [
     "optimizer.generations=2",
     "sim.max_seconds=1.0",
     "evaluator=serial",
-    "tracker.log_replay=false",
+    "finish.replay=false",
     "final.worlds=2",
 ]
 

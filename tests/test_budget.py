@@ -142,7 +142,7 @@ def test_default_command_shows_optimisation(cli, tmp_path, store):
             "seed=0",
             "budget.evaluations=60",
             "evaluator=serial",
-            "tracker.log_replay=false",
+            "finish.replay=false",
             f"tracker.tracking_uri={store}",
         ],
         tmp_path,

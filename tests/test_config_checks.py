@@ -103,9 +103,9 @@ BAD = {
     "tracker.plugin": "nope",
     "tracker.tracking_uri": "nope://store",
     "tracker.experiment": "''",
-    "tracker.log_replay": "maybe",
-    "tracker.replay_html": "maybe",
-    "tracker.figures": "nope",
+    "finish.replay": "maybe",
+    "finish.replay_html": "maybe",
+    "finish.figures": "nope",
     "world.samples": "0",
     "world.aggregate": "nope",
     "world.cvar_share": "1.5",
@@ -141,7 +141,7 @@ ANY_VALUE = {
     "tracker.run_name": "a free label shown in MLflow; null names the run after optimiser+seed",
     "optimizer.name": "a free label (tags, report rows); which algorithm runs is `plugin`",
     "problem.name": "a free label (tag, report sections); what the problem is, the other keys say",
-    "robustness.at_end": "a boolean: whether the run draws the map at its end",
+    "finish.robustness_map": "a boolean: whether the run draws the map at its end",
     "evaluator.address": "Ray's own address syntax (null, auto, ray://host:port): Ray parses it",
     "optimizer.options.": "the baselines' keyword arguments, passed unchanged to pymoo "
     "(BaselineConfig.options is a free-form mapping); pymoo accepts unknown ones silently, so "

@@ -109,7 +109,7 @@ def test_sweep_jobs_share_workers_with_the_results_of_their_own(cli, quick, tmp_
     from mlflow.tracking import MlflowClient
 
     serial = [override for override in quick if override != "evaluator=serial"]
-    job = [*serial, "evaluator=process", "evaluator.workers=2", "tracker.log_replay=false"]
+    job = [*serial, "evaluator=process", "evaluator.workers=2", "finish.replay=false"]
     marker = f"GAITBENCH_TEST_MARK={uuid.uuid4()}"
     key, value = marker.split("=")
     sweep = cli(

@@ -38,7 +38,7 @@ JOB = [
     "optimizer.pop_size=4",
     "budget.evaluations=8",
     "sim.max_seconds=2.0",
-    "tracker.log_replay=false",
+    "finish.replay=false",
     "seed=0,1",
 ]
 

@@ -92,8 +92,8 @@ def test_replay_renders_the_page_on_demand_and_reproduces_the_logged_best(cli, s
 
 @pytest.mark.slow
 def test_replay_html_true_logs_the_page_with_every_run(cli, store, tmp_path):
-    """``tracker.replay_html=true`` renders the Meshcat page at the end of the run itself."""
-    overrides = [*QUICK_RUN, "tracker.replay_html=true", f"tracker.tracking_uri={store}"]
+    """``finish.replay_html=true`` renders the Meshcat page at the end of the run itself."""
+    overrides = [*QUICK_RUN, "finish.replay_html=true", f"tracker.tracking_uri={store}"]
     done = cli([*overrides, f"output_dir={tmp_path}/run"], tmp_path)
     assert done.returncode == 0, done.stderr[-2000:]
     logged = _artifacts(store, _only_run_id(store), "replay")

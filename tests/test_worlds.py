@@ -228,8 +228,8 @@ def test_k_worlds_run_in_parallel_and_resume_bit_identically(tmp_path):
         e.world_outcomes for e in whole.evaluations
     ]
     # The true value at the end (MuJoCo's default: 8 held-out worlds at 2 ms) is redone exactly.
-    assert [e.fitness for e in resumed.final_check.true] == [
-        e.fitness for e in whole.final_check.true
+    assert [e.fitness for e in resumed.finish.true_value.true] == [
+        e.fitness for e in whole.finish.true_value.true
     ]
 
 
@@ -245,7 +245,7 @@ def test_the_true_value_of_a_k_world_run_is_the_mean_over_held_out_worlds(tmp_pa
         "world.aggregate=min",
     )
     result = run(cfg)
-    check = result.final_check
+    check = result.finish.true_value
     assert (check.worlds, check.episodes) == (3, 2 * 3)
     assert check.fast[0] == result.best_evaluation
     worlds = held_out_worlds(cfg)
@@ -339,7 +339,7 @@ def test_robustness_command_maps_a_real_run(cli, tmp_path, store):
 
 
 def test_robustness_map_at_the_end_of_a_run(cli, tmp_path, store):
-    """``robustness.at_end=true``: the run maps its own best gait on its evaluator and logs
+    """``finish.robustness_map=true``: the run maps its own best gait on its evaluator and logs
     the CSV, both figures and the survival metrics with its other files."""
 
     from gaitbench.results import schema
@@ -347,7 +347,7 @@ def test_robustness_map_at_the_end_of_a_run(cli, tmp_path, store):
     grid = ["robustness.friction=[0.05,1]", "robustness.push=[0,1]"]
     grid += ["robustness.payload=[0]", "robustness.slope_deg=[0]", "robustness.push_start=1"]
     client, tracked, done = one_generation_run(
-        cli, tmp_path, store, "robustness.at_end=true", *grid
+        cli, tmp_path, store, "finish.robustness_map=true", *grid
     )
     metrics = tracked.data.metrics
     names = {a.path for a in client.list_artifacts(tracked.info.run_id, "robustness")}
@@ -376,7 +376,7 @@ def test_robustness_map_at_the_end_of_a_run(cli, tmp_path, store):
     ],
 )
 def test_a_bad_robustness_grid_is_refused_in_one_line(cli_here, tmp_path, override, named):
-    result = cli_here([override, "robustness.at_end=true"], cwd=tmp_path)
+    result = cli_here([override, "finish.robustness_map=true"], cwd=tmp_path)
     assert result.returncode == 2
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and named in lines[0], result.stderr

@@ -13,7 +13,9 @@ optimizer:
 
 tracker:
   experiment: suite
-  log_replay: false
+
+finish:
+  replay: false
 
 hydra:
   sweeper:

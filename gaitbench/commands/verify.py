@@ -108,8 +108,7 @@ def rerun(config: dict, folder: Path, name: str) -> tuple[Any, list[str], dict[s
     cfg.resume = None
     cfg.output_dir = str(folder / name)
     cfg.tracker.tracking_uri = f"sqlite:///{folder}/mlflow.db"
-    cfg.tracker.log_replay = False
-    cfg.tracker.figures = "never"
+    cfg.finish = {**cfg.get("finish", {}), "replay": False, "figures": "never"}
     result = run(cfg)
     gait = plugins.get("gait_model", cfg.gait.plugin)(cfg.gait)
     here = versions.of_run(plugins.get("optimizer", cfg.optimizer.plugin))

@@ -119,8 +119,9 @@ def summary_metric(optimizer: str, statistic: str) -> str:
 
 
 def summary_metrics(result: Any) -> dict[str, float]:
-    """The metrics of a finished run (step 0), from its :class:`gaitbench.run.RunResult`:
-    finite numbers only (a goal never reached is ``gait/reached_goal`` = 0, not a NaN time)."""
+    """The metrics of a finished run (step 0), from its :class:`gaitbench.run.RunResult` and
+    what its end stage measured (``result.finish``): finite numbers only (a goal never reached
+    is ``gait/reached_goal`` = 0, not a NaN time)."""
     best = result.best_evaluation
     metrics = {
         FINAL_BEST: result.best_fitness,
@@ -132,8 +133,7 @@ def summary_metrics(result: Any) -> dict[str, float]:
         WORLDS_SURVIVED: best.worlds_survived,
         RUN_SECONDS: result.wall_seconds,
         EPISODE_SECONDS: result.episode_wall_seconds,
-        **(true_metrics(result.final_check) if result.final_check is not None else {}),
-        **result.robustness,
+        **result.finish.metrics,
     }
     if best.goal_time is not None:
         metrics[GOAL_TIME] = best.goal_time

@@ -2,10 +2,12 @@
 
 It is a plugin like any other: the run registers a tracker object whose methods
 implement the lifecycle hooks. It only writes: the files it sends are the ones every run
-writes (:mod:`gaitbench.results.artifacts`), the names it logs them under are
-:mod:`gaitbench.results.schema`'s, and :mod:`gaitbench_plugins.mlflow.store` reads them back.
-It talks to MLflow through ``MlflowClient`` with explicit run ids, so several runs in one
-process (tests, sequential sweeps) never share hidden "active run" state.
+writes (:mod:`gaitbench.results.artifacts`) and its end stage made (:mod:`gaitbench.finish`),
+its metrics the run's summary with that stage's (``schema.summary_metrics``), the names it
+logs them under are :mod:`gaitbench.results.schema`'s, and
+:mod:`gaitbench_plugins.mlflow.store` reads them back. It talks to MLflow through
+``MlflowClient`` with explicit run ids, so several runs in one process (tests, sequential
+sweeps) never share hidden "active run" state.
 """
 
 from __future__ import annotations
@@ -47,8 +49,8 @@ SUMMARY_LABEL = "MLflow run"
 class MlflowTrackerConfig(TrackerConfig):
     """Where runs go. ``tracking_uri: null`` means ``$MLFLOW_TRACKING_URI`` or ./mlflow.db.
 
-    Which pictures a run draws (``log_replay``, ``replay_html``, ``figures``) are the base's:
-    the core's run files draw them, the tracker sends them."""
+    Which pictures a run draws is ``finish.*``: the core's end stage draws them, the tracker
+    sends them."""
 
     plugin: str = "mlflow"
     tracking_uri: str | None = None
