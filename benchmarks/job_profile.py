@@ -32,7 +32,7 @@ STAGES = [
         "sweep start (MLflow parent run, store creation)",
         [("mlflow/sweep.py", "gaitbench_sweep_start")],
     ),
-    ("sweep end", [("mlflow/sweep.py", "gaitbench_sweep_end")]),
+    ("sweep end (its summary, the parent run)", [("gaitbench/sweep.py", "on_multirun_end")]),
     (
         "Hydra: compose job configs (calls = compositions)",
         [("config_loader_impl.py", "load_sweep_config")],
@@ -65,9 +65,13 @@ STAGES = [
         "  MLflow at the end (final metrics, artifacts, status)",
         [("mlflow/tracker.py", "gaitbench_run_end")],
     ),
+    ("sweep summary after a job (at most every 30 s)", [("gaitbench/sweep.py", "on_job_end")]),
 ]
 
-ONCE = {"sweep start (MLflow parent run, store creation)", "sweep end"}
+ONCE = {
+    "sweep start (MLflow parent run, store creation)",
+    "sweep end (its summary, the parent run)",
+}
 
 
 def cumulative(stats: pstats.Stats, targets: list[tuple[str, str]]) -> tuple[float, int]:

@@ -505,6 +505,10 @@ class ArchiveStore:
             experiment=" + ".join(experiments),
         )
 
+    def sweep_of(self, folder: Path, light: bool = False) -> Sweep | None:
+        """None: an archive holds ended sweeps, none launched into a folder."""
+        return None
+
     def check_run(self, run_id: str) -> None:
         if run_id not in self.rows():
             raise ArchiveError(f"no run {run_id!r} in the archive {self.folder}")
@@ -626,6 +630,9 @@ class Sources:
         if target in self.archives:
             return self.archives[target].sweep(target)
         return self.tracker.sweep(target)
+
+    def sweep_of(self, folder: Path, light: bool = False) -> Sweep | None:
+        return self.tracker.sweep_of(folder, light)
 
     def check_run(self, run_id: str) -> None:
         self._of(run_id).check_run(run_id)

@@ -179,6 +179,21 @@ def gaitbench_sweep_start(config: Any) -> None:
 
 
 @hookspec
+def gaitbench_sweep_summary(config: Any, summary: Any, final: bool) -> None:
+    """The sweep's answer, for a tracker to show beside its runs (e.g. on the parent run).
+
+    :param config: the sweep's config (a job's, after a job; ``hydra.sweep.dir`` in both).
+    :param summary: a :class:`gaitbench.sweep.SweepSummary`, computed once by the core from the
+        tracker's run store: its ``answer`` (a :class:`gaitbench.analysis.headline.Headline`)
+        and how many jobs finished and did not.
+    :param final: False after a job finishes (at most every ``gaitbench.sweep.PUBLISH_EVERY``
+        seconds, from the finished jobs' final metrics), True once as the sweep ends (the jobs
+        read whole, with the benchmark section's full verdict), before ``gaitbench_sweep_end``.
+        Not called while no job of the sweep has finished in the tracker's store.
+    """
+
+
+@hookspec
 def gaitbench_sweep_end(config: Any, stopped: str | None) -> None:
     """A Hydra multirun ended. ``stopped`` is None when every job returned, else why the sweep
     stopped short: ``"FAILED"`` (a job's error, a config error included) or ``"KILLED"`` (an

@@ -153,11 +153,15 @@ class TestOneRanking:
         assert "Every ranking of this report is by `final/best_fitness`." in final
         assert paths["fig6"].is_file()
 
-    def test_the_sweep_parent_ranks_alike(self, store):
-        """The parent run's summary metrics and winner tag, written by the MLflow plugin's
-        publish, come from the same ranking."""
-        from gaitbench_plugins.mlflow.sweep import publish
+    def test_the_sweep_parent_ranks_alike(self, store, tmp_path):
+        """The parent run's summary metrics and winner tag, computed by the core's sweep
+        summary and logged by the MLflow plugin's hook, come from the same ranking."""
+        from gaitbench_plugins.mlflow.connection import PARENT_ID_FILE
+        from gaitbench_plugins.mlflow.sweep import gaitbench_sweep_summary
         from mlflow.tracking import MlflowClient
+        from omegaconf import OmegaConf
+
+        from gaitbench.sweep import summarise
 
         uri, runs = store
         client = MlflowClient(tracking_uri=uri)
@@ -166,7 +170,16 @@ class TestOneRanking:
         for run_id in runs["faithful"]:
             client.set_tag(run_id, "mlflow.parentRunId", parent)
         client.set_tag(parent, "mlflow.runName", "sweep-x")
-        answer = publish(client, uri, parent, final=True)
+        (tmp_path / PARENT_ID_FILE).write_text(parent)
+        config = OmegaConf.create(
+            {
+                "hydra": {"sweep": {"dir": str(tmp_path)}},
+                "tracker": {"plugin": "mlflow", "tracking_uri": uri},
+            }
+        )
+        summary = summarise(config, final=True)
+        gaitbench_sweep_summary(config=config, summary=summary, final=True)
+        answer = summary.answer
         logged = client.get_run(parent).data
         assert logged.tags["gaitbench.winner"] == "ga2"
         assert logged.tags["mlflow.runName"] == "sweep-x: ga2 wins on paper"

@@ -48,6 +48,10 @@ class MemoryRunStore:
             raise StoreError(f"no run {run_id!r} in this store")
         return self.runs[run_id]
 
+    def sweep_of(self, folder: Path, light: bool = False) -> Sweep | None:
+        """None: no multirun writes to a store in memory."""
+        return None
+
     def check_run(self, run_id: str) -> None:
         self._run(run_id)
 

@@ -33,6 +33,12 @@ class RunStore(Protocol):
         logged back to it), a run id without children (that run alone), or an experiment name
         (its top-level job runs; nothing is logged back)."""
 
+    def sweep_of(self, folder: Path, light: bool = False) -> Sweep | None:
+        """The finished job runs of the multirun launched into ``folder`` (its
+        ``hydra.sweep.dir``), for the sweep's summary; None if this store has no sweep there.
+        ``light`` reads each run's final metrics, params and tags alone (no curves, no
+        artifacts)."""
+
     def check_run(self, run_id: str) -> None:
         """Raise ``StoreError("no run '<id>' in this store")`` unless the run exists."""
 

@@ -7,7 +7,11 @@ Light at import: mlflow itself is imported only when a run, a store or a sweep n
 from __future__ import annotations
 
 from gaitbench_plugins.mlflow.store import MlflowRunStore
-from gaitbench_plugins.mlflow.sweep import gaitbench_sweep_end, gaitbench_sweep_start
+from gaitbench_plugins.mlflow.sweep import (
+    gaitbench_sweep_end,
+    gaitbench_sweep_start,
+    gaitbench_sweep_summary,
+)
 from gaitbench_plugins.mlflow.tracker import (
     MlflowTracker,
     MlflowTrackerConfig,
@@ -22,6 +26,7 @@ __all__ = [
     "gaitbench_resolve_config",
     "gaitbench_sweep_end",
     "gaitbench_sweep_start",
+    "gaitbench_sweep_summary",
 ]
 
 

@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 from gaitbench_plugins.mlflow.connection import (
     CHECKPOINT_TAG,
+    PARENT_ID_FILE,
     check_reachable,
     connect,
     resolve_tracking_uri,
@@ -271,3 +272,9 @@ class MlflowRunStore:
             sweep_seconds=seconds,
             experiment=self.client.get_experiment(experiment).name,
         )
+
+    def sweep_of(self, folder: Path, light: bool = False) -> Sweep | None:
+        """The children of the parent run whose id the sweep's start left in ``folder``
+        (gaitbench_plugins.mlflow.sweep)."""
+        marker = Path(folder) / PARENT_ID_FILE
+        return self.sweep(marker.read_text().strip(), light) if marker.is_file() else None

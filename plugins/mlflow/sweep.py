@@ -1,11 +1,12 @@
 """One parent MLflow run per Hydra multirun; each job nests under it (``_sweep_parent_id``).
 
 The core's :class:`gaitbench.sweep.SweepCallback` calls these hooks; the parent's id goes into
-the sweep folder, where every job reads it. The parent carries the sweep's answer: its
-overrides as params, ``summary/<optimiser>/...`` metrics and a description
-(``mlflow.note.content``) with the verdict of :mod:`gaitbench.analysis.headline`, published
-again as each job finishes (:func:`publish`) and for the last time when the sweep ends. The
-address printed at the end opens the sweep's own view of the runs table (:func:`answer_view`).
+the sweep folder, where every job (and the store's ``sweep_of``) reads it. The parent carries
+the sweep's answer: its overrides as params, ``summary/<optimiser>/...`` metrics and a
+description (``mlflow.note.content``) with the verdict of :mod:`gaitbench.analysis.headline`,
+as the core hands it out (``gaitbench_sweep_summary``) after jobs finish and for the last time
+when the sweep ends (:func:`publish`). The address printed at the end opens the sweep's own
+view of the runs table (:func:`answer_view`).
 """
 
 from __future__ import annotations
@@ -51,34 +52,20 @@ def sweep_params(config: Any) -> dict[str, str]:
     return params
 
 
-def publish(client: Any, uri: str, parent_id: str, final: bool = False) -> Any:
-    """Log the sweep's summary metrics and verdict on its parent run, from the jobs finished so
-    far: from their final metrics alone while the sweep runs, with the benchmark section's
-    full verdict at its end (``final``); ranked as the report ranks (the headline reads the
-    one value of gaitbench.analysis.ranking); returns the answer, a
-    :class:`gaitbench.analysis.headline.Headline` (None while no job has finished). At the
-    end the parent's name carries the verdict."""
-    from gaitbench_plugins.mlflow.store import MlflowRunStore
+def publish(client: Any, parent_id: str, summary: Any, final: bool) -> None:
+    """Log the sweep's summary (a :class:`gaitbench.sweep.SweepSummary`, computed by the core)
+    on its parent run: its metrics, the verdict as the run's description, the winner and the
+    value ranked by; at the end (``final``) the parent's name carries the verdict too."""
     from mlflow.entities import Metric, RunTag
 
-    from gaitbench.analysis.benchmark_analysis import analyse
-    from gaitbench.analysis.data import ReportData
-    from gaitbench.analysis.headline import headline
-    from gaitbench.results.store import StoreError
-
-    try:
-        data = ReportData.of(MlflowRunStore({}, uri).sweep(parent_id, light=not final))
-    except StoreError:
-        return None
-    answer = headline(data, analyse(data) if final else None)
-    done = len(data.runs)
+    answer, done = summary.answer, summary.finished
     state = (
         f"Final: the sweep ended with {done} finished jobs"
         if final
         else f"Updated after {done} finished jobs; final when the sweep ends"
     )
-    if data.skipped:
-        state += f" ({len(data.skipped)} did not finish)"
+    if summary.unfinished:
+        state += f" ({summary.unfinished} did not finish)"
     note = (
         f"{answer.sentence}\n\n{state}. Full report: `python -m gaitbench report {parent_id}`."
         f"\n\n{answer.verdict}"
@@ -95,7 +82,14 @@ def publish(client: Any, uri: str, parent_id: str, final: bool = False) -> Any:
         said = f"{answer.winner} wins" if answer.winner else "no winner detectable"
         tags.append(RunTag("mlflow.runName", f"{name}: {said} on {answer.problem}"))
     client.log_batch(parent_id, metrics=metrics, tags=tags)
-    return answer
+
+
+def _parent_id(config: Any) -> str | None:
+    """The sweep's parent run, if the MLflow tracker opened one for it."""
+    marker = Path(config.hydra.sweep.dir) / PARENT_ID_FILE
+    if config.tracker.plugin != "mlflow" or not marker.is_file():
+        return None
+    return marker.read_text().strip()
 
 
 def answer_view(parent_id: str, name: str, ranked_by: str) -> str:
@@ -149,34 +143,32 @@ def gaitbench_sweep_start(config: Any) -> None:
 
 
 @hookimpl
+def gaitbench_sweep_summary(config: Any, summary: Any, final: bool) -> None:
+    """Show the sweep's answer on its parent run."""
+    parent_id = _parent_id(config)
+    if parent_id is not None:
+        publish(
+            connect(resolve_tracking_uri(config.tracker.tracking_uri)), parent_id, summary, final
+        )
+
+
+@hookimpl
 def gaitbench_sweep_end(config: Any, stopped: str | None) -> None:
     """End the parent run: ``stopped`` if a job stopped the sweep short, else FAILED if any job
-    did not finish (or there was none)."""
-    marker = Path(config.hydra.sweep.dir) / PARENT_ID_FILE
-    if config.tracker.plugin != "mlflow" or not marker.is_file():
+    did not finish (or there was none); its view ranks by the value its summary did."""
+    parent_id = _parent_id(config)
+    if parent_id is None:
         return
     uri = resolve_tracking_uri(config.tracker.tracking_uri)
     client = connect(uri)
-    parent_id = marker.read_text().strip()
     parent = client.get_run(parent_id)
     children = client.search_runs(
         [parent.info.experiment_id], f"tags.mlflow.parentRunId = '{parent_id}'"
     )
     failed = any(child.info.status != "FINISHED" for child in children)
     status = stopped or ("FAILED" if failed or not children else "FINISHED")
-    ranked_by = schema.TRUE_FITNESS
-    try:
-        answer = publish(client, uri, parent_id, final=True)
-        if answer is not None:
-            from rich.console import Console
-
-            from gaitbench.analysis.headline import answer_table
-
-            ranked_by = answer.key
-            Console().print(answer_table(answer))
-            print(answer.sentence.replace("**", ""))
-    finally:  # the parent never stays RUNNING, even if its summary cannot be written
-        client.set_terminated(parent_id, status=status)
+    client.set_terminated(parent_id, status=status)
+    ranked_by = parent.data.tags.get(RANKED_BY_TAG, schema.TRUE_FITNESS)
     view = answer_view(parent_id, parent.info.run_name.split(": ")[0], ranked_by)
     client.set_experiment_tag(parent.info.experiment_id, VIEW_TAG_PREFIX + parent_id, view)
     print(runs_table_link(uri, parent.info.experiment_id, view=parent_id))

@@ -36,11 +36,6 @@ from gaitbench.results import schema
 
 #: The run's id in ``RunInfo.state``, and so in its checkpoint (a resumed run goes on in it).
 STATE_RUN_ID = "mlflow_run_id"
-#: A finished job refreshes its sweep's parent run at most this often (s): the refresh reads
-#: every finished job, so after each of hundreds of short jobs it would be the per-job cost.
-PUBLISH_EVERY = 30.0
-#: Parent run id -> when a job of this process last refreshed it (time.monotonic()).
-_published: dict[str, float] = {}
 #: The label of the run's id in the terminal summary.
 SUMMARY_LABEL = "MLflow run"
 
@@ -212,23 +207,6 @@ class MlflowTracker:
             raise
         finally:
             self.client.set_terminated(self.run_id, status=ended)
-        if self.parent_id is not None and status == "FINISHED":
-            self._publish_sweep()
-
-    def _publish_sweep(self) -> None:
-        """Refresh the sweep's answer on the parent run, at most every :data:`PUBLISH_EVERY`
-        seconds; a failure there is one line, and the job stays FINISHED (the sweep's end
-        publishes again, always)."""
-        from gaitbench_plugins.mlflow.sweep import publish
-
-        now = time.monotonic()
-        if now - _published.get(self.parent_id, -math.inf) < PUBLISH_EVERY:
-            return
-        _published[self.parent_id] = now
-        try:
-            publish(self.client, self.uri, self.parent_id)
-        except Exception as error:  # noqa: BLE001 - any store or analysis error: one line
-            print(f"sweep summary not updated on {self.parent_id}: {error}".splitlines()[0])
 
 
 @hookimpl
