@@ -23,12 +23,15 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig
 
 from gaitbench import plugins
+
+if TYPE_CHECKING:
+    from gaitbench.analysis.headline import Headline
 
 #: A finished job refreshes its sweep's summary at most this often (s): the refresh reads every
 #: finished job, so after each of hundreds of short jobs it would be the per-job cost.
@@ -44,9 +47,9 @@ _published: dict[str, float] = {}
 class SweepSummary:
     """The sweep's answer from the jobs finished so far."""
 
-    #: A :class:`gaitbench.analysis.headline.Headline`: the sentence, winner, summary metrics
-    #: and, at the sweep's end, the benchmark section's full verdict.
-    answer: Any
+    #: The sentence, winner, summary metrics and, at the sweep's end, the benchmark section's
+    #: full verdict.
+    answer: Headline
     #: Finished jobs the answer was computed from.
     finished: int
     #: Jobs that did not finish (the store's ``skipped``).
