@@ -86,4 +86,7 @@ nav:
       - Speed preset: results/speed/report.md
       - Robust gaits, nominal vs perturbed worlds: results/robust/README.md
       - Robust gaits bred in Drake, crosschecked in MuJoCo: results/robust_drake/README.md
+      - The true value, step convergence on optimised gaits: results/true_value/README.md
+      - Evaluation settings by true value per core-second: results/settings/README.md
       - "Notes: performance measurements (dated)": results/notes/performance.md
+      - "Notes: Drake fidelity on reference copies (dated)": results/notes/simulator.md
