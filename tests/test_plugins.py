@@ -110,6 +110,8 @@ def third_party_site(tmp_path_factory) -> Path:
 
 
 @pytest.mark.slow
+# One worker: two pip installs of the same source tree at once race on its in-tree build.
+@pytest.mark.xdist_group("third_party_site")
 class TestThirdPartyPlugin:
     def test_listed_with_its_distribution(self, cli, third_party_site, tmp_path):
         """`gaitbench plugins` lists the fitness function of the installed package and its name."""
