@@ -74,8 +74,9 @@ class DrakeSimConfig(SharedSimConfig, DrakeEngineConfig):
     """Settings of the Drake simulator; the defaults were chosen by measurement (docs/simulator.md).
 
     ``time_step`` 8 ms (SAP, ``near_rigid_threshold`` 0, symplectic servo, armature): the
-    reference walk's distance is within 0.005 % of a 0.5 ms run, and against a 4x smaller step
-    it agrees on fall/no-fall for 20 of 21 gaits; no step from 4 to 16 ms did better. The servo
+    cheapest step per episode and the one every published Drake result used; on the gaits
+    optimisers select, 4 ms gives a far better true value (docs/simulator.md, "Which step to
+    optimise at"), which the Drake suite uses until the default follows. The servo
     gains are Drake's built-in PD. Dataclass fields follow the bases from right to left:
     Drake's keys, then the shared ones, the order of conf/sim/drake.yaml.
 
